@@ -1,0 +1,21 @@
+# The runtime that drives the kernels. Libraries by layer, so tests link only
+# what they exercise.
+add_subdirectory(image)
+add_subdirectory(scene)
+
+add_library(fracvol_cl STATIC cl/cl_error.cpp cl/device.cpp cl/program.cpp)
+target_include_directories(fracvol_cl PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(fracvol_cl PUBLIC OpenCL::OpenCL)
+target_compile_options(fracvol_cl PRIVATE ${FRACVOL_WARNINGS})
+
+add_library(fracvol_render STATIC
+  common/progress_bar.cpp
+  render/frame_params.cpp
+  render/opencl_backend.cpp
+  render/render_job.cpp
+  reference/reference_backend.cpp)
+target_include_directories(fracvol_render PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(fracvol_render PUBLIC fracvol_cl fracvol_kernels fracvol_image fracvol_scene
+                      nlohmann_json::nlohmann_json Threads::Threads)
+# The twin compiles kernels/shared/*.h: same evaluation order as the device.
+target_compile_options(fracvol_render PRIVATE ${FRACVOL_WARNINGS} ${FRACVOL_FP})

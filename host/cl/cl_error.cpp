@@ -1,0 +1,85 @@
+#include "host/cl/cl_error.h"
+
+#include "host/common/error.h"
+
+namespace fracvol::cl_util {
+
+std::string clErrorName(int code) {
+    switch (code) {
+#define FV_CASE(name) \
+    case name:        \
+        return #name;
+        FV_CASE(CL_SUCCESS)
+        FV_CASE(CL_DEVICE_NOT_FOUND)
+        FV_CASE(CL_DEVICE_NOT_AVAILABLE)
+        FV_CASE(CL_COMPILER_NOT_AVAILABLE)
+        FV_CASE(CL_MEM_OBJECT_ALLOCATION_FAILURE)
+        FV_CASE(CL_OUT_OF_RESOURCES)
+        FV_CASE(CL_OUT_OF_HOST_MEMORY)
+        FV_CASE(CL_PROFILING_INFO_NOT_AVAILABLE)
+        FV_CASE(CL_MEM_COPY_OVERLAP)
+        FV_CASE(CL_IMAGE_FORMAT_MISMATCH)
+        FV_CASE(CL_IMAGE_FORMAT_NOT_SUPPORTED)
+        FV_CASE(CL_BUILD_PROGRAM_FAILURE)
+        FV_CASE(CL_MAP_FAILURE)
+        FV_CASE(CL_MISALIGNED_SUB_BUFFER_OFFSET)
+        FV_CASE(CL_EXEC_STATUS_ERROR_FOR_EVENTS_IN_WAIT_LIST)
+        FV_CASE(CL_COMPILE_PROGRAM_FAILURE)
+        FV_CASE(CL_LINKER_NOT_AVAILABLE)
+        FV_CASE(CL_LINK_PROGRAM_FAILURE)
+        FV_CASE(CL_DEVICE_PARTITION_FAILED)
+        FV_CASE(CL_KERNEL_ARG_INFO_NOT_AVAILABLE)
+        FV_CASE(CL_INVALID_VALUE)
+        FV_CASE(CL_INVALID_DEVICE_TYPE)
+        FV_CASE(CL_INVALID_PLATFORM)
+        FV_CASE(CL_INVALID_DEVICE)
+        FV_CASE(CL_INVALID_CONTEXT)
+        FV_CASE(CL_INVALID_QUEUE_PROPERTIES)
+        FV_CASE(CL_INVALID_COMMAND_QUEUE)
+        FV_CASE(CL_INVALID_HOST_PTR)
+        FV_CASE(CL_INVALID_MEM_OBJECT)
+        FV_CASE(CL_INVALID_IMAGE_FORMAT_DESCRIPTOR)
+        FV_CASE(CL_INVALID_IMAGE_SIZE)
+        FV_CASE(CL_INVALID_SAMPLER)
+        FV_CASE(CL_INVALID_BINARY)
+        FV_CASE(CL_INVALID_BUILD_OPTIONS)
+        FV_CASE(CL_INVALID_PROGRAM)
+        FV_CASE(CL_INVALID_PROGRAM_EXECUTABLE)
+        FV_CASE(CL_INVALID_KERNEL_NAME)
+        FV_CASE(CL_INVALID_KERNEL_DEFINITION)
+        FV_CASE(CL_INVALID_KERNEL)
+        FV_CASE(CL_INVALID_ARG_INDEX)
+        FV_CASE(CL_INVALID_ARG_VALUE)
+        FV_CASE(CL_INVALID_ARG_SIZE)
+        FV_CASE(CL_INVALID_KERNEL_ARGS)
+        FV_CASE(CL_INVALID_WORK_DIMENSION)
+        FV_CASE(CL_INVALID_WORK_GROUP_SIZE)
+        FV_CASE(CL_INVALID_WORK_ITEM_SIZE)
+        FV_CASE(CL_INVALID_GLOBAL_OFFSET)
+        FV_CASE(CL_INVALID_EVENT_WAIT_LIST)
+        FV_CASE(CL_INVALID_EVENT)
+        FV_CASE(CL_INVALID_OPERATION)
+        FV_CASE(CL_INVALID_GL_OBJECT)
+        FV_CASE(CL_INVALID_BUFFER_SIZE)
+        FV_CASE(CL_INVALID_MIP_LEVEL)
+        FV_CASE(CL_INVALID_GLOBAL_WORK_SIZE)
+        FV_CASE(CL_INVALID_PROPERTY)
+        FV_CASE(CL_INVALID_IMAGE_DESCRIPTOR)
+        FV_CASE(CL_INVALID_COMPILER_OPTIONS)
+        FV_CASE(CL_INVALID_LINKER_OPTIONS)
+        FV_CASE(CL_INVALID_DEVICE_PARTITION_COUNT)
+#undef FV_CASE
+        case -1001:
+            return "CL_PLATFORM_NOT_FOUND_KHR";
+        default:
+            return "CL_UNKNOWN_ERROR(" + std::to_string(code) + ")";
+    }
+}
+
+std::string describe(const cl::Error& e, const std::string& context) {
+    return context + ": " + e.what() + " failed with " + clErrorName(e.err());
+}
+
+void rethrow(const cl::Error& e, const std::string& context) { throw RuntimeError(describe(e, context)); }
+
+}  // namespace fracvol::cl_util

@@ -1,0 +1,84 @@
+#include "host/cl/device.h"
+
+#include <algorithm>
+#include <cctype>
+
+#include "host/cl/cl_error.h"
+#include "host/common/error.h"
+
+namespace fracvol::cl_util {
+namespace {
+
+std::string lower(std::string s) {
+    std::transform(s.begin(), s.end(), s.begin(), [](unsigned char c) { return std::tolower(c); });
+    return s;
+}
+
+std::string typeName(cl_device_type t) {
+    if (t & CL_DEVICE_TYPE_GPU) return "GPU";
+    if (t & CL_DEVICE_TYPE_CPU) return "CPU";
+    if (t & CL_DEVICE_TYPE_ACCELERATOR) return "accelerator";
+    return "other";
+}
+
+std::string deviceList(const std::vector<DeviceInfo>& devices) {
+    std::string s;
+    for (const auto& d : devices) s += "\n  " + std::to_string(d.index) + ": " + d.platform + " / " + d.name;
+    return s;
+}
+
+}  // namespace
+
+std::vector<DeviceInfo> listDevices() {
+    std::vector<DeviceInfo> out;
+    std::vector<cl::Platform> platforms;
+    try {
+        cl::Platform::get(&platforms);
+    } catch (const cl::Error& e) {
+        // The ICD loader reports "no platform" as an error; that is an empty list.
+        if (e.err() == -1001 || e.err() == CL_DEVICE_NOT_FOUND) return out;
+        rethrow(e, "listing OpenCL platforms");
+    }
+    for (auto& p : platforms) {
+        std::vector<cl::Device> devices;
+        try {
+            p.getDevices(CL_DEVICE_TYPE_ALL, &devices);
+        } catch (const cl::Error& e) {
+            if (e.err() == CL_DEVICE_NOT_FOUND) continue;
+            rethrow(e, "listing devices of platform " + p.getInfo<CL_PLATFORM_NAME>());
+        }
+        for (auto& d : devices) {
+            DeviceInfo info;
+            info.index = static_cast<int>(out.size());
+            info.platform = p.getInfo<CL_PLATFORM_NAME>();
+            info.name = d.getInfo<CL_DEVICE_NAME>();
+            info.type = typeName(d.getInfo<CL_DEVICE_TYPE>());
+            info.version = d.getInfo<CL_DEVICE_VERSION>();
+            info.compute_units = static_cast<int>(d.getInfo<CL_DEVICE_MAX_COMPUTE_UNITS>());
+            info.global_mem_bytes = d.getInfo<CL_DEVICE_GLOBAL_MEM_SIZE>();
+            info.max_alloc_bytes = d.getInfo<CL_DEVICE_MAX_MEM_ALLOC_SIZE>();
+            info.device = d;
+            out.push_back(std::move(info));
+        }
+    }
+    return out;
+}
+
+DeviceInfo selectDevice(const std::string& selector) {
+    auto devices = listDevices();
+    if (devices.empty())
+        throw RuntimeError(
+            "no OpenCL device found: install an OpenCL driver (on Debian: apt-get install pocl-opencl-icd) "
+            "or use --backend reference");
+    if (selector.empty()) return devices.front();
+    if (std::all_of(selector.begin(), selector.end(), [](unsigned char c) { return std::isdigit(c); })) {
+        std::size_t i = std::stoul(selector);
+        if (i < devices.size()) return devices[i];
+        throw InputError("--device " + selector + ": no device with that index; devices are:" + deviceList(devices));
+    }
+    for (const auto& d : devices)
+        if (lower(d.platform + " / " + d.name).find(lower(selector)) != std::string::npos) return d;
+    throw InputError("--device '" + selector + "': no device matches; devices are:" + deviceList(devices));
+}
+
+}  // namespace fracvol::cl_util

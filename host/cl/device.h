@@ -1,0 +1,32 @@
+#pragma once
+// Finding and describing OpenCL devices.
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "host/cl/cl_include.h"
+
+namespace fracvol::cl_util {
+
+struct DeviceInfo {
+    int index = 0;  // position in the flat list over all platforms
+    std::string platform;
+    std::string name;
+    std::string type;  // "CPU", "GPU", "accelerator"
+    std::string version;
+    int compute_units = 0;
+    std::uint64_t global_mem_bytes = 0;
+    std::uint64_t max_alloc_bytes = 0;
+    cl::Device device;
+};
+
+// Every device of every platform; an empty list when there is no platform.
+std::vector<DeviceInfo> listDevices();
+
+// `selector` is empty (the first device), a decimal index into listDevices(),
+// or a case-insensitive substring of "platform / device name". Throws
+// InputError naming the selector and listing the devices when nothing
+// matches, RuntimeError when there is no OpenCL device at all.
+DeviceInfo selectDevice(const std::string& selector);
+
+}  // namespace fracvol::cl_util

@@ -1,0 +1,28 @@
+#pragma once
+// The twin: the shared kernel math compiled as C++, looping over voxels and
+// pixels on host threads. Same results as the OpenCL backend within rounding;
+// it also runs under ASan/UBSan and gdb, which cannot see into PoCL's JIT code.
+#include "host/render/backend.h"
+
+namespace fracvol {
+
+class ReferenceBackend : public RenderBackend {
+public:
+    // threads = 0: one per hardware thread.
+    explicit ReferenceBackend(int threads = 0);
+    std::string name() const override { return "reference"; }
+    std::string deviceName() const override;
+    LatticeStats generateFractal(const FvFractalParams& params, const ProgressFn& progress = {}) override;
+    void setLattice(const HostLattice& lattice) override;
+    PointResults evaluateFractal(const FvFractalParams& params, const std::vector<float4>& points) override;
+    HostLattice readLattice() override { return lattice_; }
+    FrameStats render(const FvRenderParams& params, const std::vector<FvLutEntry>& lut,
+                      const std::vector<float4>& palette, Image& out, const ProgressFn& progress) override;
+
+private:
+    void computeGradients();
+    int threads_;
+    HostLattice lattice_;
+};
+
+}  // namespace fracvol

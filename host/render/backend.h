@@ -1,0 +1,69 @@
+#pragma once
+// A render backend owns one lattice (values, precomputed gradients, periods)
+// and renders frames of it. Two exist: OpenCL (the product) and the C++ twin
+// (host/reference), which runs the same shared math and is what tests trust.
+#include <array>
+#include <cstdint>
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "host/image/image.h"
+#include "host/render/frame_params.h"
+
+namespace fracvol {
+
+struct LatticeStats {
+    std::uint64_t voxels = 0;
+    std::uint64_t iterations = 0;  // useful quaternion iterations (until escape, or max_iterations)
+    double seconds = 0;            // field generation, kernel time
+    double gradient_seconds = 0;
+};
+
+struct FrameStats {
+    std::uint64_t rays = 0;
+    std::uint64_t samples = 0;
+    double seconds = 0;
+};
+
+// A lattice on the host: used to hand synthetic volumes to a backend and to
+// read a generated one back in tests.
+struct HostLattice {
+    std::array<int, 3> dims{0, 0, 0};
+    std::vector<float> values;         // x fastest
+    std::vector<std::uint8_t> periods; // same size as values
+    std::vector<float4> gradients;     // filled by the backend
+};
+
+// Called after each finished tile with the fraction of the frame done.
+using ProgressFn = std::function<void(double fraction)>;
+
+// Bytes of device memory a lattice of `voxels` voxels needs (value, gradient, period).
+constexpr std::uint64_t kBytesPerVoxel = sizeof(float) + sizeof(float4) + 1;
+
+class RenderBackend {
+public:
+    virtual ~RenderBackend() = default;
+    virtual std::string name() const = 0;
+    virtual std::string deviceName() const = 0;
+
+    // Computes the fractal field and its gradients into the backend's lattice.
+    virtual LatticeStats generateFractal(const FvFractalParams& params, const ProgressFn& progress = {}) = 0;
+    // Takes a lattice made elsewhere (tests, later: scanner volumes); computes its gradients.
+    virtual void setLattice(const HostLattice& lattice) = 0;
+    // Copies the backend's lattice (with gradients) to the host.
+    virtual HostLattice readLattice() = 0;
+
+    // The fractal at arbitrary slice points (xyz used): per-point field values, periods, iterations.
+    struct PointResults {
+        std::vector<float> values;
+        std::vector<int> periods;
+        std::vector<int> iterations;
+    };
+    virtual PointResults evaluateFractal(const FvFractalParams& params, const std::vector<float4>& points) = 0;
+
+    virtual FrameStats render(const FvRenderParams& params, const std::vector<FvLutEntry>& lut,
+                              const std::vector<float4>& palette, Image& out, const ProgressFn& progress) = 0;
+};
+
+}  // namespace fracvol

@@ -1,0 +1,32 @@
+#pragma once
+// Scene -> the plain structs and tables the kernels (and the twin) read.
+#include <vector>
+
+#include "host/scene/scene.h"
+#include "kernels/shared/types.h"
+
+namespace fracvol {
+
+using shared::FvFractalParams;
+using shared::FvLutEntry;
+using shared::FvRenderParams;
+using shared::float4;
+
+// The 4D slice frame: rows are origin, u, v, w.
+struct SliceFrame {
+    Vec4 origin, u, v, w;
+};
+SliceFrame sliceFrame(const SliceSettings& slice);
+
+FvFractalParams makeFractalParams(const FractalSettings& fractal, const LatticeSettings& lattice);
+
+// Camera, lights, shading and sampling for a lattice of `lattice` placement.
+FvRenderParams makeRenderParams(const Scene& scene);
+
+// The transfer function baked into `lut_size` entries of (rgb, extinction).
+std::vector<FvLutEntry> bakeTransferFunction(const TransferSettings& transfer);
+
+// Palette colours for periods 1, 2, ...; empty when colouring by period is off.
+std::vector<float4> periodPalette(const TransferSettings& transfer);
+
+}  // namespace fracvol

@@ -1,0 +1,290 @@
+#include "host/render/opencl_backend.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <optional>
+
+#include "host/cl/cl_error.h"
+#include "host/cl/program.h"
+#include "host/common/error.h"
+#include "host/render/tiles.h"
+#include "kernels/sources.h"
+
+namespace fracvol {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+double secondsSince(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
+
+constexpr int kFractalLanes = 16;  // FV_LANES of kernels/fractal.cl
+constexpr int kTileSize = 128;
+
+std::string gib(std::uint64_t bytes) {
+    char buf[32];
+    std::snprintf(buf, sizeof buf, "%.2f GiB", bytes / double(1ull << 30));
+    return buf;
+}
+
+}  // namespace
+
+void checkLatticeFits(const std::array<int, 3>& dims, std::uint64_t global_mem_bytes, std::uint64_t max_alloc_bytes,
+                      const std::string& device_name) {
+    const std::uint64_t voxels = std::uint64_t(dims[0]) * dims[1] * dims[2];
+    const std::uint64_t need = voxels * kBytesPerVoxel, largest = voxels * sizeof(float4);
+    const std::string what = "lattice.dims " + std::to_string(dims[0]) + "x" + std::to_string(dims[1]) + "x" +
+                             std::to_string(dims[2]);
+    if (need > global_mem_bytes)
+        throw InputError(what + " needs " + gib(need) + " of device memory; " + device_name + " has " +
+                         gib(global_mem_bytes));
+    if (largest > max_alloc_bytes)
+        throw InputError(what + " needs a " + gib(largest) + " gradient buffer; " + device_name +
+                         " allows buffers up to " + gib(max_alloc_bytes));
+}
+
+struct OpenClBackend::State {
+    cl_util::DeviceInfo info;
+    cl::Context context;
+    cl::CommandQueue queue;
+    std::optional<cl::Program> fractal, gradient, raycast;
+    std::array<int, 3> dims{0, 0, 0};
+    cl::Buffer values, gradients, periods;
+
+    cl::Program& program(std::optional<cl::Program>& slot, const char* source, const char* name,
+                         const std::string& options = {}) {
+        if (!slot) slot = cl_util::buildProgram(context, info.device, source, name, options);
+        return *slot;
+    }
+
+    void allocate(const std::array<int, 3>& d) {
+        checkLatticeFits(d, info.global_mem_bytes, info.max_alloc_bytes, info.name);
+        const std::size_t voxels = std::size_t(d[0]) * d[1] * d[2];
+        if (dims == d) return;
+        try {
+            values = cl::Buffer(context, CL_MEM_READ_WRITE, voxels * sizeof(float));
+            gradients = cl::Buffer(context, CL_MEM_READ_WRITE, voxels * sizeof(float4));
+            periods = cl::Buffer(context, CL_MEM_READ_WRITE, voxels);
+        } catch (const cl::Error& e) {
+            cl_util::rethrow(e, "allocating the lattice buffers (" + gib(voxels * kBytesPerVoxel) + ")");
+        }
+        dims = d;
+    }
+
+    double computeGradients() {
+        const auto t0 = Clock::now();
+        try {
+            cl::Kernel k(program(gradient, kernels::kgradientSource, "gradient.cl"), "fv_voxel_gradients");
+            k.setArg(0, values);
+            k.setArg(1, gradients);
+            k.setArg(2, dims[0]);
+            k.setArg(3, dims[1]);
+            k.setArg(4, dims[2]);
+            queue.enqueueNDRangeKernel(k, cl::NullRange, cl::NDRange(dims[0], dims[1], dims[2]));
+            queue.finish();
+        } catch (const cl::Error& e) {
+            cl_util::rethrow(e, "kernel fv_voxel_gradients");
+        }
+        return secondsSince(t0);
+    }
+};
+
+OpenClBackend::OpenClBackend(const std::string& device_selector) : s_(std::make_unique<State>()) {
+    s_->info = cl_util::selectDevice(device_selector);
+    try {
+        s_->context = cl::Context(s_->info.device);
+        s_->queue = cl::CommandQueue(s_->context, s_->info.device);
+    } catch (const cl::Error& e) {
+        cl_util::rethrow(e, "creating a context and queue on " + s_->info.name);
+    }
+}
+
+OpenClBackend::~OpenClBackend() = default;
+
+std::string OpenClBackend::deviceName() const { return s_->info.platform + " / " + s_->info.name; }
+const cl_util::DeviceInfo& OpenClBackend::device() const { return s_->info; }
+
+LatticeStats OpenClBackend::generateFractal(const FvFractalParams& p, const ProgressFn& progress) {
+    s_->allocate({p.dims_x, p.dims_y, p.dims_z});
+    const int packets = (p.dims_x + kFractalLanes - 1) / kFractalLanes;
+    const std::size_t items = std::size_t(packets) * p.dims_y * p.dims_z;
+    LatticeStats stats;
+    stats.voxels = std::uint64_t(p.dims_x) * p.dims_y * p.dims_z;
+    try {
+        cl::Kernel k(s_->program(s_->fractal, kernels::kfractalSource, "fractal.cl",
+                                 "-DFV_LANES=" + std::to_string(kFractalLanes)),
+                     "fv_fractal_lattice");
+        cl::Buffer params(s_->context, CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR, sizeof p,
+                          const_cast<FvFractalParams*>(&p));
+        cl::Buffer iterations(s_->context, CL_MEM_WRITE_ONLY, items * sizeof(cl_uint));
+        k.setArg(0, params);
+        k.setArg(1, s_->values);
+        k.setArg(2, s_->periods);
+        k.setArg(3, iterations);
+        s_->queue.finish();
+        const auto t0 = Clock::now();
+        // in z slabs, so that a long generation shows progress
+        const int slab = std::max(1, p.dims_z / 16);
+        for (int z0 = 0; z0 < p.dims_z; z0 += slab) {
+            const int nz = std::min(slab, p.dims_z - z0);
+            s_->queue.enqueueNDRangeKernel(k, cl::NDRange(0, 0, z0), cl::NDRange(packets, p.dims_y, nz));
+            if (progress) {
+                s_->queue.finish();
+                progress(double(z0 + nz) / p.dims_z);
+            }
+        }
+        s_->queue.finish();
+        stats.seconds = secondsSince(t0);
+        std::vector<cl_uint> its(items);
+        s_->queue.enqueueReadBuffer(iterations, CL_TRUE, 0, items * sizeof(cl_uint), its.data());
+        for (auto v : its) stats.iterations += v;
+    } catch (const cl::Error& e) {
+        cl_util::rethrow(e, "kernel fv_fractal_lattice");
+    }
+    stats.gradient_seconds = s_->computeGradients();
+    return stats;
+}
+
+RenderBackend::PointResults OpenClBackend::evaluateFractal(const FvFractalParams& p,
+                                                          const std::vector<float4>& points) {
+    PointResults r;
+    const int count = static_cast<int>(points.size());
+    if (count == 0) return r;
+    r.values.resize(count);
+    r.periods.resize(count);
+    r.iterations.resize(count);
+    try {
+        cl::Kernel k(s_->program(s_->fractal, kernels::kfractalSource, "fractal.cl",
+                                 "-DFV_LANES=" + std::to_string(kFractalLanes)),
+                     "fv_fractal_points");
+        auto& ctx = s_->context;
+        cl::Buffer params(ctx, CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR, sizeof p, const_cast<FvFractalParams*>(&p));
+        cl::Buffer pts(ctx, CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR, points.size() * sizeof(float4),
+                       const_cast<float4*>(points.data()));
+        cl::Buffer vals(ctx, CL_MEM_WRITE_ONLY, count * sizeof(float));
+        cl::Buffer pers(ctx, CL_MEM_WRITE_ONLY, count * sizeof(int));
+        cl::Buffer its(ctx, CL_MEM_WRITE_ONLY, count * sizeof(int));
+        k.setArg(0, params);
+        k.setArg(1, pts);
+        k.setArg(2, count);
+        k.setArg(3, vals);
+        k.setArg(4, pers);
+        k.setArg(5, its);
+        s_->queue.enqueueNDRangeKernel(k, cl::NullRange, cl::NDRange((count + kFractalLanes - 1) / kFractalLanes));
+        s_->queue.enqueueReadBuffer(vals, CL_FALSE, 0, count * sizeof(float), r.values.data());
+        s_->queue.enqueueReadBuffer(pers, CL_FALSE, 0, count * sizeof(int), r.periods.data());
+        s_->queue.enqueueReadBuffer(its, CL_TRUE, 0, count * sizeof(int), r.iterations.data());
+    } catch (const cl::Error& e) {
+        cl_util::rethrow(e, "kernel fv_fractal_points");
+    }
+    return r;
+}
+
+void OpenClBackend::setLattice(const HostLattice& lattice) {
+    const std::size_t voxels = std::size_t(lattice.dims[0]) * lattice.dims[1] * lattice.dims[2];
+    if (lattice.values.size() != voxels || lattice.periods.size() != voxels)
+        throw RuntimeError("setLattice: value/period arrays do not match the lattice dimensions");
+    s_->allocate(lattice.dims);
+    try {
+        s_->queue.enqueueWriteBuffer(s_->values, CL_TRUE, 0, voxels * sizeof(float), lattice.values.data());
+        s_->queue.enqueueWriteBuffer(s_->periods, CL_TRUE, 0, voxels, lattice.periods.data());
+    } catch (const cl::Error& e) {
+        cl_util::rethrow(e, "uploading the lattice");
+    }
+    s_->computeGradients();
+}
+
+HostLattice OpenClBackend::readLattice() {
+    HostLattice l;
+    l.dims = s_->dims;
+    const std::size_t voxels = std::size_t(l.dims[0]) * l.dims[1] * l.dims[2];
+    l.values.resize(voxels);
+    l.periods.resize(voxels);
+    l.gradients.resize(voxels);
+    try {
+        s_->queue.enqueueReadBuffer(s_->values, CL_TRUE, 0, voxels * sizeof(float), l.values.data());
+        s_->queue.enqueueReadBuffer(s_->periods, CL_TRUE, 0, voxels, l.periods.data());
+        s_->queue.enqueueReadBuffer(s_->gradients, CL_TRUE, 0, voxels * sizeof(float4), l.gradients.data());
+    } catch (const cl::Error& e) {
+        cl_util::rethrow(e, "reading the lattice back");
+    }
+    return l;
+}
+
+FrameStats OpenClBackend::render(const FvRenderParams& p, const std::vector<FvLutEntry>& lut,
+                                 const std::vector<float4>& palette, Image& out, const ProgressFn& progress) {
+    if (s_->dims[0] == 0) throw RuntimeError("render: no lattice has been generated or set");
+    const std::size_t pixels = std::size_t(p.width) * p.height;
+    FrameStats stats;
+    stats.rays = pixels;
+    std::vector<float4> rgba(pixels);
+    std::vector<float> depth(pixels);
+    std::vector<cl_uint> samples(pixels);
+    try {
+        cl::Kernel k(s_->program(s_->raycast, kernels::kraycastSource, "raycast.cl"), "fv_render");
+        auto& ctx = s_->context;
+        cl::Buffer params(ctx, CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR, sizeof p, const_cast<FvRenderParams*>(&p));
+        cl::Buffer lut_buf(ctx, CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR, lut.size() * sizeof(float4),
+                           const_cast<FvLutEntry*>(lut.data()));
+        // an empty palette still needs a valid buffer
+        std::vector<float4> pal = palette.empty() ? std::vector<float4>(1) : palette;
+        cl::Buffer pal_buf(ctx, CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR, pal.size() * sizeof(float4), pal.data());
+        cl::Buffer rgba_buf(ctx, CL_MEM_WRITE_ONLY, pixels * sizeof(float4));
+        cl::Buffer depth_buf(ctx, CL_MEM_WRITE_ONLY, pixels * sizeof(float));
+        cl::Buffer samples_buf(ctx, CL_MEM_WRITE_ONLY, pixels * sizeof(cl_uint));
+        int a = 0;
+        for (const cl::Buffer* b : {&params, &lut_buf, &pal_buf, &s_->values, &s_->gradients, &s_->periods, &rgba_buf,
+                                    &depth_buf, &samples_buf})
+            k.setArg(a++, *b);
+        s_->queue.finish();
+        const auto t0 = Clock::now();
+        const auto tiles = cutIntoTiles(p.width, p.height, kTileSize);
+        for (std::size_t t = 0; t < tiles.size(); ++t) {
+            const Tile& tile = tiles[t];
+            k.setArg(9, tile.x);
+            k.setArg(10, tile.y);
+            k.setArg(11, tile.width);
+            k.setArg(12, tile.height);
+            s_->queue.enqueueNDRangeKernel(k, cl::NullRange, cl::NDRange(tile.width, tile.height));
+            if (progress) {
+                s_->queue.finish();
+                progress(double(t + 1) / tiles.size());
+            }
+        }
+        s_->queue.finish();
+        stats.seconds = secondsSince(t0);
+        s_->queue.enqueueReadBuffer(rgba_buf, CL_FALSE, 0, pixels * sizeof(float4), rgba.data());
+        s_->queue.enqueueReadBuffer(depth_buf, CL_FALSE, 0, pixels * sizeof(float), depth.data());
+        s_->queue.enqueueReadBuffer(samples_buf, CL_TRUE, 0, pixels * sizeof(cl_uint), samples.data());
+    } catch (const cl::Error& e) {
+        cl_util::rethrow(e, "kernel fv_render");
+    }
+    out.width = p.width;
+    out.height = p.height;
+    out.rgba.resize(pixels * 4);
+    for (std::size_t i = 0; i < pixels; ++i) {
+        out.rgba[4 * i + 0] = rgba[i].x;
+        out.rgba[4 * i + 1] = rgba[i].y;
+        out.rgba[4 * i + 2] = rgba[i].z;
+        out.rgba[4 * i + 3] = rgba[i].w;
+        stats.samples += samples[i];
+    }
+    out.depth = std::move(depth);
+    return stats;
+}
+
+std::vector<unsigned> OpenClBackend::probeLayout() {
+    std::vector<cl_uint> out(32, 0);
+    try {
+        std::optional<cl::Program> probe;
+        cl::Kernel k(s_->program(probe, kernels::klayout_probeSource, "layout_probe.cl"), "fv_layout_probe");
+        cl::Buffer buf(s_->context, CL_MEM_WRITE_ONLY, out.size() * sizeof(cl_uint));
+        k.setArg(0, buf);
+        s_->queue.enqueueNDRangeKernel(k, cl::NullRange, cl::NDRange(1));
+        s_->queue.enqueueReadBuffer(buf, CL_TRUE, 0, out.size() * sizeof(cl_uint), out.data());
+    } catch (const cl::Error& e) {
+        cl_util::rethrow(e, "kernel fv_layout_probe");
+    }
+    return {out.begin(), out.end()};
+}
+
+}  // namespace fracvol

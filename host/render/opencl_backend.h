@@ -1,0 +1,38 @@
+#pragma once
+// The product backend: the kernels in kernels/ on one OpenCL device.
+#include <memory>
+
+#include "host/cl/device.h"
+#include "host/render/backend.h"
+
+namespace fracvol {
+
+class OpenClBackend : public RenderBackend {
+public:
+    // `device_selector` as for cl_util::selectDevice.
+    explicit OpenClBackend(const std::string& device_selector);
+    ~OpenClBackend() override;
+    std::string name() const override { return "opencl"; }
+    std::string deviceName() const override;
+    const cl_util::DeviceInfo& device() const;
+
+    LatticeStats generateFractal(const FvFractalParams& params, const ProgressFn& progress = {}) override;
+    void setLattice(const HostLattice& lattice) override;
+    PointResults evaluateFractal(const FvFractalParams& params, const std::vector<float4>& points) override;
+    HostLattice readLattice() override;
+    FrameStats render(const FvRenderParams& params, const std::vector<FvLutEntry>& lut,
+                      const std::vector<float4>& palette, Image& out, const ProgressFn& progress) override;
+
+    // Sizes and offsets of the shared structs as the device compiler lays them out.
+    std::vector<unsigned> probeLayout();
+
+private:
+    struct State;
+    std::unique_ptr<State> s_;
+};
+
+// Throws InputError when a lattice of these dimensions cannot fit the device.
+void checkLatticeFits(const std::array<int, 3>& dims, std::uint64_t global_mem_bytes, std::uint64_t max_alloc_bytes,
+                      const std::string& device_name);
+
+}  // namespace fracvol

@@ -1,0 +1,92 @@
+#include "host/render/render_job.h"
+
+#include <unistd.h>
+
+#include <cstdio>
+#include <nlohmann/json.hpp>
+
+#include "host/common/error.h"
+#include "host/common/progress_bar.h"
+#include "host/reference/reference_backend.h"
+#include "host/render/opencl_backend.h"
+
+namespace fracvol {
+
+std::unique_ptr<RenderBackend> makeBackend(const std::string& backend, const std::string& device) {
+    if (backend == "opencl") return std::make_unique<OpenClBackend>(device);
+    if (backend == "reference") return std::make_unique<ReferenceBackend>();
+    throw InputError("--backend '" + backend + "': expected opencl or reference");
+}
+
+void checkSceneFitsHost(const Scene& scene) {
+    const std::uint64_t pixels = std::uint64_t(scene.render.width) * scene.render.height;
+    const std::uint64_t voxels = std::uint64_t(scene.lattice.dims[0]) * scene.lattice.dims[1] * scene.lattice.dims[2];
+    const std::uint64_t host_bytes = std::uint64_t(sysconf(_SC_PHYS_PAGES)) * std::uint64_t(sysconf(_SC_PAGE_SIZE));
+    // the frame on the host: float4 colour (twice while converting), depth, sample counts
+    const std::uint64_t frame_bytes = pixels * (2 * sizeof(float4) + 2 * sizeof(float));
+    if (frame_bytes > host_bytes / 2)
+        throw InputError("render.width x render.height = " + std::to_string(scene.render.width) + "x" +
+                         std::to_string(scene.render.height) + " needs " + std::to_string(frame_bytes >> 20) +
+                         " MiB for the frame, more than half of this machine's memory");
+    if (voxels * kBytesPerVoxel > host_bytes / 2)
+        throw InputError("lattice.dims " + std::to_string(scene.lattice.dims[0]) + "x" +
+                         std::to_string(scene.lattice.dims[1]) + "x" + std::to_string(scene.lattice.dims[2]) +
+                         " needs " + std::to_string((voxels * kBytesPerVoxel) >> 20) +
+                         " MiB, more than half of this machine's memory");
+}
+
+RenderResult renderScene(const Scene& scene, RenderBackend& backend, bool show_progress) {
+    checkSceneFitsHost(scene);
+    RenderResult r;
+    r.backend = backend.name();
+    r.device = backend.deviceName();
+    {
+        ProgressBar bar("lattice", show_progress);
+        r.lattice = backend.generateFractal(makeFractalParams(scene.fractal, scene.lattice),
+                                            [&](double f) { bar.update(f); });
+    }
+    {
+        ProgressBar bar("render", show_progress);
+        r.frame = backend.render(makeRenderParams(scene), bakeTransferFunction(scene.transfer),
+                                 periodPalette(scene.transfer), r.image, [&](double f) { bar.update(f); });
+    }
+    return r;
+}
+
+namespace {
+double perSecond(double count, double seconds) { return seconds > 0 ? count / seconds : 0.0; }
+}  // namespace
+
+std::string summaryLine(const RenderResult& r) {
+    char buf[512];
+    const double total = r.lattice.seconds + r.lattice.gradient_seconds + r.frame.seconds;
+    std::snprintf(buf, sizeof buf,
+                  "%dx%d in %.2f s (lattice %.2f s + gradients %.2f s, frame %.3f s) on %s: %llu rays, %.3g "
+                  "samples, %.3g samples/s, %.3g quaternion iterations/s",
+                  r.image.width, r.image.height, total, r.lattice.seconds, r.lattice.gradient_seconds,
+                  r.frame.seconds, r.device.c_str(), static_cast<unsigned long long>(r.frame.rays),
+                  double(r.frame.samples), perSecond(double(r.frame.samples), r.frame.seconds),
+                  perSecond(double(r.lattice.iterations), r.lattice.seconds));
+    return buf;
+}
+
+std::string statsJson(const RenderResult& r) {
+    nlohmann::ordered_json j;
+    j["width"] = r.image.width;
+    j["height"] = r.image.height;
+    j["backend"] = r.backend;
+    j["device"] = r.device;
+    j["seconds_total"] = r.lattice.seconds + r.lattice.gradient_seconds + r.frame.seconds;
+    j["lattice_voxels"] = r.lattice.voxels;
+    j["lattice_seconds"] = r.lattice.seconds;
+    j["gradient_seconds"] = r.lattice.gradient_seconds;
+    j["quaternion_iterations"] = r.lattice.iterations;
+    j["quaternion_iterations_per_second"] = perSecond(double(r.lattice.iterations), r.lattice.seconds);
+    j["frame_seconds"] = r.frame.seconds;
+    j["rays"] = r.frame.rays;
+    j["samples"] = r.frame.samples;
+    j["samples_per_second"] = perSecond(double(r.frame.samples), r.frame.seconds);
+    return j.dump(2) + "\n";
+}
+
+}  // namespace fracvol

@@ -1,0 +1,5 @@
+add_library(fracvol_scene STATIC scene_json.cpp scene_defaults.cpp)
+target_include_directories(fracvol_scene PUBLIC ${PROJECT_SOURCE_DIR})
+# PUBLIC: scene_json.h exposes nlohmann::json in its interface.
+target_link_libraries(fracvol_scene PUBLIC nlohmann_json::nlohmann_json)
+target_compile_options(fracvol_scene PRIVATE ${FRACVOL_WARNINGS})

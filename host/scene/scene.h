@@ -1,0 +1,120 @@
+#pragma once
+// The scene: everything a render needs, as validated plain values.
+//
+// A scene is read from JSON (docs/scene.md documents every key); missing keys
+// keep the defaults below, unknown keys are errors. These defaults ARE the
+// built-in default scene that `fracvol render` draws without a scene file and
+// that `fracvol scene --print-default` prints.
+#include <array>
+#include <optional>
+#include <string>
+#include <vector>
+
+namespace fracvol {
+
+using Vec3 = std::array<double, 3>;
+using Vec4 = std::array<double, 4>;
+
+enum class Formula { Julia, Mandelbrot };
+enum class FieldKind { Escape, Distance };
+enum class Projection { Perspective, Orthographic };
+enum class RenderMode { Composite, Mip, Isosurface };
+enum class CompositeOrder { FrontToBack, BackToFront };
+enum class ShadingModel { None, Phong, BlinnPhong };
+
+// The 3D lattice is a slice of 4D space: lattice point p maps to
+// x = origin + p.x u + p.y v + p.z w. Without explicit axes, u, v, w are the
+// 1, i, j axes and origin = (0, 0, 0, k), all rotated by `rotation_deg`.
+struct SliceAxes {
+    Vec4 u{1, 0, 0, 0};
+    Vec4 v{0, 1, 0, 0};
+    Vec4 w{0, 0, 1, 0};
+};
+struct SliceSettings {
+    double k = 0.0;
+    // Rotation angles in degrees in the planes (1,i), (1,j), (1,k), (i,j), (i,k), (j,k), applied in that order.
+    std::array<double, 6> rotation_deg{0, 0, 0, 0, 0, 0};
+    std::optional<SliceAxes> axes;  // given axes replace k and rotation; must be orthonormal
+    std::optional<Vec4> origin;     // only with axes
+};
+
+struct FractalSettings {
+    Formula formula = Formula::Julia;
+    FieldKind field = FieldKind::Escape;
+    Vec4 c{-0.2, 0.8, 0.0, 0.0};
+    int max_iterations = 24;
+    double bailout = 4.0;
+    int max_period = 16;             // 0 turns period detection off
+    double period_tolerance = 1e-3;  // in the units of q
+    SliceSettings slice;
+};
+
+struct LatticeSettings {
+    std::array<int, 3> dims{192, 192, 192};
+    Vec3 box_min{-1.5, -1.5, -1.5};
+    Vec3 box_max{1.5, 1.5, 1.5};
+};
+
+struct CameraSettings {
+    Projection projection = Projection::Perspective;
+    Vec3 eye{3.2, -4.2, 2.6};
+    Vec3 target{0, 0, 0};
+    Vec3 up{0, 0, 1};
+    double fov_deg = 38.0;       // vertical field of view, perspective
+    double ortho_height = 3.4;   // world units spanned by the image height, orthographic
+};
+
+struct TransferPoint {
+    double value = 0;
+    Vec4 rgba{0, 0, 0, 0};  // colour and opacity per voxel of path length, all in [0, 1]
+};
+struct TransferSettings {
+    std::array<double, 2> domain{0.0, 1.0};  // field values mapped onto the table
+    int lut_size = 1024;
+    std::vector<TransferPoint> points;       // sorted by value, at least two
+    bool color_by_period = true;
+    std::vector<Vec3> period_palette;        // colour of period 1, 2, 3 ...
+};
+
+struct Light {
+    Vec3 direction{0, 0, 1};  // towards the light, world space
+    Vec3 color{1, 1, 1};
+    double intensity = 1.0;
+};
+struct ShadingSettings {
+    ShadingModel model = ShadingModel::BlinnPhong;
+    double ambient = 0.3;
+    double diffuse = 0.7;
+    double specular = 0.35;
+    double shininess = 24.0;
+    double gradient_reference = 0.02;  // |gradient| per voxel that gets full shading
+    bool headlight = true;
+    std::vector<Light> lights;         // at most 4 (3 with the headlight)
+};
+
+struct RenderSettings {
+    RenderMode mode = RenderMode::Composite;
+    CompositeOrder order = CompositeOrder::FrontToBack;
+    double step = 0.5;                 // voxel units
+    bool jitter = false;
+    double early_termination = 0.99;   // opacity at which a ray stops; 1 disables
+    double iso_value = 0.95;           // isosurface mode
+    int width = 768;
+    int height = 768;
+    Vec3 background{0.02, 0.02, 0.035};
+};
+
+struct Scene {
+    FractalSettings fractal;
+    LatticeSettings lattice;
+    CameraSettings camera;
+    TransferSettings transfer;
+    ShadingSettings shading;
+    RenderSettings render;
+};
+
+// The built-in default scene (the struct defaults plus the default transfer
+// function and palette).
+Scene defaultScene();
+
+}  // namespace fracvol

@@ -1,0 +1,27 @@
+// Ray casting: one work-item per pixel.
+#include "shared/raycast.h"
+
+__kernel void fv_render(__constant FvRenderParams* P, __global const FvLutEntry* lut,
+                        __global const float4* palette, __global const float* values,
+                        __global const float4* gradients, __global const uchar* periods,
+                        __global float4* out_rgba, __global float* out_depth, __global uint* out_samples,
+                        int tile_x, int tile_y, int tile_w, int tile_h) {
+    const int lx = get_global_id(0), ly = get_global_id(1);
+    if (lx >= tile_w || ly >= tile_h) return;
+    const int px = tile_x + lx, py = tile_y + ly;
+    if (px >= P->width || py >= P->height) return;
+
+    FvVolumeView V;
+    V.values = values;
+    V.gradients = gradients;
+    V.periods = periods;
+    V.dims_x = P->dims_x;
+    V.dims_y = P->dims_y;
+    V.dims_z = P->dims_z;
+    FvPixel pix = fv_render_pixel(P, lut, palette, &V, px, py);
+
+    const int i = px + P->width * py;
+    out_rgba[i] = pix.rgba;
+    out_depth[i] = pix.depth;
+    out_samples[i] = pix.samples;
+}

@@ -1,0 +1,133 @@
+// The one dialect switch between OpenCL C and C++.
+//
+// Everything under kernels/shared/ is compiled twice: by PoCL as OpenCL C 1.2
+// for the device, and by g++ as C++20 for the host twin (host/reference). This
+// header is the only place that asks which one it is; the rest of the shared
+// code is written once against the names defined here.
+#ifndef FV_SHARED_INTEROP_H
+#define FV_SHARED_INTEROP_H
+
+#if defined(__OPENCL_C_VERSION__) || defined(__OPENCL_VERSION__)
+#define FV_DEVICE 1
+#pragma OPENCL FP_CONTRACT OFF
+#define FV_GLOBAL __global
+#define FV_CONSTANT __constant
+#define FV_INLINE inline
+#define FV_STATIC_ASSERT(cond, msg)
+#define FV_NAMESPACE_BEGIN
+#define FV_NAMESPACE_END
+
+// Fractal lanes: each work-item iterates FV_LANES voxels at once in explicit
+// vector types, because PoCL cannot vectorise the data-dependent escape loop
+// across work-items by itself.
+#ifndef FV_LANES
+#define FV_LANES 16
+#endif
+#if FV_LANES == 16
+typedef float16 fv_lanef;
+typedef int16 fv_lanei;
+#define FV_LANE_INDEX ((float16)(0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15))
+#elif FV_LANES == 8
+typedef float8 fv_lanef;
+typedef int8 fv_lanei;
+#define FV_LANE_INDEX ((float8)(0, 1, 2, 3, 4, 5, 6, 7))
+#else
+#error "FV_LANES must be 8 or 16"
+#endif
+// Vector comparisons yield -1 (all bits) for true; select() tests the MSB.
+#define FV_MASK_TRUE ((fv_lanei)(-1))
+#define FV_ANY(m) any(m)
+#define FV_LANEF(x) ((fv_lanef)(x))
+#define FV_LANEI(x) ((fv_lanei)(x))
+#if FV_LANES == 16
+#define FV_CONVERT_LANEF(x) convert_float16(x)
+#else
+#define FV_CONVERT_LANEF(x) convert_float8(x)
+#endif
+#define FV_INFINITY INFINITY
+#define make_float4(x, y, z, w) ((float4)((x), (y), (z), (w)))
+
+#else  // C++ host twin
+
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <limits>
+
+#define FV_DEVICE 0
+#define FV_GLOBAL
+#define FV_CONSTANT
+#define FV_INLINE inline
+#define FV_STATIC_ASSERT(cond, msg) static_assert(cond, msg)
+#define FV_NAMESPACE_BEGIN namespace fracvol::shared {
+#define FV_NAMESPACE_END }
+
+namespace fracvol::shared {
+
+using uint = std::uint32_t;
+using uchar = std::uint8_t;
+
+// OpenCL's float4: 16 bytes, 16-byte aligned, component-wise arithmetic.
+struct alignas(16) float4 {
+    float x = 0, y = 0, z = 0, w = 0;
+};
+inline float4 make_float4(float x, float y, float z, float w) { return float4{x, y, z, w}; }
+inline float4 operator+(float4 a, float4 b) { return {a.x + b.x, a.y + b.y, a.z + b.z, a.w + b.w}; }
+inline float4 operator-(float4 a, float4 b) { return {a.x - b.x, a.y - b.y, a.z - b.z, a.w - b.w}; }
+inline float4 operator-(float4 a) { return {-a.x, -a.y, -a.z, -a.w}; }
+inline float4 operator*(float4 a, float4 b) { return {a.x * b.x, a.y * b.y, a.z * b.z, a.w * b.w}; }
+inline float4 operator*(float4 a, float s) { return {a.x * s, a.y * s, a.z * s, a.w * s}; }
+inline float4 operator*(float s, float4 a) { return a * s; }
+inline float4 operator/(float4 a, float s) { return {a.x / s, a.y / s, a.z / s, a.w / s}; }
+inline float4& operator+=(float4& a, float4 b) { return a = a + b; }
+inline float4& operator-=(float4& a, float4 b) { return a = a - b; }
+inline float4& operator*=(float4& a, float s) { return a = a * s; }
+// OpenCL's geometric functions on float4 use all four components.
+inline float dot(float4 a, float4 b) { return a.x * b.x + a.y * b.y + a.z * b.z + a.w * b.w; }
+inline float length(float4 a) { return std::sqrt(dot(a, a)); }
+inline float4 normalize(float4 a) { return a / length(a); }
+inline float4 cross(float4 a, float4 b) {
+    return {a.y * b.z - a.z * b.y, a.z * b.x - a.x * b.z, a.x * b.y - a.y * b.x, 0.0f};
+}
+inline float4 mix(float4 a, float4 b, float t) { return a + (b - a) * t; }
+inline float mix(float a, float b, float t) { return a + (b - a) * t; }
+inline float clamp(float x, float lo, float hi) { return std::min(std::max(x, lo), hi); }
+inline int clamp(int x, int lo, int hi) { return std::min(std::max(x, lo), hi); }
+inline float4 fmin(float4 a, float4 b) {
+    return {std::fmin(a.x, b.x), std::fmin(a.y, b.y), std::fmin(a.z, b.z), std::fmin(a.w, b.w)};
+}
+inline float4 fmax(float4 a, float4 b) {
+    return {std::fmax(a.x, b.x), std::fmax(a.y, b.y), std::fmax(a.z, b.z), std::fmax(a.w, b.w)};
+}
+inline int min(int a, int b) { return std::min(a, b); }
+inline int max(int a, int b) { return std::max(a, b); }
+using std::exp;
+using std::fabs;
+using std::floor;
+using std::fmax;
+using std::fmin;
+using std::isnan;
+using std::log;
+using std::log2;
+using std::pow;
+using std::sqrt;
+
+// Fractal lanes on the host are single voxels.
+using fv_lanef = float;
+using fv_lanei = int;
+#define FV_LANES 1
+#define FV_LANE_INDEX 0.0f
+#define FV_MASK_TRUE 1
+#define FV_ANY(m) ((m) != 0)
+#define FV_LANEF(x) (static_cast<float>(x))
+#define FV_LANEI(x) (static_cast<int>(x))
+#define FV_CONVERT_LANEF(x) (static_cast<float>(x))
+#define FV_INFINITY (std::numeric_limits<float>::infinity())
+inline float select(float a, float b, int c) { return c ? b : a; }
+inline int select(int a, int b, int c) { return c ? b : a; }
+
+}  // namespace fracvol::shared
+
+#endif  // dialect
+
+#endif  // FV_SHARED_INTEROP_H

@@ -1,0 +1,329 @@
+// One ray per pixel: camera ray, box clipping, sampling on a grid anchored to
+// the ray origin, classification, shading and compositing.
+//
+// The sample grid: sample k sits at t_k = (k + jitter) * step from the ray
+// origin (voxel units along the ray) and stands for the segment
+// [t_k - step/2, t_k + step/2] clipped to the box. The grid does not depend on
+// where the ray enters, so skipping empty space later cannot move a sample,
+// and the clipped segment lengths sum to the exact chord length, so a
+// constant-density slab composites to exactly 1 - exp(-sigma L).
+#ifndef FV_SHARED_RAYCAST_H
+#define FV_SHARED_RAYCAST_H
+
+#include "types.h"
+#include "volume.h"
+
+FV_NAMESPACE_BEGIN
+
+typedef struct {
+    float4 origin;      // voxel space
+    float4 dir;         // voxel space, unit length
+    float4 world_dir;   // world space, unit length
+    float world_per_t;  // world distance per voxel-space unit of t
+    float t_in;         // entry into the box, voxel-space t; t_in > t_out: missed
+    float t_out;
+    float jitter;       // in [0, 1): offset of the sample grid, in steps
+} FvRay;
+
+typedef struct {
+    float4 rgba;   // premultiplied
+    float depth;   // world distance to where opacity first reached 0.5; inf if never
+    uint samples;  // samples classified
+} FvPixel;
+
+FV_INLINE float fv_pixel_jitter(int px, int py) {
+    uint h = (uint)px * 0x8da6b343u ^ (uint)py * 0xd8163841u;
+    h ^= h >> 15;
+    h *= 0x2c1b3c6du;
+    h ^= h >> 12;
+    h *= 0x297a2d39u;
+    h ^= h >> 15;
+    return (float)(h >> 8) * (1.0f / 16777216.0f);
+}
+
+FV_INLINE FvRay fv_camera_ray(FV_CONSTANT const FvRenderParams* P, int px, int py) {
+    float sx = ((float)px + 0.5f) / (float)P->width * 2.0f - 1.0f;
+    float sy = 1.0f - ((float)py + 0.5f) / (float)P->height * 2.0f;
+    float4 origin, dir;
+    if (P->projection == FV_PROJECTION_PERSPECTIVE) {
+        origin = P->eye;
+        dir = normalize(P->forward + P->right * sx + P->up * sy);
+    } else {
+        origin = P->eye + P->right * sx + P->up * sy;
+        dir = P->forward;
+    }
+    FvRay r;
+    r.world_dir = dir;
+    r.origin = (origin - P->world_min) * P->voxel_per_world;
+    r.origin.w = 0.0f;
+    float4 dv = dir * P->voxel_per_world;
+    dv.w = 0.0f;
+    float len = length(dv);
+    r.dir = dv / len;
+    r.world_per_t = 1.0f / len;
+
+    // slab clipping against the lattice [0, n-1]^3 in voxel space
+    float4 hi = make_float4((float)(P->dims_x - 1), (float)(P->dims_y - 1), (float)(P->dims_z - 1), 0.0f);
+    float t0 = 0.0f, t1 = FV_INFINITY;
+    float o[3] = {r.origin.x, r.origin.y, r.origin.z};
+    float d[3] = {r.dir.x, r.dir.y, r.dir.z};
+    float h[3] = {hi.x, hi.y, hi.z};
+    for (int a = 0; a < 3; ++a) {
+        if (d[a] == 0.0f) {
+            if (o[a] < 0.0f || o[a] > h[a]) t1 = -1.0f;
+            continue;
+        }
+        float inv = 1.0f / d[a];
+        float ta = (0.0f - o[a]) * inv, tb = (h[a] - o[a]) * inv;
+        t0 = fmax(t0, fmin(ta, tb));
+        t1 = fmin(t1, fmax(ta, tb));
+    }
+    r.t_in = t0;
+    r.t_out = t1;
+    r.jitter = P->jitter ? fv_pixel_jitter(px, py) : 0.0f;
+    return r;
+}
+
+// The sample range [k0, k1] of a ray on the anchored grid.
+FV_INLINE int fv_first_sample(const FvRay* r, float step) {
+    return (int)floor(r->t_in / step - r->jitter + 0.5f);
+}
+FV_INLINE int fv_last_sample(const FvRay* r, float step) {
+    return (int)floor(r->t_out / step - r->jitter + 0.5f);
+}
+// Length (voxel units) of sample k's segment inside the box; t of its position.
+FV_INLINE float fv_segment_length(const FvRay* r, float step, int k) {
+    float u_in = r->t_in / step - r->jitter, u_out = r->t_out / step - r->jitter;
+    float lo = fmax((float)k - 0.5f, u_in), hi = fmin((float)k + 0.5f, u_out);
+    return fmax(hi - lo, 0.0f) * step;
+}
+FV_INLINE float fv_sample_t(const FvRay* r, float step, int k) {
+    return clamp(((float)k + r->jitter) * step, r->t_in, r->t_out);
+}
+FV_INLINE float4 fv_ray_at(const FvRay* r, float t) { return r->origin + r->dir * t; }
+
+// classify: the transfer-function table, linearly interpolated
+FV_INLINE FvLutEntry fv_classify(FV_CONSTANT const FvRenderParams* P, FV_GLOBAL const FvLutEntry* lut,
+                                 float value) {
+    float f = clamp((value - P->lut_min) * P->lut_scale, 0.0f, (float)(P->lut_size - 1));
+    int i = min((int)f, P->lut_size - 2);
+    return fv_lerp4(lut[i], lut[i + 1], f - (float)i);
+}
+
+FV_INLINE float4 fv_base_colour(FV_CONSTANT const FvRenderParams* P, FV_GLOBAL const float4* palette,
+                                const FvVolumeView* V, float4 p, FvLutEntry e) {
+    float4 rgb = e;
+    if (P->palette_size > 0) {
+        int period = fv_nearest_period(V, p);
+        if (period > 0) rgb = palette[(period - 1) % P->palette_size];
+    }
+    rgb.w = 0.0f;
+    return rgb;
+}
+
+// shade: Phong or Blinn-Phong, two-sided (the normal is turned towards the
+// viewer), blended with the unshaded colour by gradient magnitude so that
+// flat regions, whose normals are noise, stay unshaded.
+FV_INLINE float4 fv_shade(FV_CONSTANT const FvRenderParams* P, float4 rgb, float4 g_voxel,
+                          float4 to_eye, float weight_override) {
+    float g_len = length(g_voxel);
+    float weight = weight_override >= 0.0f ? weight_override : clamp(g_len / P->gradient_reference, 0.0f, 1.0f);
+    if (P->shading == FV_SHADING_NONE || weight <= 0.0f || g_len <= 0.0f) return rgb;
+    float4 gw = g_voxel * P->voxel_per_world;
+    gw.w = 0.0f;
+    float4 n = -normalize(gw);
+    if (dot(n, to_eye) < 0.0f) n = -n;
+    float4 lit = rgb * P->ambient;
+    int count = P->num_lights + (P->headlight ? 1 : 0);
+    for (int i = 0; i < count; ++i) {
+        float4 l = i < P->num_lights ? P->light_dir[i] : -P->forward;
+        float4 lc = i < P->num_lights ? P->light_color[i] : make_float4(1.0f, 1.0f, 1.0f, 0.0f);
+        float ndl = fmax(dot(n, l), 0.0f);
+        float s;
+        if (P->shading == FV_SHADING_BLINN_PHONG) {
+            float4 hv = normalize(l + to_eye);
+            s = ndl > 0.0f ? pow(fmax(dot(n, hv), 0.0f), P->shininess) : 0.0f;
+        } else {
+            float4 refl = n * (2.0f * dot(n, l)) - l;
+            s = ndl > 0.0f ? pow(fmax(dot(refl, to_eye), 0.0f), P->shininess) : 0.0f;
+        }
+        lit += (rgb * (P->diffuse * ndl) + make_float4(P->specular * s, P->specular * s, P->specular * s, 0.0f)) * lc;
+    }
+    lit.w = 0.0f;
+    return fv_lerp4(rgb, lit, weight);
+}
+
+// Colour and opacity of one sample; opacity for a segment of `length` voxels.
+FV_INLINE float4 fv_sample_rgba(FV_CONSTANT const FvRenderParams* P, FV_GLOBAL const FvLutEntry* lut,
+                                FV_GLOBAL const float4* palette, const FvVolumeView* V, const FvRay* r,
+                                float4 p, FvLutEntry e, float seg_len) {
+    float4 rgb = fv_base_colour(P, palette, V, p, e);
+    if (P->shading != FV_SHADING_NONE) rgb = fv_shade(P, rgb, fv_sample_gradient(V, p), -r->world_dir, -1.0f);
+    rgb.w = 1.0f - exp(-e.w * seg_len);
+    return rgb;
+}
+
+FV_INLINE FvPixel fv_march_composite(FV_CONSTANT const FvRenderParams* P, FV_GLOBAL const FvLutEntry* lut,
+                                     FV_GLOBAL const float4* palette, const FvVolumeView* V, const FvRay* r) {
+    FvPixel px;
+    px.rgba = make_float4(0.0f, 0.0f, 0.0f, 0.0f);
+    px.depth = FV_INFINITY;
+    px.samples = 0;
+    if (!(r->t_in <= r->t_out)) return px;
+    const float step = P->step;
+    const int k0 = fv_first_sample(r, step), k1 = fv_last_sample(r, step);
+    const int stop_early = P->ert_threshold < 1.0f;
+    if (P->order == FV_ORDER_FRONT_TO_BACK) {
+        float4 acc = make_float4(0.0f, 0.0f, 0.0f, 0.0f);
+        for (int k = k0; k <= k1; ++k) {
+            float len = fv_segment_length(r, step, k);
+            if (len <= 0.0f) continue;
+            float t = fv_sample_t(r, step, k);
+            float4 p = fv_ray_at(r, t);
+            px.samples++;
+            FvLutEntry e = fv_classify(P, lut, fv_sample_value(V, p));
+            if (e.w <= 0.0f) continue;
+            float4 s = fv_sample_rgba(P, lut, palette, V, r, p, e, len);
+            // composite, front to back
+            float w = (1.0f - acc.w) * s.w;
+            acc.x += w * s.x;
+            acc.y += w * s.y;
+            acc.z += w * s.z;
+            acc.w += w;
+            if (acc.w >= 0.5f && px.depth == FV_INFINITY) px.depth = t * r->world_per_t;
+            if (stop_early && acc.w >= P->ert_threshold) break;
+        }
+        px.rgba = acc;
+    } else {
+        // depth needs opacity from the front: one classification-only pass
+        float a_front = 0.0f;
+        for (int k = k0; k <= k1 && px.depth == FV_INFINITY; ++k) {
+            float len = fv_segment_length(r, step, k);
+            if (len <= 0.0f) continue;
+            float t = fv_sample_t(r, step, k);
+            FvLutEntry e = fv_classify(P, lut, fv_sample_value(V, fv_ray_at(r, t)));
+            a_front += (1.0f - a_front) * (1.0f - exp(-e.w * len));
+            if (a_front >= 0.5f) px.depth = t * r->world_per_t;
+        }
+        float4 acc = make_float4(0.0f, 0.0f, 0.0f, 0.0f);
+        for (int k = k1; k >= k0; --k) {
+            float len = fv_segment_length(r, step, k);
+            if (len <= 0.0f) continue;
+            float t = fv_sample_t(r, step, k);
+            float4 p = fv_ray_at(r, t);
+            px.samples++;
+            FvLutEntry e = fv_classify(P, lut, fv_sample_value(V, p));
+            if (e.w <= 0.0f) continue;
+            float4 s = fv_sample_rgba(P, lut, palette, V, r, p, e, len);
+            // composite, back to front ("over")
+            float keep = 1.0f - s.w;
+            acc.x = s.w * s.x + keep * acc.x;
+            acc.y = s.w * s.y + keep * acc.y;
+            acc.z = s.w * s.z + keep * acc.z;
+            acc.w = s.w + keep * acc.w;
+        }
+        px.rgba = acc;
+    }
+    return px;
+}
+
+FV_INLINE FvPixel fv_march_mip(FV_CONSTANT const FvRenderParams* P, FV_GLOBAL const FvLutEntry* lut,
+                               const FvVolumeView* V, const FvRay* r) {
+    FvPixel px;
+    px.rgba = make_float4(0.0f, 0.0f, 0.0f, 0.0f);
+    px.depth = FV_INFINITY;
+    px.samples = 0;
+    if (!(r->t_in <= r->t_out)) return px;
+    const float step = P->step;
+    const int k0 = fv_first_sample(r, step), k1 = fv_last_sample(r, step);
+    float vmax = -FV_INFINITY, tmax = 0.0f;
+    for (int k = k0; k <= k1; ++k) {
+        if (fv_segment_length(r, step, k) <= 0.0f) continue;
+        float t = fv_sample_t(r, step, k);
+        float v = fv_sample_value(V, fv_ray_at(r, t));
+        px.samples++;
+        if (v > vmax) {
+            vmax = v;
+            tmax = t;
+        }
+    }
+    if (px.samples == 0) return px;
+    // the maximum, classified; opacity as the transfer function gives it for one voxel
+    FvLutEntry e = fv_classify(P, lut, vmax);
+    float a = 1.0f - exp(-e.w);
+    px.rgba = make_float4(e.x * a, e.y * a, e.z * a, a);
+    if (a >= 0.5f) px.depth = tmax * r->world_per_t;
+    return px;
+}
+
+// isosurface: the first sign change of (value - iso) between two samples,
+// refined by bisection on the trilinear field.
+typedef struct {
+    float t;  // voxel-space t of the hit; < 0 when there is none
+    float4 position;
+} FvIsoHit;
+
+FV_INLINE FvIsoHit fv_find_iso(FV_CONSTANT const FvRenderParams* P, const FvVolumeView* V, const FvRay* r,
+                               uint* samples) {
+    FvIsoHit hit;
+    hit.t = -1.0f;
+    hit.position = make_float4(0.0f, 0.0f, 0.0f, 0.0f);
+    if (!(r->t_in <= r->t_out)) return hit;
+    const float step = P->step, iso = P->iso_value;
+    const int k0 = fv_first_sample(r, step), k1 = fv_last_sample(r, step);
+    float t_prev = 0.0f, d_prev = 0.0f;
+    int have_prev = 0;
+    for (int k = k0; k <= k1; ++k) {
+        if (fv_segment_length(r, step, k) <= 0.0f) continue;
+        float t = fv_sample_t(r, step, k);
+        float d = fv_sample_value(V, fv_ray_at(r, t)) - iso;
+        (*samples)++;
+        if (!have_prev) {
+            if (d == 0.0f) {
+                hit.t = t;
+                break;
+            }
+        } else if ((d_prev < 0.0f) != (d < 0.0f)) {
+            float lo = t_prev, hi = t;
+            for (int i = 0; i < 12; ++i) {
+                float mid = 0.5f * (lo + hi);
+                float dm = fv_sample_value(V, fv_ray_at(r, mid)) - iso;
+                if ((dm < 0.0f) == (d_prev < 0.0f)) lo = mid; else hi = mid;
+            }
+            hit.t = 0.5f * (lo + hi);
+            break;
+        }
+        t_prev = t;
+        d_prev = d;
+        have_prev = 1;
+    }
+    if (hit.t >= 0.0f) hit.position = fv_ray_at(r, hit.t);
+    return hit;
+}
+
+FV_INLINE FvPixel fv_march_iso(FV_CONSTANT const FvRenderParams* P, FV_GLOBAL const FvLutEntry* lut,
+                               FV_GLOBAL const float4* palette, const FvVolumeView* V, const FvRay* r) {
+    FvPixel px;
+    px.rgba = make_float4(0.0f, 0.0f, 0.0f, 0.0f);
+    px.depth = FV_INFINITY;
+    px.samples = 0;
+    FvIsoHit hit = fv_find_iso(P, V, r, &px.samples);
+    if (hit.t < 0.0f) return px;
+    float4 rgb = fv_base_colour(P, palette, V, hit.position, fv_classify(P, lut, P->iso_value));
+    rgb = fv_shade(P, rgb, fv_sample_gradient(V, hit.position), -r->world_dir, 1.0f);
+    px.rgba = make_float4(rgb.x, rgb.y, rgb.z, 1.0f);
+    px.depth = hit.t * r->world_per_t;
+    return px;
+}
+
+FV_INLINE FvPixel fv_render_pixel(FV_CONSTANT const FvRenderParams* P, FV_GLOBAL const FvLutEntry* lut,
+                                  FV_GLOBAL const float4* palette, const FvVolumeView* V, int px, int py) {
+    FvRay r = fv_camera_ray(P, px, py);
+    if (P->mode == FV_MODE_MIP) return fv_march_mip(P, lut, V, &r);
+    if (P->mode == FV_MODE_ISOSURFACE) return fv_march_iso(P, lut, palette, V, &r);
+    return fv_march_composite(P, lut, palette, V, &r);
+}
+
+FV_NAMESPACE_END
+
+#endif  // FV_SHARED_RAYCAST_H

@@ -1,0 +1,111 @@
+// Plain structs shared by the OpenCL kernels and the C++ twin.
+//
+// Rules (checked by static_asserts here and by the layout probe kernel in
+// tests/layout_test.cpp): fixed-width fields only, float4 first, explicit
+// padding, sizes a multiple of 16 bytes.
+#ifndef FV_SHARED_TYPES_H
+#define FV_SHARED_TYPES_H
+
+#include "interop.h"
+
+FV_NAMESPACE_BEGIN
+
+#define FV_FORMULA_JULIA 0
+#define FV_FORMULA_MANDELBROT 1
+
+#define FV_FIELD_ESCAPE 0
+#define FV_FIELD_DISTANCE 1
+
+// Parameters of the fractal lattice: lattice point p (slice coordinates,
+// p = box_min + i * spacing) maps to the 4D point x = origin + p.x*u + p.y*v + p.z*w.
+typedef struct {
+    float4 origin;
+    float4 axis_u;
+    float4 axis_v;
+    float4 axis_w;
+    float4 c;         // Julia constant (unused for Mandelbrot)
+    float4 box_min;   // xyz: slice coordinates of voxel (0, 0, 0)
+    float4 spacing;   // xyz: slice units between neighbouring voxels
+    int dims_x;
+    int dims_y;
+    int dims_z;
+    int max_iterations;
+    float bailout;           // escape when |q| > bailout
+    float period_tolerance;  // |q_{n+k} - q_n| below this closes a cycle of period k
+    int max_period;          // longest cycle looked for; 0 disables period detection
+    int formula;             // FV_FORMULA_*
+    int field;               // FV_FIELD_*
+    int pad0;
+    int pad1;
+    int pad2;
+} FvFractalParams;
+FV_STATIC_ASSERT(sizeof(FvFractalParams) == 160, "FvFractalParams layout");
+
+#define FV_MAX_LIGHTS 4
+
+#define FV_MODE_COMPOSITE 0
+#define FV_MODE_MIP 1
+#define FV_MODE_ISOSURFACE 2
+
+#define FV_ORDER_FRONT_TO_BACK 0
+#define FV_ORDER_BACK_TO_FRONT 1
+
+#define FV_PROJECTION_PERSPECTIVE 0
+#define FV_PROJECTION_ORTHOGRAPHIC 1
+
+#define FV_SHADING_NONE 0
+#define FV_SHADING_PHONG 1
+#define FV_SHADING_BLINN_PHONG 2
+
+// Everything a ray needs, in one constant buffer.
+//
+// World space is the lattice's slice space. Voxel space has voxel (i, j, k) at
+// integer coordinates: voxel = (world - world_min) * voxel_per_world.
+typedef struct {
+    float4 eye;              // perspective: ray origin; orthographic: image centre on the eye plane
+    float4 forward;          // unit view direction
+    float4 right;            // perspective: tan(fov/2)*aspect * unit right; orthographic: half width
+    float4 up;               // perspective: tan(fov/2) * unit up; orthographic: half height
+    float4 world_min;        // world position of voxel (0, 0, 0)
+    float4 voxel_per_world;  // xyz: 1 / spacing
+    float4 light_dir[FV_MAX_LIGHTS];    // unit, pointing towards the light
+    float4 light_color[FV_MAX_LIGHTS];  // rgb * intensity
+    int width;
+    int height;
+    int dims_x;
+    int dims_y;
+    int dims_z;
+    int mode;         // FV_MODE_*
+    int order;        // FV_ORDER_*
+    int projection;   // FV_PROJECTION_*
+    int num_lights;   // 0..FV_MAX_LIGHTS; 0 with headlight on means the headlight alone
+    int headlight;    // 1: add a white light along -forward
+    int shading;      // FV_SHADING_*
+    int jitter;       // 1: deterministic per-pixel offset of the sample grid
+    int lut_size;     // entries in the transfer-function table
+    int palette_size; // 0 disables colouring interior voxels by period
+    int pad0;
+    int pad1;
+    float step;               // sample spacing, voxel units
+    float ert_threshold;      // stop when accumulated opacity reaches this; >= 1 never stops
+    float iso_value;          // isosurface mode: the field value of the surface
+    float lut_min;            // field value of LUT entry 0
+    float lut_scale;          // (lut_size - 1) / (lut_max - lut_min)
+    float ambient;
+    float diffuse;
+    float specular;
+    float shininess;
+    float gradient_reference; // |gradient| (field units per voxel) that gets full shading
+    float pad2;
+    float pad3;
+} FvRenderParams;
+FV_STATIC_ASSERT(sizeof(FvRenderParams) == 96 + 128 + 64 + 48, "FvRenderParams layout");
+
+// One transfer-function table entry: rgb colour and extinction per voxel unit
+// length (sigma = -ln(1 - opacity)), so any segment length L gets
+// alpha = 1 - exp(-sigma * L): the step-size correction is exact.
+typedef float4 FvLutEntry;
+
+FV_NAMESPACE_END
+
+#endif  // FV_SHARED_TYPES_H

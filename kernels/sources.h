@@ -1,0 +1,8 @@
+#pragma once
+// OpenCL C sources embedded at build time (see cmake/embed_kernel.cmake).
+namespace fracvol::kernels {
+extern const char* const kfractalSource;
+extern const char* const kgradientSource;
+extern const char* const kraycastSource;
+extern const char* const klayout_probeSource;
+}  // namespace fracvol::kernels

@@ -1,0 +1,181 @@
+// The fractal field: analytic truths and an independent double-precision oracle,
+// on both backends.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <random>
+
+#include "host/render/frame_params.h"
+#include "host/scene/scene.h"
+#include "tests/oracle/quaternion_oracle.h"
+#include "tests/test_support.h"
+
+namespace fracvol {
+namespace {
+
+class FractalTest : public ::testing::TestWithParam<std::string> {
+protected:
+    std::unique_ptr<RenderBackend> backend() {
+        return GetParam() == "opencl" ? test::openclBackend() : test::referenceBackend();
+    }
+};
+
+FractalSettings julia(Vec4 c, int max_iterations) {
+    FractalSettings f;
+    f.formula = Formula::Julia;
+    f.c = c;
+    f.max_iterations = max_iterations;
+    return f;
+}
+
+// Truth: for c = 0, q <- q^2 keeps |q0| < 1 bounded forever (|q_n| = |q0|^(2^n))
+// and sends |q0| > 1 to infinity; the orbit inside collapses to the fixed point 0.
+TEST_P(FractalTest, JuliaWithZeroConstantIsTheUnitBall) {
+    auto b = backend();
+    const auto p = makeFractalParams(julia({0, 0, 0, 0}, 64), LatticeSettings{});
+    std::mt19937 rng(7);
+    std::uniform_real_distribution<float> u(-1.5f, 1.5f);
+    std::vector<float4> pts;
+    std::vector<double> radius;
+    while (pts.size() < 2000) {
+        float4 q{u(rng), u(rng), u(rng), 0};
+        const double r = std::sqrt(double(q.x) * q.x + double(q.y) * q.y + double(q.z) * q.z);
+        // |q0|^(2^64) decides; stay away from |q0| = 1 where float rounding would
+        if (std::fabs(r - 1.0) < 0.01) continue;
+        pts.push_back(q);
+        radius.push_back(r);
+    }
+    const auto r = b->evaluateFractal(p, pts);
+    for (std::size_t i = 0; i < pts.size(); ++i) {
+        if (radius[i] < 1.0) {
+            EXPECT_EQ(r.values[i], 1.0f) << "inside point |q0| = " << radius[i];
+            EXPECT_EQ(r.periods[i], 1) << "inside point |q0| = " << radius[i];
+            EXPECT_EQ(r.iterations[i], 64);
+        } else {
+            EXPECT_LT(r.values[i], 1.0f) << "outside point |q0| = " << radius[i];
+            EXPECT_LT(r.iterations[i], 64) << "outside point |q0| = " << radius[i];
+            EXPECT_EQ(r.periods[i], 0);
+        }
+    }
+}
+
+// Truth: the Mandelbrot orbit of 0 under c = -1 is 0, -1, 0, -1 ... (period 2),
+// under c = 0 it is 0, 0, ... (period 1); c = -0.12 + 0.75i lies in the
+// period-3 bulb (the "rabbit").
+TEST_P(FractalTest, MandelbrotPeriods) {
+    auto b = backend();
+    FractalSettings f;
+    f.formula = Formula::Mandelbrot;
+    f.max_iterations = 200;
+    f.max_period = 16;
+    const auto p = makeFractalParams(f, LatticeSettings{});
+    const auto r = b->evaluateFractal(p, {float4{-1, 0, 0, 0}, float4{0, 0, 0, 0}, float4{-0.12f, 0.75f, 0, 0},
+                                          float4{-0.12f, 0, 0.75f, 0}, float4{1, 1, 0, 0}});
+    EXPECT_EQ(r.periods[0], 2) << "c = -1";
+    EXPECT_EQ(r.periods[1], 1) << "c = 0";
+    EXPECT_EQ(r.periods[2], 3) << "c = -0.12+0.75i";
+    EXPECT_EQ(r.periods[3], 3) << "c = -0.12+0.75j (the set is symmetric under i<->j)";
+    EXPECT_EQ(r.values[0], 1.0f);
+    EXPECT_EQ(r.periods[4], 0) << "c = 1+i escapes";
+    EXPECT_LT(r.values[4], 1.0f);
+}
+
+// Truth: the oracle's double-precision escape counts, from the same float 4D
+// points. Points whose orbit passes within 1e-4 (relative) of the bailout are
+// excluded: there float rounding legitimately decides the count.
+TEST_P(FractalTest, EscapeCountsAgreeWithDoublePrecisionOracle) {
+    auto b = backend();
+    const Vec4 c{-0.2, 0.6, 0.2, 0.2};
+    const int max_it = 12;
+    FractalSettings f = julia(c, max_it);
+    f.slice.k = 0.1;
+    const auto p = makeFractalParams(f, LatticeSettings{});
+    std::mt19937 rng(11);
+    std::uniform_real_distribution<float> u(-1.5f, 1.5f);
+    std::vector<float4> pts(20000);
+    for (auto& q : pts) q = {u(rng), u(rng), u(rng), 0};
+    const auto r = b->evaluateFractal(p, pts);
+    int compared = 0, excluded = 0;
+    for (std::size_t i = 0; i < pts.size(); ++i) {
+        const oracle::Quat q0{pts[i].x, pts[i].y, pts[i].z, 0.1f};
+        const auto o = oracle::escape(q0, {c[0], c[1], c[2], c[3]}, max_it, 4.0);
+        if (o.closest_to_bailout < 1e-4) {
+            ++excluded;
+            continue;
+        }
+        ++compared;
+        ASSERT_EQ(r.iterations[i], o.iterations)
+            << "point (" << pts[i].x << ", " << pts[i].y << ", " << pts[i].z << ", 0.1)";
+        ASSERT_EQ(r.values[i] == 1.0f, !o.escaped);
+        if (o.escaped) {
+            // the smooth value lies in the escape count's interval
+            const double nu = double(r.values[i]) * (max_it + 1);
+            EXPECT_GT(nu, o.iterations - 0.05);
+            EXPECT_LE(nu, o.iterations + 1.0 + 1e-4);
+        }
+    }
+    EXPECT_GT(compared, 19000) << "excluded " << excluded;
+}
+
+// Truth: the distance estimate |q| log|q| / |q'| of the c = 0 Julia set (the unit
+// sphere) from outside: |q_n| = r^(2^n), |q_n'| = 2^n r^(2^n - 1), so the estimate is
+// r log r, which for r near 1 approaches the true distance r - 1.
+TEST_P(FractalTest, DistanceEstimateOfTheUnitBall) {
+    auto b = backend();
+    FractalSettings f = julia({0, 0, 0, 0}, 64);
+    f.field = FieldKind::Distance;
+    f.bailout = 1e3;
+    const auto p = makeFractalParams(f, LatticeSettings{});
+    const auto r = b->evaluateFractal(p, {float4{1.05f, 0, 0, 0}, float4{0, 1.2f, 0, 0}, float4{0.5f, 0, 0, 0}});
+    EXPECT_NEAR(r.values[0], 1.05 * std::log(1.05), 1e-4);
+    EXPECT_NEAR(r.values[1], 1.2 * std::log(1.2), 1e-4);
+    EXPECT_EQ(r.values[2], 0.0f) << "inside";
+}
+
+// The lattice kernel stores what the point kernel computes, voxel by voxel.
+TEST_P(FractalTest, LatticeMatchesPointEvaluation) {
+    auto b = backend();
+    LatticeSettings lat;
+    lat.dims = {37, 9, 5};  // x not a multiple of the 16 lanes
+    const auto p = makeFractalParams(julia({-0.2, 0.8, 0, 0}, 24), lat);
+    const auto stats = b->generateFractal(p);
+    const auto l = b->readLattice();
+    std::vector<float4> pts;
+    for (int z = 0; z < 5; ++z)
+        for (int y = 0; y < 9; ++y)
+            for (int x = 0; x < 37; ++x)
+                pts.push_back({p.box_min.x + float(x) * p.spacing.x, p.box_min.y + float(y) * p.spacing.y,
+                               p.box_min.z + float(z) * p.spacing.z, 0});
+    const auto r = b->evaluateFractal(p, pts);
+    std::uint64_t its = 0;
+    for (std::size_t i = 0; i < pts.size(); ++i) {
+        ASSERT_EQ(l.values[i], r.values[i]) << "voxel " << i;
+        ASSERT_EQ(l.periods[i], r.periods[i]) << "voxel " << i;
+        its += r.iterations[i];
+    }
+    EXPECT_EQ(stats.iterations, its);
+    EXPECT_EQ(stats.voxels, pts.size());
+}
+
+INSTANTIATE_TEST_SUITE_P(Backends, FractalTest, ::testing::Values("reference", "opencl"));
+
+// Twin and kernel agree voxel by voxel on a lattice of the default scene.
+TEST(FractalTwinTest, KernelMatchesTwin) {
+    auto cl = test::openclBackend();
+    auto ref = test::referenceBackend();
+    LatticeSettings lat;
+    lat.dims = {48, 40, 32};
+    const Scene scene = defaultScene();
+    const auto p = makeFractalParams(scene.fractal, lat);
+    cl->generateFractal(p);
+    ref->generateFractal(p);
+    const auto a = cl->readLattice(), b = ref->readLattice();
+    std::size_t differ = 0;
+    for (std::size_t i = 0; i < a.values.size(); ++i)
+        if (std::fabs(a.values[i] - b.values[i]) > 1e-5f || a.periods[i] != b.periods[i]) ++differ;
+    // fractal boundaries are chaotic: allow a tiny outlier budget
+    EXPECT_LE(differ, a.values.size() / 1000) << differ << " of " << a.values.size() << " voxels differ";
+}
+
+}  // namespace
+}  // namespace fracvol

@@ -1,0 +1,33 @@
+// Host and device agree on the layout of the shared structs.
+#include <gtest/gtest.h>
+
+#include <cstddef>
+
+#include "host/render/opencl_backend.h"
+
+namespace fracvol {
+namespace {
+
+TEST(LayoutTest, SharedStructsHaveTheSameLayoutOnHostAndDevice) {
+    OpenClBackend b("");
+    const auto d = b.probeLayout();
+    const std::vector<unsigned> host = {
+        sizeof(FvFractalParams),
+        offsetof(FvFractalParams, c),
+        offsetof(FvFractalParams, dims_x),
+        offsetof(FvFractalParams, max_iterations),
+        offsetof(FvFractalParams, bailout),
+        offsetof(FvFractalParams, field),
+        sizeof(FvRenderParams),
+        offsetof(FvRenderParams, light_dir),
+        offsetof(FvRenderParams, light_color),
+        offsetof(FvRenderParams, width),
+        offsetof(FvRenderParams, palette_size),
+        offsetof(FvRenderParams, step),
+        offsetof(FvRenderParams, gradient_reference),
+    };
+    for (std::size_t i = 0; i < host.size(); ++i) EXPECT_EQ(d[i], host[i]) << "probe entry " << i;
+}
+
+}  // namespace
+}  // namespace fracvol

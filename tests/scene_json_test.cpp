@@ -1,0 +1,481 @@
+// Scene file reading, writing and validation. Truth: every bad input is an
+// InputError whose message names the source, the key path, the bad value and
+// what was expected; good input round-trips exactly (doubles are written in
+// shortest round-trip form, so equality is exact, no tolerance).
+#include "host/scene/scene_json.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <functional>
+#include <limits>
+#include <string>
+#include <vector>
+
+#include "host/common/error.h"
+
+namespace fracvol {
+namespace {
+
+using nlohmann::json;
+
+// The message of the InputError that f throws; a test failure if it throws
+// nothing or something else.
+std::string inputErrorOf(const std::function<void()>& f) {
+    try {
+        f();
+    } catch (const InputError& e) {
+        return e.what();
+    } catch (const std::exception& e) {
+        ADD_FAILURE() << "expected InputError, got another exception: " << e.what();
+        return {};
+    }
+    ADD_FAILURE() << "expected InputError, nothing was thrown";
+    return {};
+}
+
+std::string errorOfJson(const std::string& text) {
+    return inputErrorOf([&] { sceneFromJson(json::parse(text), defaultScene(), "test.json"); });
+}
+
+std::string errorOfSets(const std::vector<std::string>& sets) {
+    return inputErrorOf([&] { applySceneOverrides(defaultScene(), sets); });
+}
+
+Scene fromJson(const std::string& text) {
+    return sceneFromJson(json::parse(text), defaultScene(), "test.json");
+}
+
+std::filesystem::path writeTemp(const std::string& name, const std::string& text) {
+    std::filesystem::path path = std::filesystem::path(testing::TempDir()) / name;
+    std::ofstream(path, std::ios::binary) << text;
+    return path;
+}
+
+// The substring the message must contain, printed with the message on failure.
+#define EXPECT_MESSAGE_HAS(message, part)              \
+    EXPECT_NE((message).find(part), std::string::npos) \
+        << "message: " << (message) << "\nwanted: " << (part)
+
+// ---------------------------------------------------------------------------
+// Round trip and overlay
+
+TEST(SceneJson, DefaultRoundTripsExactly) {
+    const Scene d = defaultScene();
+    const nlohmann::ordered_json first = sceneToJson(d);
+    const Scene back = sceneFromJson(json(first), Scene{}, "round trip");
+    EXPECT_EQ(sceneToJson(back), first) << first.dump(2);
+    // The text form too: what `fracvol scene --print-default` prints reads back.
+    const Scene reparsed = sceneFromJson(json::parse(first.dump(2)), Scene{}, "round trip text");
+    EXPECT_EQ(sceneToJson(reparsed), first);
+}
+
+TEST(SceneJson, TextFormReadsBackAndKeepsShortArraysOnOneLine) {
+    const Scene d = defaultScene();
+    const std::string text = sceneJsonText(d);
+    const auto path = writeTemp("printed_default.json", text);
+    EXPECT_EQ(sceneToJson(loadSceneFile(path, Scene{})), sceneToJson(d)) << text;
+    EXPECT_MESSAGE_HAS(text, "\"eye\": [3.2, -4.2, 2.6]");
+    EXPECT_MESSAGE_HAS(text, "{\"value\": 0.4, \"rgba\": [0.15, 0.35, 0.85, 0.02]}");
+    EXPECT_EQ(text.back(), '\n');
+}
+
+TEST(SceneJson, NonDefaultRoundTripsExactly) {
+    Scene s = defaultScene();
+    s.fractal.formula = Formula::Mandelbrot;
+    s.fractal.field = FieldKind::Distance;
+    s.fractal.slice.axes = SliceAxes{{0, 0, 0, 1}, {0, 1, 0, 0}, {0, 0, 1, 0}};
+    s.fractal.slice.origin = Vec4{0.1, 0.2, 0.3, 0.4};
+    s.camera.projection = Projection::Orthographic;
+    s.shading.model = ShadingModel::Phong;
+    s.shading.headlight = false;
+    s.shading.lights = {Light{{1, 0, 0}, {1, 0.5, 0.25}, 2.0},
+                        Light{{0, 0.6, 0.8}, {1, 1, 1}, 0.5}};
+    s.render.mode = RenderMode::Isosurface;
+    s.render.order = CompositeOrder::BackToFront;
+    s.render.step = 0.1;
+    const auto first = sceneToJson(s);
+    EXPECT_EQ(sceneToJson(sceneFromJson(json(first), defaultScene(), "rt")), first)
+        << first.dump(2);
+}
+
+TEST(SceneJson, WritesEveryKeyInReadableOrderWithEnumsAsStrings) {
+    const auto j = sceneToJson(defaultScene());
+    std::vector<std::string> sections;
+    for (const auto& [key, value] : j.items()) sections.push_back(key);
+    EXPECT_EQ(sections, (std::vector<std::string>{"fractal", "lattice", "camera", "transfer",
+                                                  "shading", "render"}));
+    EXPECT_EQ(j["fractal"]["formula"], "julia");
+    EXPECT_EQ(j["fractal"]["field"], "escape");
+    EXPECT_EQ(j["camera"]["projection"], "perspective");
+    EXPECT_EQ(j["render"]["mode"], "composite");
+    EXPECT_EQ(j["render"]["order"], "front-to-back");
+    EXPECT_EQ(j["shading"]["model"], "blinn-phong");
+    // Unset optionals are shown as null, so the printed default lists every key.
+    EXPECT_TRUE(j["fractal"]["slice"]["axes"].is_null());
+    EXPECT_TRUE(j["fractal"]["slice"]["origin"].is_null());
+    EXPECT_EQ(j["transfer"]["points"].size(), 10u);
+    EXPECT_EQ(j["transfer"]["period_palette"].size(), 8u);
+}
+
+TEST(SceneJson, OverlayKeepsUnspecifiedDefaults) {
+    const Scene s = fromJson(R"({"render": {"width": 100}, "fractal": {"slice": {"k": 0.25}}})");
+    EXPECT_EQ(s.render.width, 100);
+    auto expected = sceneToJson(defaultScene());
+    expected["render"]["width"] = 100;
+    expected["fractal"]["slice"]["k"] = 0.25;
+    EXPECT_EQ(sceneToJson(s), expected);
+}
+
+TEST(SceneJson, ArraysReplaceWholesaleAndElementsStartFromDefaults) {
+    const Scene s = fromJson(R"({"shading": {"lights": [{"intensity": 2}]},
+                                 "transfer": {"points": [{"value": 0, "rgba": [0,0,0,0]},
+                                                         {"value": 1, "rgba": [1,1,1,1]}]}})");
+    ASSERT_EQ(s.shading.lights.size(), 1u);
+    EXPECT_EQ(s.shading.lights[0].intensity, 2.0);
+    EXPECT_EQ(s.shading.lights[0].direction, (Vec3{0, 0, 1}));
+    EXPECT_EQ(s.transfer.points.size(), 2u);
+}
+
+TEST(SceneJson, LightDirectionIsNormalised) {
+    const Scene s = fromJson(R"({"shading": {"lights": [{"direction": [0, 3, 4]}]}})");
+    EXPECT_NEAR(s.shading.lights[0].direction[1], 0.6, 1e-15);
+    EXPECT_NEAR(s.shading.lights[0].direction[2], 0.8, 1e-15);
+}
+
+TEST(SceneJson, NullClearsSliceAxes) {
+    Scene base = defaultScene();
+    base.fractal.slice.axes = SliceAxes{};
+    base.fractal.slice.origin = Vec4{0, 0, 0, 0.5};
+    const Scene s = sceneFromJson(
+        json::parse(R"({"fractal": {"slice": {"axes": null, "origin": null}}})"), base, "t");
+    EXPECT_FALSE(s.fractal.slice.axes.has_value());
+    EXPECT_FALSE(s.fractal.slice.origin.has_value());
+}
+
+TEST(SceneJson, IntegralFloatsAreIntegers) {
+    EXPECT_EQ(fromJson(R"({"render": {"width": 640.0}})").render.width, 640);
+    EXPECT_MESSAGE_HAS(errorOfJson(R"({"render": {"width": 640.5}})"),
+                       "render.width: expected an integer in 1..16384, got number 640.5");
+}
+
+// ---------------------------------------------------------------------------
+// Bad input: each names the culprit
+
+TEST(SceneJsonBadInput, MalformedJsonGivesLineAndColumn) {
+    // Trailing comma: nlohmann stops at the '}' on line 4, column 3.
+    const auto path =
+        writeTemp("malformed.json", "{\n  \"render\": {\n    \"width\": 10,\n  }\n}\n");
+    const std::string m = inputErrorOf([&] { loadSceneFile(path, defaultScene()); });
+    EXPECT_MESSAGE_HAS(m, path.string() + ":4:3: malformed JSON: ");
+    EXPECT_MESSAGE_HAS(m, "unexpected '}'");
+    EXPECT_EQ(m.find("[json.exception"), std::string::npos) << m;
+}
+
+TEST(SceneJsonBadInput, MalformedJsonOnFirstLineAndEmptyFile) {
+    const auto bad = writeTemp("first_line.json", "{\"render\" 1}");
+    EXPECT_MESSAGE_HAS(inputErrorOf([&] { loadSceneFile(bad, defaultScene()); }),
+                       bad.string() + ":1:11: malformed JSON");
+    const auto empty = writeTemp("empty.json", "");
+    EXPECT_MESSAGE_HAS(inputErrorOf([&] { loadSceneFile(empty, defaultScene()); }),
+                       empty.string() + ":1:1: malformed JSON");
+}
+
+TEST(SceneJsonBadInput, NumberOverflowInFileIsMalformedJsonAtTheNumber) {
+    // nlohmann refuses 1e999 while parsing (it never becomes inf); we point at the number.
+    const auto path = writeTemp("overflow.json", "{\n  \"render\": {\"step\": 1e999}\n}");
+    const std::string m = inputErrorOf([&] { loadSceneFile(path, defaultScene()); });
+    EXPECT_MESSAGE_HAS(m, path.string() + ":2:22: malformed JSON: number overflow parsing '1e999'");
+}
+
+TEST(SceneJsonBadInput, MissingFileAndDirectoryNameThePath) {
+    const auto missing = std::filesystem::path(testing::TempDir()) / "no_such_scene.json";
+    const std::string m = inputErrorOf([&] { loadSceneFile(missing, defaultScene()); });
+    EXPECT_MESSAGE_HAS(m, missing.string());
+    EXPECT_MESSAGE_HAS(m, "No such file or directory");
+    const std::string d = inputErrorOf([&] { loadSceneFile(testing::TempDir(), defaultScene()); });
+    EXPECT_MESSAGE_HAS(d, "directory");
+}
+
+TEST(SceneJsonBadInput, TopLevelMustBeAnObject) {
+    const auto path = writeTemp("array.json", "[1, 2]");
+    EXPECT_MESSAGE_HAS(inputErrorOf([&] { loadSceneFile(path, defaultScene()); }),
+                       "top level must be a JSON object, got an array of 2 elements");
+}
+
+TEST(SceneJsonBadInput, DuplicateKeyIsNamed) {
+    const auto path = writeTemp("duplicate.json",
+                                R"({"shading": {"lights": [{"intensity": 1, "intensity": 2}]}})");
+    EXPECT_MESSAGE_HAS(inputErrorOf([&] { loadSceneFile(path, defaultScene()); }),
+                       "duplicate key 'shading.lights[0].intensity'");
+}
+
+TEST(SceneJsonBadInput, UnknownKeyWithFullPath) {
+    const std::string m = errorOfJson(R"({"render": {"stepp": 0.5}})");
+    EXPECT_MESSAGE_HAS(m, "test.json: unknown key 'render.stepp'");
+    EXPECT_MESSAGE_HAS(m, "did you mean 'render.step'?");
+    EXPECT_MESSAGE_HAS(errorOfJson(R"({"shading": {"lights": [{"colour": [1,1,1]}]}})"),
+                       "unknown key 'shading.lights[0].colour'");
+    EXPECT_MESSAGE_HAS(errorOfJson(R"({"renderer": {}})"), "unknown key 'renderer'");
+}
+
+TEST(SceneJsonBadInput, WrongType) {
+    EXPECT_EQ(errorOfJson(R"({"render": {"step": "x"}})"),
+              "test.json: render.step: expected a number, got string \"x\"");
+    EXPECT_MESSAGE_HAS(errorOfJson(R"({"render": []})"),
+                       "render: expected an object, got an array of 0 elements");
+    EXPECT_MESSAGE_HAS(errorOfJson(R"({"render": {"jitter": 1}})"),
+                       "render.jitter: expected true or false, got number 1");
+    EXPECT_MESSAGE_HAS(errorOfJson(R"({"camera": {"eye": [1, 2]}})"),
+                       "camera.eye: expected an array of 3 numbers, got an array of 2 elements");
+    EXPECT_MESSAGE_HAS(errorOfJson(R"({"render": {"mode": "volume"}})"),
+                       "render.mode: expected one of \"composite\", \"mip\", \"isosurface\", got "
+                       "string \"volume\"");
+}
+
+TEST(SceneJsonBadInput, ImageSize) {
+    EXPECT_MESSAGE_HAS(errorOfJson(R"({"render": {"width": 0}})"),
+                       "render.width: expected an integer in 1..16384, got 0");
+    EXPECT_MESSAGE_HAS(errorOfJson(R"({"render": {"height": -5}})"),
+                       "render.height: expected an integer in 1..16384, got -5");
+    EXPECT_MESSAGE_HAS(errorOfJson(R"({"render": {"width": 1000000, "height": 1000000}})"),
+                       "expected an integer in 1..16384, got 1000000");
+    EXPECT_MESSAGE_HAS(
+        errorOfSets({"render.width=1000000", "render.height=1000000"}),
+        "--set render.width=1000000: render.width: expected an integer in 1..16384, got 1000000");
+}
+
+TEST(SceneJsonBadInput, LatticeTooLarge) {
+    EXPECT_MESSAGE_HAS(
+        errorOfJson(R"({"lattice": {"dims": [2048, 2048, 2048]}})"),
+        "lattice.dims: 2048 x 2048 x 2048 = 8589934592 voxels, more than the 2147483647 allowed");
+    EXPECT_MESSAGE_HAS(errorOfJson(R"({"lattice": {"dims": [100000, 2, 2]}})"),
+                       "lattice.dims[0]: expected an integer in 2..2048, got 100000");
+    EXPECT_MESSAGE_HAS(errorOfJson(R"({"lattice": {"dims": [1, 2, 2]}})"), "lattice.dims[0]");
+    EXPECT_MESSAGE_HAS(errorOfJson(R"({"lattice": {"box_min": [0, 0, 0], "box_max": [1, 0, 1]}})"),
+                       "lattice.box_max[1]: must be greater than lattice.box_min[1] (0), got 0");
+}
+
+TEST(SceneJsonBadInput, NanAndInfinity) {
+    // From the command line "nan" is not JSON, so it arrives as a string.
+    EXPECT_EQ(errorOfSets({"transfer.points.0.value=nan"}),
+              "--set transfer.points.0.value=nan: transfer.points[0].value: expected a number, got "
+              "string \"nan\"");
+    EXPECT_MESSAGE_HAS(errorOfSets({"render.step=1e999"}),
+                       "render.step: expected a number, got string \"1e999\"");
+    // A document built in code can hold real NaN and infinity.
+    json j = {{"render", {{"step", std::nan("")}}}};
+    EXPECT_MESSAGE_HAS(inputErrorOf([&] { sceneFromJson(j, defaultScene(), "code"); }),
+                       "code: render.step: expected a finite number, got nan");
+    j = {{"fractal", {{"c", {0, std::numeric_limits<double>::infinity(), 0, 0}}}}};
+    EXPECT_MESSAGE_HAS(inputErrorOf([&] { sceneFromJson(j, defaultScene(), "code"); }),
+                       "fractal.c[1]: expected a finite number, got inf");
+}
+
+TEST(SceneJsonBadInput, TransferPoints) {
+    EXPECT_MESSAGE_HAS(
+        errorOfJson(R"({"transfer": {"points": [
+        {"value": 0.0, "rgba": [0,0,0,0]}, {"value": 0.2, "rgba": [0,0,0,0]},
+        {"value": 0.6, "rgba": [0,0,0,0]}, {"value": 0.4, "rgba": [0,0,0,0]}]}})"),
+        "test.json: transfer.points[3].value: points must be sorted by value: 0.4 after 0.6");
+    EXPECT_MESSAGE_HAS(errorOfJson(R"({"transfer": {"points": [{"value": 0.5, "rgba": [0,0,0,0]},
+                                                {"value": 0.5, "rgba": [0,0,0,0]}]}})"),
+                       "points must be sorted by value: 0.5 after 0.5");
+    EXPECT_MESSAGE_HAS(
+        errorOfJson(R"({"transfer": {"points": [{"value": 0, "rgba": [0,0,0,0]}]}})"),
+        "transfer.points: expected 2 to 65536 points, got 1");
+    EXPECT_MESSAGE_HAS(errorOfJson(R"({"transfer": {"points": [{"value": 0, "rgba": [0,0,0,0]},
+                                                {"value": 1, "rgba": [0,1.5,0,0]}]}})"),
+                       "transfer.points[1].rgba[1]: expected a number in [0, 1], got 1.5");
+    EXPECT_MESSAGE_HAS(
+        errorOfJson(R"({"transfer": {"points": [{"value": 0, "rgba": [0,0,0,0]}, {"value": 1}]}})"),
+        "transfer.points[1]: missing key 'rgba'");
+    EXPECT_MESSAGE_HAS(errorOfJson(R"({"transfer": {"domain": [1, 0]}})"),
+                       "transfer.domain: expected [lo, hi] with lo < hi");
+    EXPECT_MESSAGE_HAS(errorOfJson(R"({"transfer": {"period_palette": []}})"),
+                       "transfer.period_palette: needs at least one colour while "
+                       "transfer.color_by_period is true");
+    EXPECT_NO_THROW(fromJson(R"({"transfer": {"period_palette": [], "color_by_period": false}})"));
+}
+
+TEST(SceneJsonBadInput, MaxIterations) {
+    EXPECT_MESSAGE_HAS(errorOfJson(R"({"fractal": {"max_iterations": 0}})"),
+                       "fractal.max_iterations: expected an integer in 1..100000, got 0");
+    EXPECT_MESSAGE_HAS(errorOfJson(R"({"fractal": {"max_iterations": 1000000000}})"),
+                       "fractal.max_iterations: expected an integer in 1..100000, got 1000000000");
+    EXPECT_MESSAGE_HAS(errorOfJson(R"({"fractal": {"max_iterations": 1e9}})"),
+                       "fractal.max_iterations: expected an integer in 1..100000, got 1000000000");
+    EXPECT_MESSAGE_HAS(errorOfSets({"fractal.max_iterations=0"}),
+                       "--set fractal.max_iterations=0: fractal.max_iterations");
+}
+
+TEST(SceneJsonBadInput, OtherRanges) {
+    EXPECT_MESSAGE_HAS(errorOfJson(R"({"fractal": {"bailout": 1}})"),
+                       "fractal.bailout: expected a number in (1, 1000000], got 1");
+    EXPECT_MESSAGE_HAS(errorOfJson(R"({"fractal": {"max_period": 256}})"),
+                       "fractal.max_period: expected an integer in 0..255");
+    EXPECT_MESSAGE_HAS(errorOfJson(R"({"fractal": {"period_tolerance": 0}})"),
+                       "fractal.period_tolerance: expected a number > 0, got 0");
+    EXPECT_MESSAGE_HAS(errorOfJson(R"({"camera": {"fov_deg": 170}})"),
+                       "camera.fov_deg: expected a number in (0, 170), got 170");
+    EXPECT_MESSAGE_HAS(errorOfJson(R"({"camera": {"ortho_height": -1}})"), "camera.ortho_height");
+    EXPECT_MESSAGE_HAS(errorOfJson(R"({"transfer": {"lut_size": 1}})"),
+                       "transfer.lut_size: expected an integer in 2..65536, got 1");
+    EXPECT_MESSAGE_HAS(errorOfJson(R"({"shading": {"ambient": -0.1}})"),
+                       "shading.ambient: expected a number >= 0, got -0.1");
+    EXPECT_MESSAGE_HAS(errorOfJson(R"({"shading": {"shininess": 0.5}})"),
+                       "shading.shininess: expected a number in [1, 10000], got 0.5");
+    EXPECT_MESSAGE_HAS(errorOfJson(R"({"shading": {"gradient_reference": 0}})"),
+                       "shading.gradient_reference");
+    EXPECT_MESSAGE_HAS(errorOfJson(R"({"render": {"step": 0.001}})"),
+                       "render.step: expected a number in [0.01, 16], got 0.001");
+    EXPECT_MESSAGE_HAS(errorOfJson(R"({"render": {"early_termination": 0}})"),
+                       "render.early_termination: expected a number in (0, 1], got 0");
+    EXPECT_MESSAGE_HAS(errorOfJson(R"({"render": {"background": [0, 0, 2]}})"),
+                       "render.background[2]");
+}
+
+TEST(SceneJsonBadInput, Camera) {
+    EXPECT_MESSAGE_HAS(errorOfJson(R"({"camera": {"eye": [1, 2, 3], "target": [1, 2, 3]}})"),
+                       "camera.eye: must differ from camera.target");
+    EXPECT_MESSAGE_HAS(
+        errorOfJson(R"({"camera": {"eye": [0, 0, 5], "target": [0, 0, 0], "up": [0, 0, 2]}})"),
+        "camera.up: must not be parallel to the view direction");
+    EXPECT_MESSAGE_HAS(errorOfJson(R"({"camera": {"up": [0, 0, 0]}})"),
+                       "camera.up: must not be the zero vector");
+}
+
+TEST(SceneJsonBadInput, Lights) {
+    const std::string light = R"({"direction": [1, 0, 0]})";
+    const std::string four = "[" + light + "," + light + "," + light + "," + light + "]";
+    EXPECT_MESSAGE_HAS(
+        errorOfJson(R"({"shading": {"lights": )" + four + "}}"),
+        "shading.lights: at most 3 lights with shading.headlight true (4 in all), got 4");
+    EXPECT_NO_THROW(fromJson(R"({"shading": {"headlight": false, "lights": )" + four + "}}"));
+    EXPECT_MESSAGE_HAS(errorOfJson(R"({"shading": {"headlight": false, "lights": [)" + light + "," +
+                                   four.substr(1) + "}}"),
+                       "shading.lights: expected 0 to 4 lights, got 5");
+    EXPECT_MESSAGE_HAS(
+        errorOfJson(R"({"shading": {"lights": [{"direction": [0, 0, 0]}]}})"),
+        "shading.lights[0].direction: expected a non-zero finite vector, got [0, 0, 0]");
+    EXPECT_MESSAGE_HAS(errorOfJson(R"({"shading": {"lights": [{"intensity": -1}]}})"),
+                       "shading.lights[0].intensity");
+    // Checks across keys run after all --set assignments, so their order does not matter.
+    EXPECT_NO_THROW(
+        applySceneOverrides(defaultScene(), {"shading.lights=" + four, "shading.headlight=false"}));
+}
+
+TEST(SceneJsonBadInput, SliceAxes) {
+    EXPECT_MESSAGE_HAS(errorOfJson(R"({"fractal": {"slice": {"axes": {
+                           "u": [1,0,0,0], "v": [0.6,0.8,0,0], "w": [0,0,1,0]}}}})"),
+                       "fractal.slice.axes: axes must be orthonormal: u . v = 0.6, expected 0");
+    EXPECT_MESSAGE_HAS(errorOfJson(R"({"fractal": {"slice": {"axes": {"w": [0,0,2,0]}}}})"),
+                       "fractal.slice.axes.w: axes must be orthonormal: |w|^2 = 4, expected 1");
+    EXPECT_MESSAGE_HAS(errorOfJson(R"({"fractal": {"slice": {"origin": [0,0,0,1]}}})"),
+                       "fractal.slice.origin: only allowed together with fractal.slice.axes");
+    // Within 1e-6 is accepted.
+    EXPECT_NO_THROW(fromJson(
+        R"({"fractal": {"slice": {"axes": {"u": [1,0,0,1e-7]}, "origin": [0,0,0,0.1]}}})"));
+}
+
+// ---------------------------------------------------------------------------
+// --set
+
+TEST(SceneSet, PlainStringsNumbersArraysAndQuotedStrings) {
+    const Scene s = applySceneOverrides(
+        defaultScene(), {"render.mode=mip", "render.order=\"back-to-front\"", "render.step=0.25",
+                         "camera.eye=[1,2,3]", "render.jitter=true"});
+    EXPECT_EQ(s.render.mode, RenderMode::Mip);
+    EXPECT_EQ(s.render.order, CompositeOrder::BackToFront);
+    EXPECT_EQ(s.render.step, 0.25);
+    EXPECT_EQ(s.camera.eye, (Vec3{1, 2, 3}));
+    EXPECT_TRUE(s.render.jitter);
+}
+
+TEST(SceneSet, ArrayIndices) {
+    const Scene s =
+        applySceneOverrides(defaultScene(), {"camera.eye.0=5", "transfer.points.3.value=0.45",
+                                             "shading.lights.0.intensity=2",
+                                             "transfer.period_palette.8=[0.1,0.2,0.3]"});
+    EXPECT_EQ(s.camera.eye, (Vec3{5, -4.2, 2.6}));
+    EXPECT_EQ(s.transfer.points[3].value, 0.45);
+    EXPECT_EQ(s.transfer.points[3].rgba, defaultScene().transfer.points[3].rgba);
+    // Index == size appends an element that starts from the element defaults.
+    ASSERT_EQ(s.shading.lights.size(), 1u);
+    EXPECT_EQ(s.shading.lights[0].intensity, 2.0);
+    EXPECT_EQ(s.shading.lights[0].direction, (Vec3{0, 0, 1}));
+    EXPECT_EQ(s.transfer.period_palette.size(), 9u);
+}
+
+TEST(SceneSet, SliceAxesMergeOntoTheUnrotatedAxes) {
+    const Scene s = applySceneOverrides(defaultScene(), {"fractal.slice.axes.u=[0,0,0,1]"});
+    ASSERT_TRUE(s.fractal.slice.axes.has_value());
+    EXPECT_EQ(s.fractal.slice.axes->u, (Vec4{0, 0, 0, 1}));
+    EXPECT_EQ(s.fractal.slice.axes->v, (Vec4{0, 1, 0, 0}));
+}
+
+TEST(SceneSet, OnAPatchObject) {
+    json patch = json::object();
+    applySceneOverride(patch, "render.width=320");
+    applySceneOverride(patch, "shading.lights.0.intensity=2");
+    EXPECT_EQ(
+        patch,
+        json::parse(R"({"render": {"width": 320}, "shading": {"lights": [{"intensity": 2}]}})"));
+}
+
+TEST(SceneSet, SyntaxErrorsNameTheAssignment) {
+    EXPECT_EQ(errorOfSets({"render.width"}),
+              "--set render.width: expected key.path=value (no '=' found)");
+    EXPECT_MESSAGE_HAS(errorOfSets({"=5"}),
+                       "--set =5: expected key.path=value (the key path is empty)");
+    EXPECT_MESSAGE_HAS(errorOfSets({"render..width=5"}),
+                       "--set render..width=5: empty component in key path 'render..width'");
+    EXPECT_MESSAGE_HAS(errorOfSets({"render.width.=5"}), "empty component");
+    EXPECT_MESSAGE_HAS(
+        errorOfSets({"camera.eye.5=1"}),
+        "--set camera.eye.5=1: index 5 is out of range: camera.eye has 3 element(s)");
+    EXPECT_MESSAGE_HAS(errorOfSets({"camera.eye.x=1"}),
+                       "'x' is not an index: camera.eye is an array");
+    EXPECT_MESSAGE_HAS(errorOfSets({"camera.fov_deg.x=1"}),
+                       "camera.fov_deg is a number, it has no key 'x'");
+    EXPECT_MESSAGE_HAS(errorOfSets({"camera.eye.3=1"}),
+                       "camera.eye: expected an array of 3 numbers, got an array of 4 elements");
+    EXPECT_EQ(errorOfSets({"render.stepp=1"}),
+              "--set render.stepp=1: unknown key 'render.stepp' (did you mean 'render.step'?)");
+    EXPECT_MESSAGE_HAS(errorOfSets({"render.width=640", "render.height=0"}),
+                       "--set render.height=0: render.height");
+    EXPECT_MESSAGE_HAS(
+        errorOfSets({"camera.target=[3.2,-4.2,2.6]"}),
+        "--set camera.target=[3.2,-4.2,2.6]: camera.eye: must differ from camera.target");
+}
+
+TEST(SceneSet, NoAssignmentsReturnsBase) {
+    EXPECT_EQ(sceneToJson(applySceneOverrides(defaultScene(), {})), sceneToJson(defaultScene()));
+}
+
+// ---------------------------------------------------------------------------
+// The shipped examples
+
+TEST(SceneExamples, EveryExampleLoads) {
+    const std::filesystem::path dir = std::filesystem::path(FRACVOL_SOURCE_DIR) / "examples";
+    int count = 0;
+    for (const auto& entry : std::filesystem::directory_iterator(dir)) {
+        if (entry.path().extension() != ".json") continue;
+        ++count;
+        Scene s;
+        try {
+            s = loadSceneFile(entry.path(), defaultScene());
+        } catch (const std::exception& e) {
+            ADD_FAILURE() << e.what();
+            continue;
+        }
+        for (int d : s.lattice.dims)
+            EXPECT_LE(d, 192) << entry.path() << ": keep examples quick to render";
+    }
+    EXPECT_GE(count, 5) << "in " << dir;
+}
+
+}  // namespace
+}  // namespace fracvol

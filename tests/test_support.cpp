@@ -1,0 +1,92 @@
+#include "tests/test_support.h"
+
+#include <cmath>
+#include <filesystem>
+
+#include "host/image/image_io.h"
+#include "host/reference/reference_backend.h"
+#include "host/render/opencl_backend.h"
+#include "host/scene/scene_json.h"
+
+namespace fracvol::test {
+
+std::unique_ptr<RenderBackend> openclBackend() { return std::make_unique<OpenClBackend>(""); }
+std::unique_ptr<RenderBackend> referenceBackend() { return std::make_unique<ReferenceBackend>(); }
+
+HostLattice syntheticLattice(std::array<int, 3> dims, const std::function<float(int, int, int)>& f) {
+    HostLattice l;
+    l.dims = dims;
+    const std::size_t n = std::size_t(dims[0]) * dims[1] * dims[2];
+    l.values.resize(n);
+    l.periods.assign(n, 0);
+    for (int z = 0; z < dims[2]; ++z)
+        for (int y = 0; y < dims[1]; ++y)
+            for (int x = 0; x < dims[0]; ++x) l.values[x + std::size_t(dims[0]) * (y + std::size_t(dims[1]) * z)] = f(x, y, z);
+    return l;
+}
+
+Scene syntheticScene(std::array<int, 3> dims, double opacity) {
+    Scene s = defaultScene();
+    s.lattice.dims = dims;
+    s.lattice.box_min = {0, 0, 0};
+    s.lattice.box_max = {double(dims[0] - 1), double(dims[1] - 1), double(dims[2] - 1)};
+    const double cx = (dims[0] - 1) / 2.0, cy = (dims[1] - 1) / 2.0;
+    s.camera.projection = Projection::Orthographic;
+    s.camera.eye = {cx, cy, -10};
+    s.camera.target = {cx, cy, 0};
+    s.camera.up = {0, 1, 0};
+    s.camera.ortho_height = dims[1];
+    s.render.width = dims[0];
+    s.render.height = dims[1];
+    s.render.early_termination = 1.0;
+    s.render.jitter = false;
+    s.shading.model = ShadingModel::None;
+    s.transfer.domain = {0, 1};
+    s.transfer.points = {{0.0, {0, 0, 0, opacity}}, {1.0, {1, 1, 1, opacity}}};
+    s.transfer.color_by_period = false;
+    return s;
+}
+
+Scene smallDefaultScene(int lattice_n, int image_n) {
+    Scene s = defaultScene();
+    s.lattice.dims = {lattice_n, lattice_n, lattice_n};
+    s.render.width = image_n;
+    s.render.height = image_n;
+    return s;
+}
+
+ImageDiff compareImages(const Image& a, const Image& b, double tolerance) {
+    ImageDiff d;
+    const std::size_t pixels = std::size_t(a.width) * a.height;
+    if (a.width != b.width || a.height != b.height || pixels == 0) {
+        d.mean_abs = d.max_abs = INFINITY;
+        return d;
+    }
+    std::size_t within = 0;
+    double sum = 0;
+    for (std::size_t i = 0; i < pixels; ++i) {
+        bool ok = true;
+        for (int c = 0; c < 4; ++c) {
+            const double e = std::fabs(double(a.rgba[4 * i + c]) - b.rgba[4 * i + c]);
+            sum += e;
+            d.max_abs = std::max(d.max_abs, e);
+            if (!(e <= tolerance)) ok = false;
+        }
+        within += ok;
+    }
+    d.mean_abs = sum / (4.0 * pixels);
+    d.fraction_within = double(within) / pixels;
+    return d;
+}
+
+std::string writeFailureImages(const std::string& name, const Image& a, const Image& b) {
+    Image diff = a;
+    for (std::size_t i = 0; i < diff.rgba.size() && i < b.rgba.size(); ++i) diff.rgba[i] = std::fabs(a.rgba[i] - b.rgba[i]);
+    const std::array<float, 3> bg{0, 0, 0};
+    writeImage(name + "_a.exr", a, bg);
+    writeImage(name + "_b.exr", b, bg);
+    writeImage(name + "_diff.exr", diff, bg);
+    return "images written to " + (std::filesystem::current_path() / (name + "_{a,b,diff}.exr")).string();
+}
+
+}  // namespace fracvol::test

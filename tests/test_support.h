@@ -1,0 +1,41 @@
+#pragma once
+// Shared helpers for the renderer tests: backends, synthetic lattices and
+// scenes with known answers, and image comparison that writes EXRs on failure.
+#include <functional>
+#include <memory>
+#include <string>
+
+#include "host/render/backend.h"
+#include "host/scene/scene.h"
+
+namespace fracvol::test {
+
+std::unique_ptr<RenderBackend> openclBackend();  // fails the test (throws) without a device
+std::unique_ptr<RenderBackend> referenceBackend();
+
+// A lattice of dims with value f(x, y, z) at voxel (x, y, z), periods 0.
+HostLattice syntheticLattice(std::array<int, 3> dims, const std::function<float(int, int, int)>& f);
+
+// A scene for synthetic lattices: world = voxel coordinates (box [0, dims-1]),
+// orthographic camera looking along +z from z = -10, one pixel per voxel
+// column over x in [0, dims_x-1] and y in [0, dims_y-1] (pixel (i, j) is the
+// ray through voxel column x = dims_x-1-i, y = dims_y-1-j: the camera looks
+// along +z with y up, so x runs right to left), no shading, early
+// termination off, a grey transfer function of constant opacity `opacity`.
+Scene syntheticScene(std::array<int, 3> dims, double opacity);
+
+// The built-in default scene, shrunk for tests.
+Scene smallDefaultScene(int lattice_n, int image_n);
+
+struct ImageDiff {
+    double mean_abs = 0;      // over all channels of all pixels
+    double max_abs = 0;
+    double fraction_within = 0;  // pixels whose every channel is within `tolerance`
+};
+ImageDiff compareImages(const Image& a, const Image& b, double tolerance);
+
+// Writes name_a.exr, name_b.exr and name_diff.exr to the test's working
+// directory and returns a line that says where.
+std::string writeFailureImages(const std::string& name, const Image& a, const Image& b);
+
+}  // namespace fracvol::test

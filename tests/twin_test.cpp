@@ -1,0 +1,70 @@
+// The OpenCL kernels against the C++ twin on small scenes of every mode.
+#include <gtest/gtest.h>
+
+#include "host/render/frame_params.h"
+#include "tests/test_support.h"
+
+namespace fracvol {
+namespace {
+
+struct TwinCase {
+    std::string name;
+    std::function<void(Scene&)> edit;
+};
+
+class TwinTest : public ::testing::TestWithParam<TwinCase> {};
+
+// Tolerance: mean |delta| <= 1e-5 over all channels and >= 99.5% of pixels
+// within 1e-4 in every channel (float rounding differs between PoCL's LLVM
+// and g++ in exp/pow/log; fractal boundaries amplify it in a few voxels).
+TEST_P(TwinTest, KernelMatchesTwin) {
+    Scene s = test::smallDefaultScene(64, 64);
+    GetParam().edit(s);
+    auto cl = test::openclBackend();
+    auto ref = test::referenceBackend();
+    const auto fp = makeFractalParams(s.fractal, s.lattice);
+    // both render the same lattice (the twin's), so the test isolates ray casting
+    ref->generateFractal(fp);
+    cl->setLattice(ref->readLattice());
+    const auto rp = makeRenderParams(s);
+    const auto lut = bakeTransferFunction(s.transfer);
+    const auto pal = periodPalette(s.transfer);
+    Image a, b;
+    const auto sa = cl->render(rp, lut, pal, a, {});
+    const auto sb = ref->render(rp, lut, pal, b, {});
+    const auto d = test::compareImages(a, b, 1e-4);
+    const bool ok = d.mean_abs <= 1e-5 && d.fraction_within >= 0.995;
+    EXPECT_TRUE(ok) << GetParam().name << ": mean " << d.mean_abs << " max " << d.max_abs << " within "
+                    << d.fraction_within << "; " << (ok ? "" : test::writeFailureImages("twin_" + GetParam().name, a, b));
+    EXPECT_NEAR(double(sa.samples), double(sb.samples), 1e-3 * sb.samples);
+    double alpha = 0;
+    for (std::size_t i = 3; i < b.rgba.size(); i += 4) alpha += b.rgba[i];
+    EXPECT_GT(alpha, 10.0) << "the scene must show something";
+}
+
+INSTANTIATE_TEST_SUITE_P(
+    Scenes, TwinTest,
+    ::testing::Values(TwinCase{"default", [](Scene&) {}},
+                      TwinCase{"phong_backtofront", [](Scene& s) {
+                                   s.shading.model = ShadingModel::Phong;
+                                   s.render.order = CompositeOrder::BackToFront;
+                               }},
+                      TwinCase{"orthographic_jitter", [](Scene& s) {
+                                   s.camera.projection = Projection::Orthographic;
+                                   s.render.jitter = true;
+                               }},
+                      TwinCase{"mip", [](Scene& s) { s.render.mode = RenderMode::Mip; }},
+                      TwinCase{"isosurface", [](Scene& s) {
+                                   s.render.mode = RenderMode::Isosurface;
+                                   s.render.iso_value = 0.9;
+                               }},
+                      TwinCase{"mandelbrot", [](Scene& s) {
+                                   s.fractal.formula = Formula::Mandelbrot;
+                                   s.lattice.box_min = {-2.0, -1.3, -1.3};
+                                   s.lattice.box_max = {0.6, 1.3, 1.3};
+                                   s.camera.target = {-0.7, 0, 0};
+                               }}),
+    [](const auto& info) { return info.param.name; });
+
+}  // namespace
+}  // namespace fracvol

@@ -1,0 +1,99 @@
+#include "tools/render_command.h"
+
+#include <CLI/CLI.hpp>
+#include <unistd.h>
+
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <memory>
+#include <optional>
+
+#include "host/common/error.h"
+#include "host/common/progress_bar.h"
+#include "host/image/image_io.h"
+#include "host/render/render_job.h"
+#include "host/scene/scene_json.h"
+
+namespace fracvol::cli {
+namespace {
+
+struct RenderOptions {
+    std::string scene_file;
+    std::string output = "fracvol.png";
+    std::optional<long long> width;
+    std::optional<long long> height;
+    std::vector<std::string> sets;
+    std::string device;
+    std::string backend = "opencl";
+    std::string stats_json;
+    bool quiet = false;
+};
+
+void writeTextAtomically(const std::string& path, const std::string& text) {
+    const std::string tmp = path + ".tmp";
+    {
+        std::ofstream f(tmp);
+        if (!f) throw InputError("--stats-json '" + path + "': cannot write there");
+        f << text;
+        if (!f.flush()) throw RuntimeError("--stats-json '" + path + "': write failed");
+    }
+    if (std::rename(tmp.c_str(), path.c_str()) != 0) {
+        std::remove(tmp.c_str());
+        throw InputError("--stats-json '" + path + "': cannot rename into place");
+    }
+}
+
+void checkDirectoryWritable(const std::string& path) {
+    const auto dir = std::filesystem::path(path).parent_path();
+    const std::string d = dir.empty() ? "." : dir.string();
+    if (!std::filesystem::is_directory(d) || access(d.c_str(), W_OK) != 0)
+        throw InputError("--stats-json '" + path + "': directory '" + d + "' does not exist or is not writable");
+}
+
+int run(const RenderOptions& o) {
+    Scene scene = defaultScene();
+    if (!o.scene_file.empty()) scene = loadSceneFile(o.scene_file, scene);
+    std::vector<std::string> sets = o.sets;
+    // through the scene's own validation, so --width and render.width are refused alike
+    if (o.width) sets.push_back("render.width=" + std::to_string(*o.width));
+    if (o.height) sets.push_back("render.height=" + std::to_string(*o.height));
+    if (!sets.empty()) scene = applySceneOverrides(scene, sets);
+
+    // everything that can be refused is refused before the long work starts
+    checkOutputWritable(o.output);
+    if (!o.stats_json.empty()) checkDirectoryWritable(o.stats_json);
+    checkSceneFitsHost(scene);
+    auto backend = makeBackend(o.backend, o.device);
+
+    const bool progress = !o.quiet && stderrIsTerminal();
+    RenderResult result = renderScene(scene, *backend, progress);
+    const auto& bg = scene.render.background;
+    writeImage(o.output, result.image, {float(bg[0]), float(bg[1]), float(bg[2])});
+    if (!o.stats_json.empty()) writeTextAtomically(o.stats_json, statsJson(result));
+    if (!o.quiet) std::fprintf(stderr, "fracvol: wrote %s: %s\n", o.output.c_str(), summaryLine(result).c_str());
+    return 0;
+}
+
+}  // namespace
+
+std::function<int()> addRenderCommand(CLI::App& app) {
+    auto o = std::make_shared<RenderOptions>();
+    auto* sub = app.add_subcommand("render", "Render a scene (the built-in default scene without SCENE) to an image");
+    sub->add_option("scene", o->scene_file, "Scene file (JSON, see docs/scene.md); keys it omits keep their defaults");
+    sub->add_option("-o,--output", o->output, "Output image: .png (8-bit sRGB over the background) or .exr "
+                                               "(float RGBA premultiplied + Z depth)")
+        ->capture_default_str();
+    sub->add_option("--width", o->width, "Image width in pixels (overrides render.width)");
+    sub->add_option("--height", o->height, "Image height in pixels (overrides render.height)");
+    sub->add_option("--set", o->sets, "Override a scene key: --set render.step=0.25 (repeatable; value is JSON or a "
+                                      "plain string)");
+    sub->add_option("--device", o->device, "OpenCL device: index or name substring (see 'fracvol devices')");
+    sub->add_option("--backend", o->backend, "opencl (the kernels) or reference (the plain C++ twin)")
+        ->capture_default_str();
+    sub->add_option("--stats-json", o->stats_json, "Also write the run's figures (times, samples, iterations) as JSON");
+    sub->add_flag("-q,--quiet", o->quiet, "No progress bar and no summary line");
+    return [o] { return run(*o); };
+}
+
+}  // namespace fracvol::cli
