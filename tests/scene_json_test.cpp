@@ -77,8 +77,8 @@ TEST(SceneJson, TextFormReadsBackAndKeepsShortArraysOnOneLine) {
     const std::string text = sceneJsonText(d);
     const auto path = writeTemp("printed_default.json", text);
     EXPECT_EQ(sceneToJson(loadSceneFile(path, Scene{})), sceneToJson(d)) << text;
-    EXPECT_MESSAGE_HAS(text, "\"eye\": [3.2, -4.2, 2.6]");
-    EXPECT_MESSAGE_HAS(text, "{\"value\": 0.4, \"rgba\": [0.15, 0.35, 0.85, 0.02]}");
+    EXPECT_MESSAGE_HAS(text, "\"eye\": [0.9, -2.2, 3.2]");
+    EXPECT_MESSAGE_HAS(text, "{\"value\": 0.5235, \"rgba\": [1.0, 0.6, 0.2, 0.12]}");
     EXPECT_EQ(text.back(), '\n');
 }
 
@@ -116,8 +116,8 @@ TEST(SceneJson, WritesEveryKeyInReadableOrderWithEnumsAsStrings) {
     // Unset optionals are shown as null, so the printed default lists every key.
     EXPECT_TRUE(j["fractal"]["slice"]["axes"].is_null());
     EXPECT_TRUE(j["fractal"]["slice"]["origin"].is_null());
-    EXPECT_EQ(j["transfer"]["points"].size(), 10u);
-    EXPECT_EQ(j["transfer"]["period_palette"].size(), 8u);
+    EXPECT_EQ(j["transfer"]["points"].size(), defaultScene().transfer.points.size());
+    EXPECT_EQ(j["transfer"]["period_palette"].size(), defaultScene().transfer.period_palette.size());
 }
 
 TEST(SceneJson, OverlayKeepsUnspecifiedDefaults) {
@@ -396,11 +396,11 @@ TEST(SceneSet, PlainStringsNumbersArraysAndQuotedStrings) {
 
 TEST(SceneSet, ArrayIndices) {
     const Scene s =
-        applySceneOverrides(defaultScene(), {"camera.eye.0=5", "transfer.points.3.value=0.45",
+        applySceneOverrides(defaultScene(), {"camera.eye.0=5", "transfer.points.3.value=0.3",
                                              "shading.lights.0.intensity=2",
                                              "transfer.period_palette.8=[0.1,0.2,0.3]"});
-    EXPECT_EQ(s.camera.eye, (Vec3{5, -4.2, 2.6}));
-    EXPECT_EQ(s.transfer.points[3].value, 0.45);
+    EXPECT_EQ(s.camera.eye, (Vec3{5, defaultScene().camera.eye[1], defaultScene().camera.eye[2]}));
+    EXPECT_EQ(s.transfer.points[3].value, 0.3);
     EXPECT_EQ(s.transfer.points[3].rgba, defaultScene().transfer.points[3].rgba);
     // Index == size appends an element that starts from the element defaults.
     ASSERT_EQ(s.shading.lights.size(), 1u);
@@ -447,8 +447,8 @@ TEST(SceneSet, SyntaxErrorsNameTheAssignment) {
     EXPECT_MESSAGE_HAS(errorOfSets({"render.width=640", "render.height=0"}),
                        "--set render.height=0: render.height");
     EXPECT_MESSAGE_HAS(
-        errorOfSets({"camera.target=[3.2,-4.2,2.6]"}),
-        "--set camera.target=[3.2,-4.2,2.6]: camera.eye: must differ from camera.target");
+        errorOfSets({"camera.target=[0.9,-2.2,3.2]"}),
+        "--set camera.target=[0.9,-2.2,3.2]: camera.eye: must differ from camera.target");
 }
 
 TEST(SceneSet, NoAssignmentsReturnsBase) {

@@ -23,7 +23,7 @@ std::function<int()> addSceneCommand(CLI::App& app) {
     return [o] {
         Scene s = defaultScene();
         if (!o->check.empty()) s = loadSceneFile(o->check, s);
-        std::cout << sceneToJson(s).dump(2) << "\n";
+        std::cout << sceneJsonText(s);
         return 0;
     };
 }

@@ -19,6 +19,12 @@ double secondsSince(Clock::time_point t0) { return std::chrono::duration<double>
 
 constexpr int kFractalLanes = 16;  // FV_LANES of kernels/fractal.cl
 constexpr int kTileSize = 128;
+// One work-item per group: the kernel is already vectorised by hand (float16
+// lanes), and larger groups make PoCL wrap it in work-item loops that ran
+// slower in bench/fractal_bench (812 vs 578 M iterations/s at 4x16).
+constexpr int kFractalGroup[2] = {1, 1};
+
+int roundUp(int n, int m) { return (n + m - 1) / m * m; }
 
 std::string gib(std::uint64_t bytes) {
     char buf[32];
@@ -126,7 +132,9 @@ LatticeStats OpenClBackend::generateFractal(const FvFractalParams& p, const Prog
         const int slab = std::max(1, p.dims_z / 16);
         for (int z0 = 0; z0 < p.dims_z; z0 += slab) {
             const int nz = std::min(slab, p.dims_z - z0);
-            s_->queue.enqueueNDRangeKernel(k, cl::NDRange(0, 0, z0), cl::NDRange(packets, p.dims_y, nz));
+            s_->queue.enqueueNDRangeKernel(k, cl::NDRange(0, 0, z0),
+                                           cl::NDRange(roundUp(packets, kFractalGroup[0]), roundUp(p.dims_y, kFractalGroup[1]), nz),
+                                           cl::NDRange(kFractalGroup[0], kFractalGroup[1], 1));
             if (progress) {
                 s_->queue.finish();
                 progress(double(z0 + nz) / p.dims_z);

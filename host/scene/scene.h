@@ -41,8 +41,9 @@ struct SliceSettings {
 struct FractalSettings {
     Formula formula = Formula::Julia;
     FieldKind field = FieldKind::Escape;
-    Vec4 c{-0.2, 0.8, 0.0, 0.0};
-    int max_iterations = 24;
+    // the Douady rabbit: connected, with a period-3 attracting cycle inside
+    Vec4 c{-0.123, 0.745, 0.0, 0.0};
+    int max_iterations = 16;
     double bailout = 4.0;
     int max_period = 16;             // 0 turns period detection off
     double period_tolerance = 1e-3;  // in the units of q
@@ -57,10 +58,10 @@ struct LatticeSettings {
 
 struct CameraSettings {
     Projection projection = Projection::Perspective;
-    Vec3 eye{3.2, -4.2, 2.6};
+    Vec3 eye{0.9, -2.2, 3.2};
     Vec3 target{0, 0, 0};
     Vec3 up{0, 0, 1};
-    double fov_deg = 38.0;       // vertical field of view, perspective
+    double fov_deg = 36.0;       // vertical field of view, perspective
     double ortho_height = 3.4;   // world units spanned by the image height, orthographic
 };
 
@@ -85,9 +86,9 @@ struct ShadingSettings {
     ShadingModel model = ShadingModel::BlinnPhong;
     double ambient = 0.3;
     double diffuse = 0.7;
-    double specular = 0.35;
+    double specular = 0.25;
     double shininess = 24.0;
-    double gradient_reference = 0.02;  // |gradient| per voxel that gets full shading
+    double gradient_reference = 0.05;  // |gradient| per voxel that gets full shading
     bool headlight = true;
     std::vector<Light> lights;         // at most 4 (3 with the headlight)
 };

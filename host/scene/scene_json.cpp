@@ -728,7 +728,8 @@ void writePretty(const ordered_json& v, std::size_t indent, std::string& out) {
     }
     if (v.is_array() && !v.empty()) {
         std::string line = inlineJson(v);
-        bool nested = std::any_of(v.begin(), v.end(), [](const auto& e) { return e.is_structured(); });
+        bool nested =
+            std::any_of(v.begin(), v.end(), [](const auto& e) { return e.is_structured(); });
         if (!nested && indent + line.size() <= kWidth) {
             out += line;
             return;

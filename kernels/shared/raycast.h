@@ -149,7 +149,9 @@ FV_INLINE float4 fv_shade(FV_CONSTANT const FvRenderParams* P, float4 rgb, float
         }
         lit += (rgb * (P->diffuse * ndl) + make_float4(P->specular * s, P->specular * s, P->specular * s, 0.0f)) * lc;
     }
-    lit.w = 0.0f;
+    // clamped: a sample never emits more than white, so the light an early
+    // terminated ray leaves out is bounded by its remaining transparency
+    lit = fmin(fmax(lit, make_float4(0.0f, 0.0f, 0.0f, 0.0f)), make_float4(1.0f, 1.0f, 1.0f, 0.0f));
     return fv_lerp4(rgb, lit, weight);
 }
 

@@ -1,0 +1,57 @@
+#pragma once
+// The benchmark scenes of issue 2, shared by the bench programs.
+#include <cmath>
+#include <numbers>
+
+#include "host/scene/scene.h"
+
+namespace fracvol::bench {
+
+// 256^3 Julia lattice, c = (-0.2, 0.6, 0.2, 0.2) (a Cantor dust: fine for
+// timing), 12 iterations, bailout 4, box [-1.5, 1.5]^3 - the lattice that
+// ../shared/bench/vtk/make_volume.py writes for VTK.
+inline Scene juliaBenchScene(int n = 256) {
+    Scene s = defaultScene();
+    s.fractal.c = {-0.2, 0.6, 0.2, 0.2};
+    s.fractal.max_iterations = 12;
+    s.fractal.bailout = 4.0;
+    s.fractal.max_period = 0;
+    s.lattice.dims = {n, n, n};
+    s.lattice.box_min = {-1.5, -1.5, -1.5};
+    s.lattice.box_max = {1.5, 1.5, 1.5};
+    return s;
+}
+
+// The view and classification of render_vtk.py: camera at azimuth `az_deg`,
+// elevation 25 degrees, 30 degree view angle, distance from VTK's
+// ResetCamera (bounding sphere fits the view); opacity 0 up to 40/255 rising
+// to 0.6 at 1; colour blue -> orange -> white; ambient 0.2, diffuse 0.7,
+// specular 0.3, power 20; 512x512; step 0.5 voxel.
+inline Scene vtkComparisonScene(double az_deg = 35.0, bool shade = true, int n = 256) {
+    Scene s = juliaBenchScene(n);
+    const double az = az_deg * std::numbers::pi / 180, el = 25 * std::numbers::pi / 180;
+    const double radius = 1.5 * std::sqrt(3.0), dist = radius / std::sin(15 * std::numbers::pi / 180);
+    s.camera.projection = Projection::Perspective;
+    s.camera.target = {0, 0, 0};
+    s.camera.eye = {dist * std::cos(el) * std::cos(az), dist * std::cos(el) * std::sin(az), dist * std::sin(el)};
+    s.camera.up = {0, 0, 1};
+    s.camera.fov_deg = 30;
+    const double lo = 40.0 / 255.0;
+    s.transfer.domain = {0, 1};
+    s.transfer.points = {{0.0, {0.0, 0.25, 1.0, 0.0}},
+                         {lo, {0.0, 0.25, 1.0, 0.0}},
+                         {(lo + 1.0) / 2, {1.0, 0.5, 0.0, 0.6 * ((lo + 1.0) / 2 - lo) / (1 - lo)}},
+                         {1.0, {1.0, 1.0, 1.0, 0.6}}};
+    s.transfer.color_by_period = false;
+    s.shading.model = shade ? ShadingModel::Phong : ShadingModel::None;
+    s.shading.ambient = 0.2;
+    s.shading.diffuse = 0.7;
+    s.shading.specular = 0.3;
+    s.shading.shininess = 20;
+    s.render.width = s.render.height = 512;
+    s.render.step = 0.5;
+    s.render.early_termination = 0.99;
+    return s;
+}
+
+}  // namespace fracvol::bench
