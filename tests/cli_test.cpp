@@ -102,7 +102,11 @@ TEST_F(CliTest, WrongTypeNamesTheKey) { expectRefused(writeFile("t.json", R"({"r
 TEST_F(CliTest, ZeroWidth) { expectRefused("--width 0", "width"); }
 TEST_F(CliTest, NegativeHeight) { expectRefused("--height -5", "height"); }
 TEST_F(CliTest, AbsurdImageIsRefusedBeforeAllocating) { expectRefused("--width 1000000 --height 1000000", "width"); }
-TEST_F(CliTest, LatticeLargerThanDeviceMemory) { expectRefused("--set lattice.dims=[2048,2048,2000]", "lattice.dims"); }
+// 1290^3 passes the scene's own limit (< 2^31 voxels) but needs 45 GB of device memory
+TEST_F(CliTest, LatticeLargerThanDeviceMemory) {
+    expectRefused("--set lattice.dims=[1290,1290,1290]", "of memory; device");
+}
+TEST_F(CliTest, LatticeBeyondTheSceneLimit) { expectRefused("--set lattice.dims=[2048,2048,2000]", "lattice.dims"); }
 TEST_F(CliTest, NanTransferPoint) { expectRefused("--set transfer.points.1.value=nan", "transfer.points"); }
 TEST_F(CliTest, UnsortedTransferPoints) {
     expectRefused(writeFile("tf.json", R"({"transfer": {"points": [{"value": 0.6, "rgba": [1,1,1,1]},

@@ -63,8 +63,8 @@ int run(const RenderOptions& o) {
     // everything that can be refused is refused before the long work starts
     checkOutputWritable(o.output);
     if (!o.stats_json.empty()) checkDirectoryWritable(o.stats_json);
-    checkSceneFitsHost(scene);
     auto backend = makeBackend(o.backend, o.device);
+    checkSceneFits(scene, *backend);
 
     const bool progress = !o.quiet && stderrIsTerminal();
     RenderResult result = renderScene(scene, *backend, progress);

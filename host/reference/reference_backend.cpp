@@ -5,7 +5,10 @@
 #include <mutex>
 #include <thread>
 
+#include <unistd.h>
+
 #include "host/common/error.h"
+#include "host/render/opencl_backend.h"
 #include "host/render/tiles.h"
 #include "kernels/shared/fractal.h"
 #include "kernels/shared/raycast.h"
@@ -38,7 +41,14 @@ std::string ReferenceBackend::deviceName() const {
     return "C++ reference on " + std::to_string(threads_) + " host thread(s)";
 }
 
+void ReferenceBackend::checkLatticeFits(const std::array<int, 3>& dims) const {
+    // the twin holds the lattice in host memory; leave half of it to everything else
+    const std::uint64_t host = std::uint64_t(sysconf(_SC_PHYS_PAGES)) * std::uint64_t(sysconf(_SC_PAGE_SIZE));
+    checkLatticeFitsMemory(dims, host / 2, host / 2, "the host (half of its memory)");
+}
+
 LatticeStats ReferenceBackend::generateFractal(const FvFractalParams& p, const ProgressFn& progress) {
+    checkLatticeFits({p.dims_x, p.dims_y, p.dims_z});
     const auto t0 = Clock::now();
     const std::uint64_t voxels = std::uint64_t(p.dims_x) * p.dims_y * p.dims_z;
     lattice_.dims = {p.dims_x, p.dims_y, p.dims_z};

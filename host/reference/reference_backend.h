@@ -12,6 +12,7 @@ public:
     explicit ReferenceBackend(int threads = 0);
     std::string name() const override { return "reference"; }
     std::string deviceName() const override;
+    void checkLatticeFits(const std::array<int, 3>& dims) const override;
     LatticeStats generateFractal(const FvFractalParams& params, const ProgressFn& progress = {}) override;
     void setLattice(const HostLattice& lattice) override;
     PointResults evaluateFractal(const FvFractalParams& params, const std::vector<float4>& points) override;

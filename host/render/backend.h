@@ -47,6 +47,10 @@ public:
     virtual std::string name() const = 0;
     virtual std::string deviceName() const = 0;
 
+    // Throws InputError when a lattice of these dimensions cannot be held
+    // (device memory for OpenCL, host memory for the twin); allocates nothing.
+    virtual void checkLatticeFits(const std::array<int, 3>& dims) const = 0;
+
     // Computes the fractal field and its gradients into the backend's lattice.
     virtual LatticeStats generateFractal(const FvFractalParams& params, const ProgressFn& progress = {}) = 0;
     // Takes a lattice made elsewhere (tests, later: scanner volumes); computes its gradients.

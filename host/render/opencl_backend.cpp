@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
+#include <cstdlib>
 #include <optional>
 
 #include "host/cl/cl_error.h"
@@ -34,14 +35,14 @@ std::string gib(std::uint64_t bytes) {
 
 }  // namespace
 
-void checkLatticeFits(const std::array<int, 3>& dims, std::uint64_t global_mem_bytes, std::uint64_t max_alloc_bytes,
-                      const std::string& device_name) {
+void checkLatticeFitsMemory(const std::array<int, 3>& dims, std::uint64_t global_mem_bytes,
+                            std::uint64_t max_alloc_bytes, const std::string& device_name) {
     const std::uint64_t voxels = std::uint64_t(dims[0]) * dims[1] * dims[2];
     const std::uint64_t need = voxels * kBytesPerVoxel, largest = voxels * sizeof(float4);
     const std::string what = "lattice.dims " + std::to_string(dims[0]) + "x" + std::to_string(dims[1]) + "x" +
                              std::to_string(dims[2]);
     if (need > global_mem_bytes)
-        throw InputError(what + " needs " + gib(need) + " of device memory; " + device_name + " has " +
+        throw InputError(what + " needs " + gib(need) + " of memory; " + device_name + " has " +
                          gib(global_mem_bytes));
     if (largest > max_alloc_bytes)
         throw InputError(what + " needs a " + gib(largest) + " gradient buffer; " + device_name +
@@ -63,7 +64,7 @@ struct OpenClBackend::State {
     }
 
     void allocate(const std::array<int, 3>& d) {
-        checkLatticeFits(d, info.global_mem_bytes, info.max_alloc_bytes, info.name);
+        checkLatticeFitsMemory(d, info.global_mem_bytes, info.max_alloc_bytes, info.name);
         const std::size_t voxels = std::size_t(d[0]) * d[1] * d[2];
         if (dims == d) return;
         try {
@@ -105,6 +106,10 @@ OpenClBackend::OpenClBackend(const std::string& device_selector) : s_(std::make_
 }
 
 OpenClBackend::~OpenClBackend() = default;
+
+void OpenClBackend::checkLatticeFits(const std::array<int, 3>& dims) const {
+    checkLatticeFitsMemory(dims, s_->info.global_mem_bytes, s_->info.max_alloc_bytes, "device " + s_->info.name);
+}
 
 std::string OpenClBackend::deviceName() const { return s_->info.platform + " / " + s_->info.name; }
 const cl_util::DeviceInfo& OpenClBackend::device() const { return s_->info; }
@@ -252,6 +257,12 @@ FrameStats OpenClBackend::render(const FvRenderParams& p, const std::vector<FvLu
             k.setArg(10, tile.y);
             k.setArg(11, tile.width);
             k.setArg(12, tile.height);
+            static const char* wg = std::getenv("FRACVOL_RAY_WG");
+            if (wg) {
+                int gx = 1, gy = 1;
+                std::sscanf(wg, "%d,%d", &gx, &gy);
+                s_->queue.enqueueNDRangeKernel(k, cl::NullRange, cl::NDRange(roundUp(tile.width, gx), roundUp(tile.height, gy)), cl::NDRange(gx, gy));
+            } else
             s_->queue.enqueueNDRangeKernel(k, cl::NullRange, cl::NDRange(tile.width, tile.height));
             if (progress) {
                 s_->queue.finish();

@@ -16,6 +16,7 @@ public:
     std::string deviceName() const override;
     const cl_util::DeviceInfo& device() const;
 
+    void checkLatticeFits(const std::array<int, 3>& dims) const override;
     LatticeStats generateFractal(const FvFractalParams& params, const ProgressFn& progress = {}) override;
     void setLattice(const HostLattice& lattice) override;
     PointResults evaluateFractal(const FvFractalParams& params, const std::vector<float4>& points) override;
@@ -31,8 +32,9 @@ private:
     std::unique_ptr<State> s_;
 };
 
-// Throws InputError when a lattice of these dimensions cannot fit the device.
-void checkLatticeFits(const std::array<int, 3>& dims, std::uint64_t global_mem_bytes, std::uint64_t max_alloc_bytes,
-                      const std::string& device_name);
+// Throws InputError when a lattice of these dimensions cannot fit in memory of
+// `memory_bytes` with buffers of at most `max_buffer_bytes`.
+void checkLatticeFitsMemory(const std::array<int, 3>& dims, std::uint64_t memory_bytes, std::uint64_t max_buffer_bytes,
+                            const std::string& where);
 
 }  // namespace fracvol

@@ -18,9 +18,8 @@ std::unique_ptr<RenderBackend> makeBackend(const std::string& backend, const std
     throw InputError("--backend '" + backend + "': expected opencl or reference");
 }
 
-void checkSceneFitsHost(const Scene& scene) {
+void checkSceneFits(const Scene& scene, const RenderBackend& backend) {
     const std::uint64_t pixels = std::uint64_t(scene.render.width) * scene.render.height;
-    const std::uint64_t voxels = std::uint64_t(scene.lattice.dims[0]) * scene.lattice.dims[1] * scene.lattice.dims[2];
     const std::uint64_t host_bytes = std::uint64_t(sysconf(_SC_PHYS_PAGES)) * std::uint64_t(sysconf(_SC_PAGE_SIZE));
     // the frame on the host: float4 colour (twice while converting), depth, sample counts
     const std::uint64_t frame_bytes = pixels * (2 * sizeof(float4) + 2 * sizeof(float));
@@ -28,15 +27,11 @@ void checkSceneFitsHost(const Scene& scene) {
         throw InputError("render.width x render.height = " + std::to_string(scene.render.width) + "x" +
                          std::to_string(scene.render.height) + " needs " + std::to_string(frame_bytes >> 20) +
                          " MiB for the frame, more than half of this machine's memory");
-    if (voxels * kBytesPerVoxel > host_bytes / 2)
-        throw InputError("lattice.dims " + std::to_string(scene.lattice.dims[0]) + "x" +
-                         std::to_string(scene.lattice.dims[1]) + "x" + std::to_string(scene.lattice.dims[2]) +
-                         " needs " + std::to_string((voxels * kBytesPerVoxel) >> 20) +
-                         " MiB, more than half of this machine's memory");
+    backend.checkLatticeFits(scene.lattice.dims);
 }
 
 RenderResult renderScene(const Scene& scene, RenderBackend& backend, bool show_progress) {
-    checkSceneFitsHost(scene);
+    checkSceneFits(scene, backend);
     RenderResult r;
     r.backend = backend.name();
     r.device = backend.deviceName();

@@ -20,7 +20,7 @@ struct RenderResult {
 std::unique_ptr<RenderBackend> makeBackend(const std::string& backend, const std::string& device);
 
 // Refuses scenes whose image or lattice cannot be held, before allocating anything.
-void checkSceneFitsHost(const Scene& scene);
+void checkSceneFits(const Scene& scene, const RenderBackend& backend);
 
 // show_progress: draw progress bars on stderr.
 RenderResult renderScene(const Scene& scene, RenderBackend& backend, bool show_progress);

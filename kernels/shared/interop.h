@@ -46,6 +46,15 @@ typedef int8 fv_lanei;
 #endif
 #define FV_INFINITY INFINITY
 #define make_float4(x, y, z, w) ((float4)((x), (y), (z), (w)))
+// Per-sample transcendental functions of the ray caster: the native_ forms,
+// whose few-ulp error is far below the twin tolerance (1e-4) and which PoCL
+// inlines instead of calling its correctly rounded library routines.
+#define fv_exp(x) native_exp(x)
+#define fv_powr(x, y) native_powr((x), (y))
+// normalize()/length() guard against overflow with rescaling; shading vectors
+// are of moderate size, so the plain forms do.
+#define fv_normalize(v) ((v) * native_rsqrt(dot((v), (v))))
+#define fv_length(v) sqrt(dot((v), (v)))
 
 #else  // C++ host twin
 
@@ -124,6 +133,10 @@ using fv_lanei = int;
 #define FV_CONVERT_LANEF(x) (static_cast<float>(x))
 #define FV_INFINITY (std::numeric_limits<float>::infinity())
 inline float select(float a, float b, int c) { return c ? b : a; }
+inline float fv_exp(float x) { return std::exp(x); }
+inline float fv_powr(float x, float y) { return std::pow(x, y); }
+inline float4 fv_normalize(float4 v) { return v * (1.0f / std::sqrt(dot(v, v))); }
+inline float fv_length(float4 v) { return std::sqrt(dot(v, v)); }
 inline int select(int a, int b, int c) { return c ? b : a; }
 
 }  // namespace fracvol::shared

@@ -126,12 +126,12 @@ FV_INLINE float4 fv_base_colour(FV_CONSTANT const FvRenderParams* P, FV_GLOBAL c
 // flat regions, whose normals are noise, stay unshaded.
 FV_INLINE float4 fv_shade(FV_CONSTANT const FvRenderParams* P, float4 rgb, float4 g_voxel,
                           float4 to_eye, float weight_override) {
-    float g_len = length(g_voxel);
+    float g_len = fv_length(g_voxel);
     float weight = weight_override >= 0.0f ? weight_override : clamp(g_len / P->gradient_reference, 0.0f, 1.0f);
     if (P->shading == FV_SHADING_NONE || weight <= 0.0f || g_len <= 0.0f) return rgb;
     float4 gw = g_voxel * P->voxel_per_world;
     gw.w = 0.0f;
-    float4 n = -normalize(gw);
+    float4 n = -fv_normalize(gw);
     if (dot(n, to_eye) < 0.0f) n = -n;
     float4 lit = rgb * P->ambient;
     int count = P->num_lights + (P->headlight ? 1 : 0);
@@ -141,11 +141,11 @@ FV_INLINE float4 fv_shade(FV_CONSTANT const FvRenderParams* P, float4 rgb, float
         float ndl = fmax(dot(n, l), 0.0f);
         float s;
         if (P->shading == FV_SHADING_BLINN_PHONG) {
-            float4 hv = normalize(l + to_eye);
-            s = ndl > 0.0f ? pow(fmax(dot(n, hv), 0.0f), P->shininess) : 0.0f;
+            float4 hv = fv_normalize(l + to_eye);
+            s = ndl > 0.0f ? fv_powr(fmax(dot(n, hv), 0.0f), P->shininess) : 0.0f;
         } else {
             float4 refl = n * (2.0f * dot(n, l)) - l;
-            s = ndl > 0.0f ? pow(fmax(dot(refl, to_eye), 0.0f), P->shininess) : 0.0f;
+            s = ndl > 0.0f ? fv_powr(fmax(dot(refl, to_eye), 0.0f), P->shininess) : 0.0f;
         }
         lit += (rgb * (P->diffuse * ndl) + make_float4(P->specular * s, P->specular * s, P->specular * s, 0.0f)) * lc;
     }
@@ -161,7 +161,7 @@ FV_INLINE float4 fv_sample_rgba(FV_CONSTANT const FvRenderParams* P, FV_GLOBAL c
                                 float4 p, FvLutEntry e, float seg_len) {
     float4 rgb = fv_base_colour(P, palette, V, p, e);
     if (P->shading != FV_SHADING_NONE) rgb = fv_shade(P, rgb, fv_sample_gradient(V, p), -r->world_dir, -1.0f);
-    rgb.w = 1.0f - exp(-e.w * seg_len);
+    rgb.w = 1.0f - fv_exp(-e.w * seg_len);
     return rgb;
 }
 
@@ -204,7 +204,7 @@ FV_INLINE FvPixel fv_march_composite(FV_CONSTANT const FvRenderParams* P, FV_GLO
             if (len <= 0.0f) continue;
             float t = fv_sample_t(r, step, k);
             FvLutEntry e = fv_classify(P, lut, fv_sample_value(V, fv_ray_at(r, t)));
-            a_front += (1.0f - a_front) * (1.0f - exp(-e.w * len));
+            a_front += (1.0f - a_front) * (1.0f - fv_exp(-e.w * len));
             if (a_front >= 0.5f) px.depth = t * r->world_per_t;
         }
         float4 acc = make_float4(0.0f, 0.0f, 0.0f, 0.0f);
