@@ -3,7 +3,6 @@
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
-#include <cstdlib>
 #include <optional>
 
 #include "host/cl/cl_error.h"
@@ -257,12 +256,7 @@ FrameStats OpenClBackend::render(const FvRenderParams& p, const std::vector<FvLu
             k.setArg(10, tile.y);
             k.setArg(11, tile.width);
             k.setArg(12, tile.height);
-            static const char* wg = std::getenv("FRACVOL_RAY_WG");
-            if (wg) {
-                int gx = 1, gy = 1;
-                std::sscanf(wg, "%d,%d", &gx, &gy);
-                s_->queue.enqueueNDRangeKernel(k, cl::NullRange, cl::NDRange(roundUp(tile.width, gx), roundUp(tile.height, gy)), cl::NDRange(gx, gy));
-            } else
+            // work-group shape left to PoCL: 1x1, 8x8 and 64x1 measured the same
             s_->queue.enqueueNDRangeKernel(k, cl::NullRange, cl::NDRange(tile.width, tile.height));
             if (progress) {
                 s_->queue.finish();
