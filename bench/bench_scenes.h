@@ -3,6 +3,7 @@
 #include <cmath>
 #include <numbers>
 
+#include "host/render/backend.h"
 #include "host/scene/scene.h"
 
 namespace fracvol::bench {
@@ -52,6 +53,36 @@ inline Scene vtkComparisonScene(double az_deg = 35.0, bool shade = true, int n =
     s.render.step = 0.5;
     s.render.early_termination = 0.99;
     return s;
+}
+
+// Exactly the lattice make_volume.py writes for VTK: n = first iteration with
+// |q|^2 > 16 (12 if none), value = floor(255 n / 12 + 0.5) / 255, computed in
+// double like the script, so both renderers see the same data.
+inline HostLattice vtkJuliaLattice(int n) {
+    HostLattice l;
+    l.dims = {n, n, n};
+    const std::size_t voxels = std::size_t(n) * n * n;
+    l.values.resize(voxels);
+    l.periods.assign(voxels, 0);
+    const double ca = -0.2, cb = 0.6, cc = 0.2, cd = 0.2;
+    for (int z = 0; z < n; ++z)
+        for (int y = 0; y < n; ++y)
+            for (int x = 0; x < n; ++x) {
+                double a = -1.5 + 3.0 * x / (n - 1), b = -1.5 + 3.0 * y / (n - 1), c = -1.5 + 3.0 * z / (n - 1), d = 0;
+                int count = 12;
+                for (int it = 1; it <= 12; ++it) {
+                    const double na = a * a - b * b - c * c - d * d + ca;
+                    const double nb = 2 * a * b + cb, nc = 2 * a * c + cc, nd = 2 * a * d + cd;
+                    a = na, b = nb, c = nc, d = nd;
+                    if (a * a + b * b + c * c + d * d > 16.0) {
+                        count = it;
+                        break;
+                    }
+                }
+                l.values[std::size_t(x) + std::size_t(n) * (y + std::size_t(n) * z)] =
+                    float(std::floor(255.0 * count / 12 + 0.5) / 255.0);
+            }
+    return l;
 }
 
 }  // namespace fracvol::bench

@@ -1,6 +1,7 @@
 // Ray casting: ms per 512x512 frame and samples/s for the 256^3 Julia lattice
-// of the VTK comparison (bench/README.md), shading on and off, stepping the
-// camera azimuth by 10 degrees per frame like render_vtk.py.
+// of the VTK comparison (the very data make_volume.py gives VTK; see
+// bench/README.md), shading on and off, stepping the camera azimuth by 10
+// degrees per frame like render_vtk.py.
 #include <benchmark/benchmark.h>
 
 #include "bench/bench_scenes.h"
@@ -15,7 +16,7 @@ void BM_Raycast(benchmark::State& state) {
     const int n = int(state.range(1));
     OpenClBackend backend("");
     Scene scene = bench::vtkComparisonScene(35, shade, n);
-    backend.generateFractal(makeFractalParams(scene.fractal, scene.lattice));
+    backend.setLattice(bench::vtkJuliaLattice(n));
     const auto lut = bakeTransferFunction(scene.transfer);
     const auto palette = periodPalette(scene.transfer);
     Image img;

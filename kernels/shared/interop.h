@@ -50,7 +50,7 @@ typedef int8 fv_lanei;
 // whose few-ulp error is far below the twin tolerance (1e-4) and which PoCL
 // inlines instead of calling its correctly rounded library routines.
 #define fv_exp(x) native_exp(x)
-#define fv_powr(x, y) native_powr((x), (y))
+#define fv_powr(x, y) native_exp2((y) * native_log2(x))
 // normalize()/length() guard against overflow with rescaling; shading vectors
 // are of moderate size, so the plain forms do.
 #define fv_normalize(v) ((v) * native_rsqrt(dot((v), (v))))
