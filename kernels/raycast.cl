@@ -4,7 +4,8 @@
 __kernel void fv_render(__constant FvRenderParams* P, __global const FvLutEntry* lut,
                         __global const float4* palette, __global const float* values,
                         __global const float4* gradients, __global const uchar* periods,
-                        __global float4* out_rgba, __global float* out_depth, __global uint* out_samples,
+                        __global const uchar* occupancy, __global float4* out_rgba, __global float* out_depth,
+                        __global uint* out_counts,
                         int tile_x, int tile_y, int tile_w, int tile_h) {
     const int lx = get_global_id(0), ly = get_global_id(1);
     if (lx >= tile_w || ly >= tile_h) return;
@@ -18,10 +19,17 @@ __kernel void fv_render(__constant FvRenderParams* P, __global const FvLutEntry*
     V.dims_x = P->dims_x;
     V.dims_y = P->dims_y;
     V.dims_z = P->dims_z;
+    V.occupancy = P->skip_empty ? occupancy : 0;
+    V.macro_shift = P->macro_shift;
+    V.cells_x = fv_macro_cells(P->dims_x, P->macro_shift);
+    V.cells_y = fv_macro_cells(P->dims_y, P->macro_shift);
     FvPixel pix = fv_render_pixel(P, lut, palette, &V, px, py);
 
     const int i = px + P->width * py;
     out_rgba[i] = pix.rgba;
     out_depth[i] = pix.depth;
-    out_samples[i] = pix.samples;
+    // taken, skipped, macro cells looked up
+    out_counts[3 * i + 0] = pix.samples;
+    out_counts[3 * i + 1] = pix.skipped;
+    out_counts[3 * i + 2] = pix.cells;
 }

@@ -5,4 +5,5 @@ extern const char* const kfractalSource;
 extern const char* const kgradientSource;
 extern const char* const kraycastSource;
 extern const char* const klayout_probeSource;
+extern const char* const kmacro_gridSource;
 }  // namespace fracvol::kernels

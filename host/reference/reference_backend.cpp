@@ -6,6 +6,7 @@
 #include <thread>
 
 #include "host/common/error.h"
+#include "host/render/macro_grid.h"
 #include "host/render/tiles.h"
 #include "kernels/shared/fractal.h"
 #include "kernels/shared/raycast.h"
@@ -97,6 +98,7 @@ void ReferenceBackend::setLattice(const HostLattice& lattice) {
 }
 
 void ReferenceBackend::computeGradients() {
+    grid_.shift = -1;  // the values changed
     const auto [nx, ny, nz] = lattice_.dims;
     lattice_.gradients.assign(lattice_.values.size(), float4{});
     parallelFor(threads_, ny * nz, [&](int row) {
@@ -116,15 +118,26 @@ FrameStats ReferenceBackend::render(const FvRenderParams& p, const std::vector<F
     out.rgba.assign(std::size_t(p.width) * p.height * 4, 0.0f);
     out.depth.assign(std::size_t(p.width) * p.height, 0.0f);
 
+    // skip: occupancy of the macro cells under this transfer function
+    std::vector<std::uint8_t> occupancy;
+    double skip_setup = 0;
+    if (p.skip_empty) {
+        const auto ts = Clock::now();
+        if (grid_.shift != p.macro_shift) grid_ = buildMacroGrid(lattice_.values, lattice_.dims, p.macro_shift);
+        occupancy = macroOccupancy(grid_, lut, p);
+        skip_setup = secondsSince(ts);
+    }
+    const auto cells = macroCells(lattice_.dims, p.macro_shift);
     shared::FvVolumeView view{lattice_.values.data(), lattice_.gradients.data(), lattice_.periods.data(),
-                              lattice_.dims[0], lattice_.dims[1], lattice_.dims[2]};
+                              lattice_.dims[0], lattice_.dims[1], lattice_.dims[2],
+                              p.skip_empty ? occupancy.data() : nullptr, p.macro_shift, cells[0], cells[1]};
     const auto tiles = cutIntoTiles(p.width, p.height, 32);
-    std::atomic<std::uint64_t> samples{0};
+    std::atomic<std::uint64_t> samples{0}, skipped{0}, visited{0};
     std::atomic<int> done{0};
     std::mutex progress_mutex;
     parallelFor(threads_, static_cast<int>(tiles.size()), [&](int t) {
         const Tile& tile = tiles[t];
-        std::uint64_t local = 0;
+        std::uint64_t local = 0, local_skipped = 0, local_cells = 0;
         for (int py = tile.y; py < tile.y + tile.height; ++py)
             for (int px = tile.x; px < tile.x + tile.width; ++px) {
                 const auto pix = shared::fv_render_pixel(&p, lut.data(), palette.data(), &view, px, py);
@@ -135,8 +148,12 @@ FrameStats ReferenceBackend::render(const FvRenderParams& p, const std::vector<F
                 out.rgba[4 * i + 3] = pix.rgba.w;
                 out.depth[i] = pix.depth;
                 local += pix.samples;
+                local_skipped += pix.skipped;
+                local_cells += pix.cells;
             }
         samples += local;
+        skipped += local_skipped;
+        visited += local_cells;
         const int finished = ++done;
         if (progress) {
             std::lock_guard lock(progress_mutex);
@@ -146,7 +163,10 @@ FrameStats ReferenceBackend::render(const FvRenderParams& p, const std::vector<F
     FrameStats s;
     s.rays = std::uint64_t(p.width) * p.height;
     s.samples = samples;
-    s.seconds = secondsSince(t0);
+    s.samples_skipped = skipped;
+    s.cells_visited = visited;
+    s.seconds = secondsSince(t0) - skip_setup;
+    s.skip_setup_seconds = skip_setup;
     return s;
 }
 

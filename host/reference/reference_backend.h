@@ -3,6 +3,7 @@
 // pixels on host threads. Same results as the OpenCL backend within rounding;
 // it also runs under ASan/UBSan and gdb, which cannot see into PoCL's JIT code.
 #include "host/render/backend.h"
+#include "host/render/macro_grid.h"
 
 namespace fracvol {
 
@@ -23,6 +24,7 @@ private:
     void computeGradients();
     int threads_;
     HostLattice lattice_;
+    MacroGrid grid_;  // min/max of lattice_; shift -1 after a lattice change
 };
 
 }  // namespace fracvol

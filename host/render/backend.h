@@ -22,8 +22,11 @@ struct LatticeStats {
 
 struct FrameStats {
     std::uint64_t rays = 0;
-    std::uint64_t samples = 0;
-    double seconds = 0;
+    std::uint64_t samples = 0;          // samples classified
+    std::uint64_t samples_skipped = 0;  // samples passed over in empty macro cells
+    std::uint64_t cells_visited = 0;    // macro-cell lookups along rays
+    double seconds = 0;                 // the ray-casting kernel(s)
+    double skip_setup_seconds = 0;      // macro min/max (when the lattice or cell size changed) + occupancy
 };
 
 // A lattice on the host: used to hand synthetic volumes to a backend and to

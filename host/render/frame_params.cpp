@@ -1,5 +1,7 @@
 #include "host/render/frame_params.h"
 
+#include "host/render/macro_grid.h"
+
 #include <algorithm>
 #include <cmath>
 #include <numbers>
@@ -121,6 +123,10 @@ FvRenderParams makeRenderParams(const Scene& scene) {
     p.step = static_cast<float>(r.step);
     p.ert_threshold = static_cast<float>(r.early_termination);
     p.iso_value = static_cast<float>(r.iso_value);
+    // MIP and isosurface march every sample: skipping there would need
+    // mode-specific emptiness (current maximum, iso crossings)
+    p.skip_empty = r.skip_empty && r.mode == RenderMode::Composite ? 1 : 0;
+    p.macro_shift = macroShift(r.macro_cell);
 
     const auto& tf = scene.transfer;
     p.lut_size = tf.lut_size;

@@ -8,6 +8,7 @@
 #include "host/cl/cl_error.h"
 #include "host/cl/program.h"
 #include "host/common/error.h"
+#include "host/render/macro_grid.h"
 #include "host/render/tiles.h"
 #include "kernels/sources.h"
 
@@ -46,9 +47,34 @@ struct OpenClBackend::State {
     cl_util::DeviceInfo info;
     cl::Context context;
     cl::CommandQueue queue;
-    std::optional<cl::Program> fractal, gradient, raycast;
+    std::optional<cl::Program> fractal, gradient, raycast, macro;
     std::array<int, 3> dims{0, 0, 0};
     cl::Buffer values, gradients, periods;
+    MacroGrid grid;  // host copy of the lattice's macro min/max; shift -1 after a lattice change
+
+    // Min/max per macro cell, computed on the device, read back (a few hundred KiB at most).
+    void buildMacroGrid(int shift) {
+        if (grid.shift == shift) return;
+        MacroGrid g;
+        g.shift = shift;
+        g.cells = macroCells(dims, shift);
+        g.minmax.resize(2 * g.size());
+        try {
+            cl::Kernel k(program(macro, kernels::kmacro_gridSource, "macro_grid.cl"), "fv_macro_minmax_cells");
+            cl::Buffer mm(context, CL_MEM_WRITE_ONLY, g.minmax.size() * sizeof(float));
+            k.setArg(0, values);
+            k.setArg(1, mm);
+            k.setArg(2, dims[0]);
+            k.setArg(3, dims[1]);
+            k.setArg(4, dims[2]);
+            k.setArg(5, shift);
+            queue.enqueueNDRangeKernel(k, cl::NullRange, cl::NDRange(g.cells[0], g.cells[1], g.cells[2]));
+            queue.enqueueReadBuffer(mm, CL_TRUE, 0, g.minmax.size() * sizeof(float), g.minmax.data());
+        } catch (const cl::Error& e) {
+            cl_util::rethrow(e, "kernel fv_macro_minmax_cells");
+        }
+        grid = std::move(g);
+    }
 
     cl::Program& program(std::optional<cl::Program>& slot, const char* source, const char* name,
                          const std::string& options = {}) {
@@ -71,6 +97,7 @@ struct OpenClBackend::State {
     }
 
     double computeGradients() {
+        grid.shift = -1;  // the values changed
         const auto t0 = Clock::now();
         try {
             cl::Kernel k(program(gradient, kernels::kgradientSource, "gradient.cl"), "fv_voxel_gradients");
@@ -218,10 +245,19 @@ FrameStats OpenClBackend::render(const FvRenderParams& p, const std::vector<FvLu
     stats.rays = pixels;
     std::vector<float4> rgba(pixels);
     std::vector<float> depth(pixels);
-    std::vector<cl_uint> samples(pixels);
+    std::vector<cl_uint> counts(3 * pixels);
     try {
         cl::Kernel k(s_->program(s_->raycast, kernels::kraycastSource, "raycast.cl"), "fv_render");
         auto& ctx = s_->context;
+        // skip: occupancy of the macro cells under this transfer function
+        std::vector<std::uint8_t> occupancy(1, 1);
+        if (p.skip_empty) {
+            const auto ts = Clock::now();
+            s_->buildMacroGrid(p.macro_shift);
+            occupancy = macroOccupancy(s_->grid, lut, p);
+            stats.skip_setup_seconds = secondsSince(ts);
+        }
+        cl::Buffer occ_buf(ctx, CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR, occupancy.size(), occupancy.data());
         cl::Buffer params(ctx, CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR, sizeof p, const_cast<FvRenderParams*>(&p));
         cl::Buffer lut_buf(ctx, CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR, lut.size() * sizeof(float4),
                            const_cast<FvLutEntry*>(lut.data()));
@@ -230,20 +266,20 @@ FrameStats OpenClBackend::render(const FvRenderParams& p, const std::vector<FvLu
         cl::Buffer pal_buf(ctx, CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR, pal.size() * sizeof(float4), pal.data());
         cl::Buffer rgba_buf(ctx, CL_MEM_WRITE_ONLY, pixels * sizeof(float4));
         cl::Buffer depth_buf(ctx, CL_MEM_WRITE_ONLY, pixels * sizeof(float));
-        cl::Buffer samples_buf(ctx, CL_MEM_WRITE_ONLY, pixels * sizeof(cl_uint));
+        cl::Buffer counts_buf(ctx, CL_MEM_WRITE_ONLY, counts.size() * sizeof(cl_uint));
         int a = 0;
-        for (const cl::Buffer* b : {&params, &lut_buf, &pal_buf, &s_->values, &s_->gradients, &s_->periods, &rgba_buf,
-                                    &depth_buf, &samples_buf})
+        for (const cl::Buffer* b : {&params, &lut_buf, &pal_buf, &s_->values, &s_->gradients, &s_->periods, &occ_buf,
+                                    &rgba_buf, &depth_buf, &counts_buf})
             k.setArg(a++, *b);
         s_->queue.finish();
         const auto t0 = Clock::now();
         const auto tiles = cutIntoTiles(p.width, p.height, kTileSize);
         for (std::size_t t = 0; t < tiles.size(); ++t) {
             const Tile& tile = tiles[t];
-            k.setArg(9, tile.x);
-            k.setArg(10, tile.y);
-            k.setArg(11, tile.width);
-            k.setArg(12, tile.height);
+            k.setArg(10, tile.x);
+            k.setArg(11, tile.y);
+            k.setArg(12, tile.width);
+            k.setArg(13, tile.height);
             s_->queue.enqueueNDRangeKernel(k, cl::NullRange, cl::NDRange(tile.width, tile.height));
             if (progress) {
                 s_->queue.finish();
@@ -254,7 +290,7 @@ FrameStats OpenClBackend::render(const FvRenderParams& p, const std::vector<FvLu
         stats.seconds = secondsSince(t0);
         s_->queue.enqueueReadBuffer(rgba_buf, CL_FALSE, 0, pixels * sizeof(float4), rgba.data());
         s_->queue.enqueueReadBuffer(depth_buf, CL_FALSE, 0, pixels * sizeof(float), depth.data());
-        s_->queue.enqueueReadBuffer(samples_buf, CL_TRUE, 0, pixels * sizeof(cl_uint), samples.data());
+        s_->queue.enqueueReadBuffer(counts_buf, CL_TRUE, 0, counts.size() * sizeof(cl_uint), counts.data());
     } catch (const cl::Error& e) {
         cl_util::rethrow(e, "kernel fv_render");
     }
@@ -266,7 +302,9 @@ FrameStats OpenClBackend::render(const FvRenderParams& p, const std::vector<FvLu
         out.rgba[4 * i + 1] = rgba[i].y;
         out.rgba[4 * i + 2] = rgba[i].z;
         out.rgba[4 * i + 3] = rgba[i].w;
-        stats.samples += samples[i];
+        stats.samples += counts[3 * i + 0];
+        stats.samples_skipped += counts[3 * i + 1];
+        stats.cells_visited += counts[3 * i + 2];
     }
     out.depth = std::move(depth);
     return stats;

@@ -62,10 +62,11 @@ std::string summaryLine(const RenderResult& r) {
     const double total = r.lattice.seconds + r.lattice.gradient_seconds + r.frame.seconds;
     std::snprintf(buf, sizeof buf,
                   "%dx%d in %.2f s (lattice %.2f s + gradients %.2f s, frame %.3f s) on %s: %llu rays, %.3g "
-                  "samples, %.3g samples/s, %.3g quaternion iterations/s",
+                  "samples (%.3g skipped, %.3g macro cells), %.3g samples/s, %.3g quaternion iterations/s",
                   r.image.width, r.image.height, total, r.lattice.seconds, r.lattice.gradient_seconds,
                   r.frame.seconds, r.device.c_str(), static_cast<unsigned long long>(r.frame.rays),
-                  double(r.frame.samples), perSecond(double(r.frame.samples), r.frame.seconds),
+                  double(r.frame.samples), double(r.frame.samples_skipped), double(r.frame.cells_visited),
+                  perSecond(double(r.frame.samples), r.frame.seconds),
                   perSecond(double(r.lattice.iterations), r.lattice.seconds));
     return buf;
 }
@@ -85,6 +86,9 @@ std::string statsJson(const RenderResult& r) {
     j["frame_seconds"] = r.frame.seconds;
     j["rays"] = r.frame.rays;
     j["samples"] = r.frame.samples;
+    j["samples_skipped"] = r.frame.samples_skipped;
+    j["cells_visited"] = r.frame.cells_visited;
+    j["skip_setup_seconds"] = r.frame.skip_setup_seconds;
     j["samples_per_second"] = perSecond(double(r.frame.samples), r.frame.seconds);
     return j.dump(2) + "\n";
 }

@@ -99,6 +99,8 @@ struct RenderSettings {
     bool jitter = false;
     double early_termination = 0.99;   // opacity at which a ray stops; 1 disables
     double iso_value = 0.95;           // isosurface mode
+    bool skip_empty = true;            // skip empty macro cells (composite mode); the image is the same
+    int macro_cell = 8;                // macro-cell edge, voxels: a power of two in [2, 64]
     int width = 768;
     int height = 768;
     Vec3 background{0.02, 0.02, 0.035};

@@ -454,6 +454,12 @@ void readRender(const Reader& r, const Node& node, RenderSettings& s) {
              s.early_termination = r.number(n, {0, 1, true, false});
          }},
         {"iso_value", [&](auto& n) { s.iso_value = r.number(n); }},
+        {"skip_empty", [&](auto& n) { s.skip_empty = r.boolean(n); }},
+        {"macro_cell", [&](auto& n) {
+             const int m = r.integer(n, 2, 64);
+             if (m & (m - 1)) r.fail(n.path, "expected a power of two (2, 4, 8, 16, 32 or 64), got " + std::to_string(m));
+             s.macro_cell = m;
+         }},
         {"width", [&](auto& n) { s.width = r.integer(n, 1, 16384); }},
         {"height", [&](auto& n) { s.height = r.integer(n, 1, 16384); }},
         {"background", [&](auto& n) { s.background = r.vec<3>(n, kUnit); }},
@@ -841,6 +847,8 @@ nlohmann::ordered_json sceneToJson(const Scene& s) {
     render["jitter"] = r.jitter;
     render["early_termination"] = r.early_termination;
     render["iso_value"] = r.iso_value;
+    render["skip_empty"] = r.skip_empty;
+    render["macro_cell"] = r.macro_cell;
     render["width"] = r.width;
     render["height"] = r.height;
     render["background"] = toJson(r.background);

@@ -101,6 +101,7 @@ inline float4 fmax(float4 a, float4 b) {
 }
 inline int min(int a, int b) { return std::min(a, b); }
 inline int max(int a, int b) { return std::max(a, b); }
+using std::ceil;
 using std::exp;
 using std::fabs;
 using std::floor;

@@ -11,6 +11,7 @@
 #define FV_SHARED_RAYCAST_H
 
 #include "types.h"
+#include "macro_grid.h"
 #include "volume.h"
 
 FV_NAMESPACE_BEGIN
@@ -29,6 +30,8 @@ typedef struct {
     float4 rgba;   // premultiplied
     float depth;   // world distance to where opacity first reached 0.5; inf if never
     uint samples;  // samples classified
+    uint skipped;  // samples passed over in empty macro cells
+    uint cells;    // macro cells looked up
 } FvPixel;
 
 FV_INLINE float fv_pixel_jitter(int px, int py) {
@@ -102,6 +105,51 @@ FV_INLINE float fv_sample_t(const FvRay* r, float step, int k) {
 }
 FV_INLINE float4 fv_ray_at(const FvRay* r, float t) { return r->origin + r->dir * t; }
 
+// Distance (voxels) kept from the cell's faces when predicting the last
+// sample inside it; the prediction is then verified exactly, so this only
+// needs to exceed float rounding of positions, not be tight.
+#define FV_MACRO_MARGIN 1e-3f
+
+// The sample index k_end, furthest from k in direction `dir` (+1: growing t,
+// -1: shrinking t) and within [k_lo, k_hi], such that every sample between k
+// and k_end (inclusive) lies in macro cell c; sample k must lie in c.
+//
+// Why verifying one sample suffices: t_k, the clamp to [t_in, t_out], the
+// position o + d t and fv_macro_axis are all monotone in k (float rounding
+// is monotone), so if samples k and k_end both map to c on every axis, every
+// sample between them does too.
+FV_INLINE int fv_macro_run(const FvVolumeView* V, const FvRay* r, float step, int k, int k_lo, int k_hi, int dir,
+                           FvMacroCell c) {
+    const int m = 1 << V->macro_shift;
+    float o[3] = {r->origin.x, r->origin.y, r->origin.z};
+    float d[3] = {r->dir.x, r->dir.y, r->dir.z};
+    int ci[3] = {c.x, c.y, c.z};
+    // t where the ray leaves (dir > 0) or enters (dir < 0) the cell shrunk by the margin
+    float t_lim = dir > 0 ? FV_INFINITY : -FV_INFINITY;
+    for (int a = 0; a < 3; ++a) {
+        if (d[a] == 0.0f) continue;
+        const float lo = (float)(ci[a] * m) + FV_MACRO_MARGIN, hi = (float)((ci[a] + 1) * m) - FV_MACRO_MARGIN;
+        const float t_lo = (lo - o[a]) / d[a], t_hi = (hi - o[a]) / d[a];
+        if (dir > 0)
+            t_lim = fmin(t_lim, fmax(t_lo, t_hi));
+        else
+            t_lim = fmax(t_lim, fmin(t_lo, t_hi));
+    }
+    // clamp in float before converting: t_lim may be infinite
+    int k_end;
+    if (dir > 0) {
+        float u = clamp(t_lim / step - r->jitter, (float)k, (float)k_hi);
+        k_end = (int)floor(u);
+    } else {
+        float u = clamp(t_lim / step - r->jitter, (float)k_lo, (float)k);
+        k_end = (int)ceil(u);
+    }
+    if (k_end == k) return k;
+    FvMacroCell e = fv_macro_cell(V, fv_ray_at(r, fv_sample_t(r, step, k_end)));
+    return e.index == c.index ? k_end : k;
+}
+
+
 // classify: the transfer-function table, linearly interpolated
 FV_INLINE FvLutEntry fv_classify(FV_CONSTANT const FvRenderParams* P, FV_GLOBAL const FvLutEntry* lut,
                                  float value) {
@@ -169,17 +217,33 @@ FV_INLINE FvPixel fv_march_composite(FV_CONSTANT const FvRenderParams* P, FV_GLO
     px.rgba = make_float4(0.0f, 0.0f, 0.0f, 0.0f);
     px.depth = FV_INFINITY;
     px.samples = 0;
+    px.skipped = 0;
+    px.cells = 0;
     if (!(r->t_in <= r->t_out)) return px;
     const float step = P->step;
     const int k0 = fv_first_sample(r, step), k1 = fv_last_sample(r, step);
     const int stop_early = P->ert_threshold < 1.0f;
+    const int skip = P->skip_empty && V->occupancy != 0;
     if (P->order == FV_ORDER_FRONT_TO_BACK) {
         float4 acc = make_float4(0.0f, 0.0f, 0.0f, 0.0f);
+        int k_known = k0 - 1;  // samples up to here lie in a non-empty macro cell
         for (int k = k0; k <= k1; ++k) {
             float len = fv_segment_length(r, step, k);
             if (len <= 0.0f) continue;
             float t = fv_sample_t(r, step, k);
             float4 p = fv_ray_at(r, t);
+            // skip: an empty cell's samples all classify to alpha 0
+            if (skip && k > k_known) {
+                FvMacroCell c = fv_macro_cell(V, p);
+                px.cells++;
+                int k_end = fv_macro_run(V, r, step, k, k0, k1, 1, c);
+                if (!V->occupancy[c.index]) {
+                    px.skipped += (uint)(k_end - k + 1);
+                    k = k_end;
+                    continue;
+                }
+                k_known = k_end;
+            }
             px.samples++;
             FvLutEntry e = fv_classify(P, lut, fv_sample_value(V, p));
             if (e.w <= 0.0f) continue;
@@ -197,20 +261,43 @@ FV_INLINE FvPixel fv_march_composite(FV_CONSTANT const FvRenderParams* P, FV_GLO
     } else {
         // depth needs opacity from the front: one classification-only pass
         float a_front = 0.0f;
+        int k_front_known = k0 - 1;
         for (int k = k0; k <= k1 && px.depth == FV_INFINITY; ++k) {
             float len = fv_segment_length(r, step, k);
             if (len <= 0.0f) continue;
             float t = fv_sample_t(r, step, k);
-            FvLutEntry e = fv_classify(P, lut, fv_sample_value(V, fv_ray_at(r, t)));
+            float4 p = fv_ray_at(r, t);
+            if (skip && k > k_front_known) {
+                FvMacroCell c = fv_macro_cell(V, p);
+                int k_end = fv_macro_run(V, r, step, k, k0, k1, 1, c);
+                if (!V->occupancy[c.index]) {
+                    k = k_end;
+                    continue;
+                }
+                k_front_known = k_end;
+            }
+            FvLutEntry e = fv_classify(P, lut, fv_sample_value(V, p));
             a_front += (1.0f - a_front) * (1.0f - exp(-e.w * len));
             if (a_front >= 0.5f) px.depth = t * r->world_per_t;
         }
         float4 acc = make_float4(0.0f, 0.0f, 0.0f, 0.0f);
+        int k_known = k1 + 1;  // samples down to here lie in a non-empty macro cell
         for (int k = k1; k >= k0; --k) {
             float len = fv_segment_length(r, step, k);
             if (len <= 0.0f) continue;
             float t = fv_sample_t(r, step, k);
             float4 p = fv_ray_at(r, t);
+            if (skip && k < k_known) {
+                FvMacroCell c = fv_macro_cell(V, p);
+                px.cells++;
+                int k_end = fv_macro_run(V, r, step, k, k0, k1, -1, c);
+                if (!V->occupancy[c.index]) {
+                    px.skipped += (uint)(k - k_end + 1);
+                    k = k_end;
+                    continue;
+                }
+                k_known = k_end;
+            }
             px.samples++;
             FvLutEntry e = fv_classify(P, lut, fv_sample_value(V, p));
             if (e.w <= 0.0f) continue;
@@ -233,6 +320,8 @@ FV_INLINE FvPixel fv_march_mip(FV_CONSTANT const FvRenderParams* P, FV_GLOBAL co
     px.rgba = make_float4(0.0f, 0.0f, 0.0f, 0.0f);
     px.depth = FV_INFINITY;
     px.samples = 0;
+    px.skipped = 0;
+    px.cells = 0;
     if (!(r->t_in <= r->t_out)) return px;
     const float step = P->step;
     const int k0 = fv_first_sample(r, step), k1 = fv_last_sample(r, step);
@@ -307,6 +396,8 @@ FV_INLINE FvPixel fv_march_iso(FV_CONSTANT const FvRenderParams* P, FV_GLOBAL co
     px.rgba = make_float4(0.0f, 0.0f, 0.0f, 0.0f);
     px.depth = FV_INFINITY;
     px.samples = 0;
+    px.skipped = 0;
+    px.cells = 0;
     FvIsoHit hit = fv_find_iso(P, V, r, &px.samples);
     if (hit.t < 0.0f) return px;
     float4 rgb = fv_base_colour(P, palette, V, hit.position, fv_classify(P, lut, P->iso_value));

@@ -84,8 +84,8 @@ typedef struct {
     int jitter;       // 1: deterministic per-pixel offset of the sample grid
     int lut_size;     // entries in the transfer-function table
     int palette_size; // 0 disables colouring interior voxels by period
-    int pad0;
-    int pad1;
+    int skip_empty;   // 1: skip empty macro cells (composite mode; needs the occupancy table)
+    int macro_shift;  // macro cells of 1 << macro_shift voxels per axis
     float step;               // sample spacing, voxel units
     float ert_threshold;      // stop when accumulated opacity reaches this; >= 1 never stops
     float iso_value;          // isosurface mode: the field value of the surface

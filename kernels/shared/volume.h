@@ -18,6 +18,13 @@ typedef struct {
     int dims_x;
     int dims_y;
     int dims_z;
+    // Empty-space skipping (kernels/shared/macro_grid.h); occupancy 0 (null)
+    // turns it off: one byte per macro cell, 0 = empty under the current
+    // transfer function.
+    FV_GLOBAL const uchar* occupancy;
+    int macro_shift;  // macro cells of 1 << macro_shift voxels per axis
+    int cells_x;
+    int cells_y;
 } FvVolumeView;
 
 FV_INLINE float fv_lerp(float a, float b, float t) { return a + (b - a) * t; }

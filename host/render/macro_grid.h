@@ -1,0 +1,47 @@
+#pragma once
+// The min-max macro grid over a lattice and its per-transfer-function
+// occupancy (see kernels/shared/macro_grid.h for the cell layout).
+#include <array>
+#include <cstdint>
+#include <vector>
+
+#include "kernels/shared/types.h"
+
+namespace fracvol {
+
+struct MacroGrid {
+    int shift = -1;                   // cells of 1 << shift voxels per axis; -1: not built
+    std::array<int, 3> cells{0, 0, 0};
+    std::vector<float> minmax;        // 2 per cell (min, max), x fastest
+    std::size_t size() const { return std::size_t(cells[0]) * cells[1] * cells[2]; }
+};
+
+// log2 of render.macro_cell (a power of two in [2, 64]); InputError otherwise.
+int macroShift(int macro_cell);
+
+// The grid's cell counts for a lattice (no values read).
+std::array<int, 3> macroCells(const std::array<int, 3>& dims, int shift);
+
+// Min/max over every cell, on the host with the shared per-cell function (the
+// twin and tests; the OpenCL backend runs the same function in a kernel).
+MacroGrid buildMacroGrid(const std::vector<float>& values, const std::array<int, 3>& dims, int shift);
+
+// Answers "is extinction zero for every LUT entry a value in [lo, hi] can
+// interpolate?" in O(1): a prefix count of entries with extinction > 0.
+class LutRangeTable {
+public:
+    LutRangeTable(const std::vector<shared::FvLutEntry>& lut, const shared::FvRenderParams& params);
+    bool empty(float lo, float hi) const;
+
+private:
+    std::vector<int> prefix_;  // prefix_[i]: entries j < i with extinction > 0
+    double lut_min_, lut_scale_;
+    int size_;
+};
+
+// One byte per cell: 1 when a sample in it may have non-zero opacity under
+// this transfer function, 0 when it certainly has none.
+std::vector<std::uint8_t> macroOccupancy(const MacroGrid& grid, const std::vector<shared::FvLutEntry>& lut,
+                                         const shared::FvRenderParams& params);
+
+}  // namespace fracvol

@@ -1,0 +1,76 @@
+// Min-max macro cells for empty-space skipping.
+//
+// Macro cell (cx, cy, cz) of M = 1 << shift voxels per axis owns the trilinear
+// cells whose corner index i (as fv_locate computes it, i in [0, n-2]) has
+// i >> shift == c, so a sample position in macro cell c reads only voxels
+// [c*M, c*M + M] (inclusive: the one-voxel overlap of trilinear
+// reconstruction). Its min/max are taken over exactly those voxels, so they
+// bound every value a sample in the cell can reconstruct.
+//
+// Emptiness is per transfer function: a cell is empty when every LUT entry its
+// [min, max] can interpolate has zero extinction; then each of its samples
+// classifies to alpha 0 and skipping it changes nothing. The host derives
+// the per-cell occupancy bytes from the min/max whenever the transfer
+// function changes (host/render/macro_grid.h), without touching voxels.
+#ifndef FV_SHARED_MACRO_GRID_H
+#define FV_SHARED_MACRO_GRID_H
+
+#include "volume.h"
+
+FV_NAMESPACE_BEGIN
+
+// Macro cells along an axis of n >= 2 voxels.
+FV_INLINE int fv_macro_cells(int n, int shift) { return ((n - 2) >> shift) + 1; }
+
+// min and max over the voxels of macro cell (cx, cy, cz); a NaN voxel makes
+// the cell [-inf, +inf], i.e. never empty.
+FV_INLINE void fv_macro_minmax(FV_GLOBAL const float* values, int nx, int ny, int nz, int shift, int cx, int cy,
+                               int cz, float* out_min, float* out_max) {
+    const int m = 1 << shift;
+    const int x0 = cx * m, y0 = cy * m, z0 = cz * m;
+    const int x1 = min(x0 + m, nx - 1), y1 = min(y0 + m, ny - 1), z1 = min(z0 + m, nz - 1);
+    float lo = FV_INFINITY, hi = -FV_INFINITY;
+    int nan_seen = 0;
+    for (int z = z0; z <= z1; ++z)
+        for (int y = y0; y <= y1; ++y) {
+            FV_GLOBAL const float* row = values + nx * (y + ny * z);
+            for (int x = x0; x <= x1; ++x) {
+                float v = row[x];
+                if (isnan(v)) nan_seen = 1;
+                lo = fmin(lo, v);
+                hi = fmax(hi, v);
+            }
+        }
+    if (nan_seen) {
+        lo = -FV_INFINITY;
+        hi = FV_INFINITY;
+    }
+    *out_min = lo;
+    *out_max = hi;
+}
+
+// The macro cell of one axis of a voxel-space position: the same clamping as
+// fv_cell_axis, so it names the cell whose voxels fv_sample_value reads.
+// Non-decreasing in p, which the run computation below relies on.
+FV_INLINE int fv_macro_axis(float p, int n, int shift) {
+    float f = clamp(p, 0.0f, (float)(n - 1));
+    return min((int)f, n - 2) >> shift;
+}
+
+typedef struct {
+    int x, y, z;
+    int index;  // x + cells_x * (y + cells_y * z)
+} FvMacroCell;
+
+FV_INLINE FvMacroCell fv_macro_cell(const FvVolumeView* V, float4 p) {
+    FvMacroCell c;
+    c.x = fv_macro_axis(p.x, V->dims_x, V->macro_shift);
+    c.y = fv_macro_axis(p.y, V->dims_y, V->macro_shift);
+    c.z = fv_macro_axis(p.z, V->dims_z, V->macro_shift);
+    c.index = c.x + V->cells_x * (c.y + V->cells_y * c.z);
+    return c;
+}
+
+FV_NAMESPACE_END
+
+#endif  // FV_SHARED_MACRO_GRID_H
