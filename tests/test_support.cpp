@@ -55,6 +55,62 @@ Scene smallDefaultScene(int lattice_n, int image_n) {
     return s;
 }
 
+namespace {
+Scene obliqueScene(int n, int image_n) {
+    Scene s = syntheticScene({n, n, n}, 0.1);
+    const double c = (n - 1) / 2.0;
+    s.camera.projection = Projection::Perspective;
+    s.camera.eye = {c - 1.1 * n, c - 1.6 * n, c + 0.9 * n};
+    s.camera.target = {c, c, c};
+    s.camera.up = {0, 0, 1};
+    s.camera.fov_deg = 40;
+    s.render.width = image_n;
+    s.render.height = image_n;
+    s.render.early_termination = 0.99;
+    s.shading.model = ShadingModel::BlinnPhong;
+    s.shading.gradient_reference = 0.05;
+    return s;
+}
+}  // namespace
+
+HostLattice sparseSpheresLattice(int n) {
+    struct Sphere {
+        double x, y, z, r;
+    };
+    const std::array<Sphere, 3> spheres{{{0.25 * n, 0.3 * n, 0.35 * n, 0.07 * n},
+                                         {0.7 * n, 0.6 * n, 0.4 * n, 0.06 * n},
+                                         {0.45 * n, 0.75 * n, 0.7 * n, 0.08 * n}}};
+    return syntheticLattice({n, n, n}, [&](int x, int y, int z) {
+        double v = 0;
+        for (const auto& s : spheres) {
+            const double d = std::sqrt((x - s.x) * (x - s.x) + (y - s.y) * (y - s.y) + (z - s.z) * (z - s.z));
+            v = std::max(v, 1.0 - d / s.r);
+        }
+        return float(v);
+    });
+}
+
+Scene sparseSpheresScene(int n, int image_n) {
+    Scene s = obliqueScene(n, image_n);
+    s.transfer.points = {{0.0, {0, 0, 0, 0}},
+                         {0.05, {0.9, 0.4, 0.1, 0}},
+                         {0.4, {0.9, 0.6, 0.2, 0.15}},
+                         {1.0, {1, 1, 0.9, 0.8}}};
+    return s;
+}
+
+HostLattice denseLattice(int n) {
+    return syntheticLattice({n, n, n}, [&](int x, int y, int z) {
+        return float(0.5 + 0.15 * std::sin(0.21 * x) + 0.15 * std::cos(0.17 * y + 0.13 * z));
+    });
+}
+
+Scene denseScene(int n, int image_n) {
+    Scene s = obliqueScene(n, image_n);
+    s.transfer.points = {{0.0, {0.2, 0.3, 0.8, 0.01}}, {1.0, {1, 0.8, 0.3, 0.03}}};
+    return s;
+}
+
 ImageDiff compareImages(const Image& a, const Image& b, double tolerance) {
     ImageDiff d;
     const std::size_t pixels = std::size_t(a.width) * a.height;

@@ -27,6 +27,16 @@ Scene syntheticScene(std::array<int, 3> dims, double opacity);
 // The built-in default scene, shrunk for tests.
 Scene smallDefaultScene(int lattice_n, int image_n);
 
+// Empty-space skipping fixtures (world = voxel coordinates, as syntheticScene,
+// but a perspective camera looking obliquely, so rays cross cells on all axes).
+// A few small spheres in a large empty box: value 1 - d/r inside sphere of
+// radius r, 0 outside; the transfer function is transparent below 0.05.
+HostLattice sparseSpheresLattice(int n);
+Scene sparseSpheresScene(int n, int image_n);
+// Nothing skippable: a field in [0.2, 0.8] everywhere, every value faintly opaque.
+HostLattice denseLattice(int n);
+Scene denseScene(int n, int image_n);
+
 struct ImageDiff {
     double mean_abs = 0;      // over all channels of all pixels
     double max_abs = 0;

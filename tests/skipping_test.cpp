@@ -1,0 +1,255 @@
+// Empty-space skipping: the macro grid's bounds are true, a jump never passes
+// a sample of another cell, and skipping on or off gives the same image.
+#include <gtest/gtest.h>
+
+#include <random>
+
+#include "host/common/error.h"
+#include "host/render/frame_params.h"
+#include "host/render/macro_grid.h"
+#include "host/scene/scene_json.h"
+#include "kernels/shared/raycast.h"
+#include "tests/test_support.h"
+
+namespace fracvol {
+namespace {
+
+HostLattice randomLattice(std::array<int, 3> dims, unsigned seed) {
+    std::mt19937 rng(seed);
+    std::uniform_real_distribution<float> u(-1, 2);
+    return test::syntheticLattice(dims, [&](int, int, int) { return u(rng); });
+}
+
+// Truth: min/max of cell c are the min/max over voxels [c*M, c*M + M] (clipped
+// to the lattice), exhaustively; every voxel lies in some cell's range.
+TEST(MacroGridTest, MinMaxAreExactBoundsOfTheCellsVoxels) {
+    for (auto dims : {std::array<int, 3>{9, 13, 7}, {17, 17, 17}, {5, 6, 33}, {2, 2, 2}})
+        for (int shift = 1; shift <= 3; ++shift) {
+            const auto l = randomLattice(dims, 7u + shift);
+            const auto g = buildMacroGrid(l.values, dims, shift);
+            const int m = 1 << shift;
+            for (int cz = 0; cz < g.cells[2]; ++cz)
+                for (int cy = 0; cy < g.cells[1]; ++cy)
+                    for (int cx = 0; cx < g.cells[0]; ++cx) {
+                        const std::size_t i = cx + std::size_t(g.cells[0]) * (cy + std::size_t(g.cells[1]) * cz);
+                        float lo = INFINITY, hi = -INFINITY;
+                        for (int z = cz * m; z <= std::min(cz * m + m, dims[2] - 1); ++z)
+                            for (int y = cy * m; y <= std::min(cy * m + m, dims[1] - 1); ++y)
+                                for (int x = cx * m; x <= std::min(cx * m + m, dims[0] - 1); ++x) {
+                                    const float v = l.values[x + std::size_t(dims[0]) * (y + std::size_t(dims[1]) * z)];
+                                    lo = std::min(lo, v);
+                                    hi = std::max(hi, v);
+                                }
+                        ASSERT_EQ(g.minmax[2 * i], lo) << "cell " << cx << "," << cy << "," << cz << " shift " << shift;
+                        ASSERT_EQ(g.minmax[2 * i + 1], hi) << "cell " << cx << "," << cy << "," << cz << " shift " << shift;
+                    }
+            // the cells cover the lattice: the last one reaches voxel n-1
+            for (int a = 0; a < 3; ++a) EXPECT_GE(g.cells[a] * m, dims[a] - 1) << "axis " << a;
+        }
+}
+
+// Truth: a trilinear sample anywhere (faces, edges, cell borders included)
+// lies within [min, max] of the macro cell fv_macro_cell names for it.
+TEST(MacroGridTest, EverySampleLiesWithinItsCellsBounds) {
+    const std::array<int, 3> dims{19, 11, 14};
+    auto l = randomLattice(dims, 11);
+    l.gradients.assign(l.values.size(), float4{});
+    for (int shift = 1; shift <= 3; ++shift) {
+        const auto g = buildMacroGrid(l.values, dims, shift);
+        shared::FvVolumeView v{l.values.data(), l.gradients.data(), l.periods.data(), dims[0], dims[1], dims[2],
+                               nullptr, shift, g.cells[0], g.cells[1]};
+        std::mt19937 rng(5);
+        std::uniform_real_distribution<float> ux(-0.5f, 18.5f), uy(-0.5f, 10.5f), uz(-0.5f, 13.5f);
+        std::uniform_int_distribution<int> snap(0, 3);
+        for (int i = 0; i < 20000; ++i) {
+            float4 p{ux(rng), uy(rng), uz(rng), 0};
+            // land exactly on cell borders a quarter of the time
+            if (snap(rng) == 0) p.x = float(int(p.x) & ~((1 << shift) - 1));
+            const auto c = shared::fv_macro_cell(&v, p);
+            const float s = shared::fv_sample_value(&v, p);
+            ASSERT_GE(s, g.minmax[2 * c.index] - 1e-6f) << p.x << " " << p.y << " " << p.z << " shift " << shift;
+            ASSERT_LE(s, g.minmax[2 * c.index + 1] + 1e-6f) << p.x << " " << p.y << " " << p.z << " shift " << shift;
+        }
+    }
+}
+
+// Truth: fv_macro_run's k_end is such that every sample from k to k_end, in
+// either direction, is in the cell of sample k (checked sample by sample), and
+// it usually reaches beyond k (the skip is worth something).
+TEST(MacroGridTest, RunsNeverLeaveTheirCell) {
+    const int n = 37;
+    const HostLattice l = test::sparseSpheresLattice(n);
+    Scene s = test::sparseSpheresScene(n, 23);
+    s.render.jitter = true;
+    for (int shift = 1; shift <= 3; ++shift) {
+        s.render.macro_cell = 1 << shift;
+        const FvRenderParams P = makeRenderParams(s);
+        const auto cells = macroCells(l.dims, shift);
+        shared::FvVolumeView v{l.values.data(), nullptr, l.periods.data(), n, n, n, nullptr, shift, cells[0], cells[1]};
+        long long runs = 0, longer = 0;
+        for (int py = 0; py < P.height; ++py)
+            for (int px = 0; px < P.width; ++px) {
+                const shared::FvRay r = shared::fv_camera_ray(&P, px, py);
+                if (!(r.t_in <= r.t_out)) continue;
+                const int k0 = shared::fv_first_sample(&r, P.step), k1 = shared::fv_last_sample(&r, P.step);
+                auto cell = [&](int k) {
+                    return shared::fv_macro_cell(&v, shared::fv_ray_at(&r, shared::fv_sample_t(&r, P.step, k))).index;
+                };
+                for (int k = k0; k <= k1; ++k)
+                    for (int dir : {1, -1}) {
+                        const auto c = shared::fv_macro_cell(&v, shared::fv_ray_at(&r, shared::fv_sample_t(&r, P.step, k)));
+                        const int e = shared::fv_macro_run(&v, &r, P.step, k, k0, k1, dir, c);
+                        ASSERT_TRUE(dir > 0 ? (e >= k && e <= k1) : (e <= k && e >= k0)) << "k " << k << " end " << e;
+                        for (int j = std::min(k, e); j <= std::max(k, e); ++j)
+                            ASSERT_EQ(cell(j), c.index) << "pixel " << px << "," << py << " k " << k << " dir " << dir
+                                                        << " end " << e << " sample " << j << " shift " << shift;
+                        ++runs;
+                        longer += e != k;
+                    }
+            }
+        EXPECT_GT(double(longer), 0.5 * runs) << "shift " << shift;
+    }
+}
+
+// Truth: emptiness follows the transfer function alone: the same grid is
+// empty where opacity is zero over the cell's range and not empty as soon as
+// any value in the range gets opacity.
+TEST(MacroGridTest, TransferFunctionChangeFlipsEmptiness) {
+    const std::array<int, 3> dims{16, 16, 16};
+    // values 0.2..0.3 in the corner block x, y, z < 8, 0 elsewhere
+    const auto l = test::syntheticLattice(dims, [](int x, int y, int z) {
+        return x < 8 && y < 8 && z < 8 ? 0.2f + 0.1f * float(x) / 7.0f : 0.0f;
+    });
+    const auto g = buildMacroGrid(l.values, dims, 2);  // 4 cells per axis
+    Scene s = test::syntheticScene(dims, 0.1);
+    s.transfer.points = {{0.0, {0, 0, 0, 0}}, {0.5, {1, 1, 1, 0}}, {0.6, {1, 1, 1, 0.5}}, {1.0, {1, 1, 1, 0.5}}};
+    const auto p = makeRenderParams(s);
+    auto occ_a = macroOccupancy(g, bakeTransferFunction(s.transfer), p);
+    for (auto o : occ_a) EXPECT_EQ(o, 0) << "opacity is zero below 0.5: everything empty";
+    s.transfer.points = {{0.0, {0, 0, 0, 0}}, {0.1, {1, 1, 1, 0}}, {0.25, {1, 1, 1, 0.5}}, {1.0, {1, 1, 1, 0}}};
+    auto occ_b = macroOccupancy(g, bakeTransferFunction(s.transfer), p);
+    for (int cz = 0; cz < 4; ++cz)
+        for (int cy = 0; cy < 4; ++cy)
+            for (int cx = 0; cx < 4; ++cx) {
+                // cells 0 and 1 read voxels 0..8 and so touch the block; voxel 8 is 0 but cell 2 starts at 8
+                const bool touches = cx < 2 && cy < 2 && cz < 2;
+                EXPECT_EQ(occ_b[cx + 4 * (cy + 4 * cz)], touches ? 1 : 0) << cx << "," << cy << "," << cz;
+            }
+    // a NaN makes its cell non-empty whatever the transfer function
+    auto nan_lattice = l;
+    nan_lattice.values[15 + 16 * (15 + 16 * 15)] = NAN;
+    const auto gn = buildMacroGrid(nan_lattice.values, dims, 2);
+    EXPECT_EQ(macroOccupancy(gn, bakeTransferFunction(s.transfer), p).back(), 1);
+}
+
+TEST(MacroGridTest, SceneKeysRoundTripAndAreValidated) {
+    Scene s = defaultScene();
+    EXPECT_TRUE(s.render.skip_empty);
+    EXPECT_EQ(s.render.macro_cell, 8);
+    s.render.skip_empty = false;
+    s.render.macro_cell = 4;
+    const Scene back = sceneFromJson(sceneToJson(s), defaultScene(), "test");
+    EXPECT_FALSE(back.render.skip_empty);
+    EXPECT_EQ(back.render.macro_cell, 4);
+    for (const char* bad : {"render.macro_cell=6", "render.macro_cell=1", "render.macro_cell=128",
+                            "render.skip_empty=3"}) {
+        try {
+            applySceneOverrides(defaultScene(), {bad});
+            ADD_FAILURE() << bad << " was accepted";
+        } catch (const InputError& e) {
+            const std::string what = e.what();
+            EXPECT_NE(what.find("render."), std::string::npos) << bad << ": " << what;
+        }
+    }
+}
+
+class SkippingTest : public ::testing::TestWithParam<std::string> {
+protected:
+    std::unique_ptr<RenderBackend> backend() {
+        return GetParam() == "opencl" ? test::openclBackend() : test::referenceBackend();
+    }
+    // Renders s with skipping off and on (same backend and lattice) and checks
+    // the truth: every channel within 1e-6 and identical depth; returns the stats.
+    std::pair<FrameStats, FrameStats> compareOnOff(RenderBackend& b, Scene s, const std::string& what) {
+        Image off, on;
+        s.render.skip_empty = false;
+        const auto lut = bakeTransferFunction(s.transfer);
+        const auto pal = periodPalette(s.transfer);
+        const FrameStats so = b.render(makeRenderParams(s), lut, pal, off, {});
+        s.render.skip_empty = true;
+        const FrameStats sn = b.render(makeRenderParams(s), lut, pal, on, {});
+        const auto d = test::compareImages(on, off, 1e-6);
+        EXPECT_LE(d.max_abs, 1e-6) << what << ": mean " << d.mean_abs << "; "
+                                   << (d.max_abs <= 1e-6 ? "" : test::writeFailureImages("skip_" + what, on, off));
+        std::size_t depth_mismatch = 0;
+        for (std::size_t i = 0; i < on.depth.size(); ++i) depth_mismatch += !(on.depth[i] == off.depth[i]);
+        EXPECT_EQ(depth_mismatch, 0u) << what;
+        EXPECT_EQ(so.samples_skipped, 0u) << what;
+        EXPECT_LE(sn.samples, so.samples) << what;
+        EXPECT_GE(sn.samples + sn.samples_skipped, so.samples) << what << ": skipped samples are ones not taken";
+        double alpha = 0;
+        for (std::size_t i = 3; i < off.rgba.size(); i += 4) alpha += off.rgba[i];
+        EXPECT_GT(alpha, 5.0) << what << ": the scene must show something";
+        return {so, sn};
+    }
+};
+
+TEST_P(SkippingTest, SameImageOnDefaultAndExampleScenes) {
+    auto b = backend();
+    std::vector<std::pair<std::string, Scene>> scenes{{"default", defaultScene()}};
+    for (const char* name : {"julia", "mandelbrot", "rotated_slice", "isosurface", "mip"})
+        scenes.emplace_back(name, loadSceneFile(std::string(FRACVOL_SOURCE_DIR) + "/examples/" + name + ".json",
+                                                defaultScene()));
+    for (auto& [name, scene] : scenes) {
+        scene.lattice.dims = {56, 48, 52};  // not multiples of the cell sizes
+        scene.render.width = 48;
+        scene.render.height = 40;
+        b->generateFractal(makeFractalParams(scene.fractal, scene.lattice));
+        for (int m : {4, 8}) {
+            for (auto order : {CompositeOrder::FrontToBack, CompositeOrder::BackToFront}) {
+                Scene s = scene;
+                s.render.macro_cell = m;
+                s.render.order = order;
+                s.render.jitter = order == CompositeOrder::BackToFront;
+                const std::string what = name + "_m" + std::to_string(m) +
+                                         (order == CompositeOrder::FrontToBack ? "_ftb" : "_btf");
+                const auto [off, on] = compareOnOff(*b, s, what);
+                if (s.render.mode == RenderMode::Composite)
+                    EXPECT_GT(on.samples_skipped, 0u) << what << ": the fractal box has empty corners";
+                else
+                    EXPECT_EQ(on.samples, off.samples) << what << ": MIP and isosurface take every sample";
+            }
+        }
+    }
+}
+
+// The sparse volume: same image, and far fewer samples.
+TEST_P(SkippingTest, SparseSpheresSameImageFarFewerSamples) {
+    auto b = backend();
+    const int n = 96;
+    b->setLattice(test::sparseSpheresLattice(n));
+    for (auto order : {CompositeOrder::FrontToBack, CompositeOrder::BackToFront}) {
+        for (int m : {4, 8, 16}) {
+            Scene s = test::sparseSpheresScene(n, 64);
+            s.render.order = order;
+            s.render.macro_cell = m;
+            const std::string what =
+                "spheres_m" + std::to_string(m) + (order == CompositeOrder::FrontToBack ? "_ftb" : "_btf");
+            const auto [off, on] = compareOnOff(*b, s, what);
+            EXPECT_LT(double(on.samples), 0.2 * off.samples) << what;
+        }
+    }
+    // a transfer-function change on the same lattice re-derives emptiness: now
+    // only values above 0.6 are visible, so more is skipped, still exactly
+    Scene s = test::sparseSpheresScene(n, 64);
+    const auto [off_a, on_a] = compareOnOff(*b, s, "spheres_tf_a");
+    s.transfer.points = {{0.0, {0, 0, 0, 0}}, {0.6, {1, 1, 1, 0}}, {1.0, {1, 1, 1, 0.9}}};
+    const auto [off_b, on_b] = compareOnOff(*b, s, "spheres_tf_b");
+    EXPECT_LT(on_b.samples, on_a.samples);
+}
+
+INSTANTIATE_TEST_SUITE_P(Backends, SkippingTest, ::testing::Values("opencl", "reference"),
+                         [](const auto& info) { return info.param; });
+
+}  // namespace
+}  // namespace fracvol
