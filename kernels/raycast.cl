@@ -23,6 +23,9 @@ __kernel void fv_render(__constant FvRenderParams* P, __global const FvLutEntry*
     V.macro_shift = P->macro_shift;
     V.cells_x = fv_macro_cells(P->dims_x, P->macro_shift);
     V.cells_y = fv_macro_cells(P->dims_y, P->macro_shift);
+    V.coarse_cells_x = fv_macro_cells(P->dims_x, P->macro_shift + FV_MACRO_COARSE_SHIFT);
+    V.coarse_cells_y = fv_macro_cells(P->dims_y, P->macro_shift + FV_MACRO_COARSE_SHIFT);
+    V.coarse_offset = V.cells_x * V.cells_y * fv_macro_cells(P->dims_z, P->macro_shift);
     FvPixel pix = fv_render_pixel(P, lut, palette, &V, px, py);
 
     const int i = px + P->width * py;

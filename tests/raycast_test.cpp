@@ -66,7 +66,7 @@ TEST(TrilinearTest, ReproducesALinearFieldExactly) {
     auto f = [](double x, double y, double z) { return 0.03 * x - 0.02 * y + 0.05 * z + 0.1; };
     auto l = test::syntheticLattice(dims, [&](int x, int y, int z) { return float(f(x, y, z)); });
     l.gradients.assign(l.values.size(), float4{});
-    shared::FvVolumeView v{l.values.data(), l.gradients.data(), l.periods.data(), dims[0], dims[1], dims[2], nullptr, 0, 0, 0};
+    shared::FvVolumeView v{l.values.data(), l.gradients.data(), l.periods.data(), dims[0], dims[1], dims[2], nullptr, 0, 0, 0, 0, 0, 0};
     std::mt19937 rng(3);
     std::uniform_real_distribution<float> ux(0, 8), uy(0, 6), uz(0, 4);
     for (int i = 0; i < 10000; ++i) {
@@ -152,7 +152,7 @@ TEST(IsosurfaceNormalTest, NormalsAreRadial) {
     s.render.iso_value = 0.0;
     s.render.width = s.render.height = 97;  // rays between voxel columns too
     const auto P = makeRenderParams(s);
-    shared::FvVolumeView v{lat.values.data(), lat.gradients.data(), lat.periods.data(), n, n, n, nullptr, 0, 0, 0};
+    shared::FvVolumeView v{lat.values.data(), lat.gradients.data(), lat.periods.data(), n, n, n, nullptr, 0, 0, 0, 0, 0, 0};
     double worst = 0;
     int hits = 0;
     for (int py = 0; py < 97; ++py)

@@ -57,7 +57,7 @@ TEST(MacroGridTest, EverySampleLiesWithinItsCellsBounds) {
     for (int shift = 1; shift <= 3; ++shift) {
         const auto g = buildMacroGrid(l.values, dims, shift);
         shared::FvVolumeView v{l.values.data(), l.gradients.data(), l.periods.data(), dims[0], dims[1], dims[2],
-                               nullptr, shift, g.cells[0], g.cells[1]};
+                               nullptr, shift, g.cells[0], g.cells[1], 0, 0, 0};
         std::mt19937 rng(5);
         std::uniform_real_distribution<float> ux(-0.5f, 18.5f), uy(-0.5f, 10.5f), uz(-0.5f, 13.5f);
         std::uniform_int_distribution<int> snap(0, 3);
@@ -81,11 +81,12 @@ TEST(MacroGridTest, RunsNeverLeaveTheirCell) {
     const HostLattice l = test::sparseSpheresLattice(n);
     Scene s = test::sparseSpheresScene(n, 23);
     s.render.jitter = true;
-    for (int shift = 1; shift <= 3; ++shift) {
+    // shifts 4 and 5 are the coarse levels of 4 and 8 voxel cells
+    for (int shift = 1; shift <= 5; ++shift) {
         s.render.macro_cell = 1 << shift;
         const FvRenderParams P = makeRenderParams(s);
         const auto cells = macroCells(l.dims, shift);
-        shared::FvVolumeView v{l.values.data(), nullptr, l.periods.data(), n, n, n, nullptr, shift, cells[0], cells[1]};
+        shared::FvVolumeView v{l.values.data(), nullptr, l.periods.data(), n, n, n, nullptr, shift, cells[0], cells[1], 0, 0, 0};
         long long runs = 0, longer = 0;
         for (int py = 0; py < P.height; ++py)
             for (int px = 0; px < P.width; ++px) {
@@ -98,7 +99,7 @@ TEST(MacroGridTest, RunsNeverLeaveTheirCell) {
                 for (int k = k0; k <= k1; ++k)
                     for (int dir : {1, -1}) {
                         const auto c = shared::fv_macro_cell(&v, shared::fv_ray_at(&r, shared::fv_sample_t(&r, P.step, k)));
-                        const int e = shared::fv_macro_run(&v, &r, P.step, k, k0, k1, dir, c);
+                        const int e = shared::fv_macro_run(&v, &r, P.step, k, k0, k1, dir, c, shift, cells[0], cells[1]);
                         ASSERT_TRUE(dir > 0 ? (e >= k && e <= k1) : (e <= k && e >= k0)) << "k " << k << " end " << e;
                         for (int j = std::min(k, e); j <= std::max(k, e); ++j)
                             ASSERT_EQ(cell(j), c.index) << "pixel " << px << "," << py << " k " << k << " dir " << dir
@@ -135,11 +136,15 @@ TEST(MacroGridTest, TransferFunctionChangeFlipsEmptiness) {
                 const bool touches = cx < 2 && cy < 2 && cz < 2;
                 EXPECT_EQ(occ_b[cx + 4 * (cy + 4 * cz)], touches ? 1 : 0) << cx << "," << cy << "," << cz;
             }
+    // the coarse level (one cell of 4^3 fine cells here) is the OR of its fine cells
+    ASSERT_EQ(occ_a.size(), 64u + 1u);
+    EXPECT_EQ(occ_a[64], 0);
+    EXPECT_EQ(occ_b[64], 1);
     // a NaN makes its cell non-empty whatever the transfer function
     auto nan_lattice = l;
     nan_lattice.values[15 + 16 * (15 + 16 * 15)] = NAN;
     const auto gn = buildMacroGrid(nan_lattice.values, dims, 2);
-    EXPECT_EQ(macroOccupancy(gn, bakeTransferFunction(s.transfer), p).back(), 1);
+    EXPECT_EQ(macroOccupancy(gn, bakeTransferFunction(s.transfer), p)[63], 1);
 }
 
 TEST(MacroGridTest, SceneKeysRoundTripAndAreValidated) {

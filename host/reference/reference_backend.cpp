@@ -127,10 +127,9 @@ FrameStats ReferenceBackend::render(const FvRenderParams& p, const std::vector<F
         occupancy = macroOccupancy(grid_, lut, p);
         skip_setup = secondsSince(ts);
     }
-    const auto cells = macroCells(lattice_.dims, p.macro_shift);
     shared::FvVolumeView view{lattice_.values.data(), lattice_.gradients.data(), lattice_.periods.data(),
-                              lattice_.dims[0], lattice_.dims[1], lattice_.dims[2],
-                              p.skip_empty ? occupancy.data() : nullptr, p.macro_shift, cells[0], cells[1]};
+                              lattice_.dims[0], lattice_.dims[1], lattice_.dims[2], nullptr, 0, 0, 0, 0, 0, 0};
+    if (p.skip_empty) view = skippingView(view, grid_, occupancy.data());
     const auto tiles = cutIntoTiles(p.width, p.height, 32);
     std::atomic<std::uint64_t> samples{0}, skipped{0}, visited{0};
     std::atomic<int> done{0};

@@ -59,10 +59,38 @@ bool LutRangeTable::empty(float lo, float hi) const {
 std::vector<std::uint8_t> macroOccupancy(const MacroGrid& grid, const std::vector<shared::FvLutEntry>& lut,
                                          const shared::FvRenderParams& params) {
     const LutRangeTable table(lut, params);
-    std::vector<std::uint8_t> occ(grid.size());
-    for (std::size_t i = 0; i < occ.size(); ++i)
-        occ[i] = table.empty(grid.minmax[2 * i], grid.minmax[2 * i + 1]) ? 0 : 1;
+    const auto& f = grid.cells;
+    const auto c = coarseCells(grid);
+    const std::size_t fine = grid.size();
+    std::vector<std::uint8_t> occ(fine + std::size_t(c[0]) * c[1] * c[2], 0);
+    for (int z = 0; z < f[2]; ++z)
+        for (int y = 0; y < f[1]; ++y)
+            for (int x = 0; x < f[0]; ++x) {
+                const std::size_t i = x + std::size_t(f[0]) * (y + std::size_t(f[1]) * z);
+                if (table.empty(grid.minmax[2 * i], grid.minmax[2 * i + 1])) continue;
+                occ[i] = 1;
+                const int s = FV_MACRO_COARSE_SHIFT;
+                occ[fine + (x >> s) + std::size_t(c[0]) * ((y >> s) + std::size_t(c[1]) * (z >> s))] = 1;
+            }
     return occ;
+}
+
+std::array<int, 3> coarseCells(const MacroGrid& grid) {
+    // fv_macro_cells(n, shift + 2) == ((fine cells - 1) >> 2) + 1
+    const int s = FV_MACRO_COARSE_SHIFT;
+    return {((grid.cells[0] - 1) >> s) + 1, ((grid.cells[1] - 1) >> s) + 1, ((grid.cells[2] - 1) >> s) + 1};
+}
+
+shared::FvVolumeView skippingView(shared::FvVolumeView v, const MacroGrid& grid, const std::uint8_t* occupancy) {
+    const auto c = coarseCells(grid);
+    v.occupancy = occupancy;
+    v.macro_shift = grid.shift;
+    v.cells_x = grid.cells[0];
+    v.cells_y = grid.cells[1];
+    v.coarse_cells_x = c[0];
+    v.coarse_cells_y = c[1];
+    v.coarse_offset = static_cast<int>(grid.size());
+    return v;
 }
 
 }  // namespace fracvol

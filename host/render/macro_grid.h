@@ -5,7 +5,7 @@
 #include <cstdint>
 #include <vector>
 
-#include "kernels/shared/types.h"
+#include "kernels/shared/volume.h"
 
 namespace fracvol {
 
@@ -40,8 +40,15 @@ private:
 };
 
 // One byte per cell: 1 when a sample in it may have non-zero opacity under
-// this transfer function, 0 when it certainly has none.
+// this transfer function, 0 when it certainly has none; the grid's cells
+// first, then the coarse level's (FvVolumeView::coarse_offset).
 std::vector<std::uint8_t> macroOccupancy(const MacroGrid& grid, const std::vector<shared::FvLutEntry>& lut,
                                          const shared::FvRenderParams& params);
+
+// Cells of the coarse level (FV_MACRO_COARSE_SHIFT: 4^3 of the grid's cells).
+std::array<int, 3> coarseCells(const MacroGrid& grid);
+
+// v with the skipping fields set for this grid and occupancy table.
+shared::FvVolumeView skippingView(shared::FvVolumeView v, const MacroGrid& grid, const std::uint8_t* occupancy);
 
 }  // namespace fracvol

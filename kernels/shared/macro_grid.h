@@ -59,17 +59,27 @@ FV_INLINE int fv_macro_axis(float p, int n, int shift) {
 
 typedef struct {
     int x, y, z;
-    int index;  // x + cells_x * (y + cells_y * z)
+    int index;  // x + cells_x * (y + cells_y * z) at the cell's level
 } FvMacroCell;
 
-FV_INLINE FvMacroCell fv_macro_cell(const FvVolumeView* V, float4 p) {
+// The cell of a position at a level of cells of 1 << shift voxels.
+FV_INLINE FvMacroCell fv_macro_cell_at(const FvVolumeView* V, float4 p, int shift, int cells_x, int cells_y) {
     FvMacroCell c;
-    c.x = fv_macro_axis(p.x, V->dims_x, V->macro_shift);
-    c.y = fv_macro_axis(p.y, V->dims_y, V->macro_shift);
-    c.z = fv_macro_axis(p.z, V->dims_z, V->macro_shift);
-    c.index = c.x + V->cells_x * (c.y + V->cells_y * c.z);
+    c.x = fv_macro_axis(p.x, V->dims_x, shift);
+    c.y = fv_macro_axis(p.y, V->dims_y, shift);
+    c.z = fv_macro_axis(p.z, V->dims_z, shift);
+    c.index = c.x + cells_x * (c.y + cells_y * c.z);
     return c;
 }
+
+FV_INLINE FvMacroCell fv_macro_cell(const FvVolumeView* V, float4 p) {
+    return fv_macro_cell_at(V, p, V->macro_shift, V->cells_x, V->cells_y);
+}
+
+// The coarse level: FV_MACRO_COARSE_SHIFT more bits, i.e. 4^3 fine cells. A
+// coarse cell is empty when all its fine cells are; its voxels are the union
+// of theirs, because fv_macro_axis at shift + 2 is the fine index >> 2.
+#define FV_MACRO_COARSE_SHIFT 2
 
 FV_NAMESPACE_END
 

@@ -20,6 +20,7 @@ typedef struct {
     float4 origin;      // voxel space
     float4 dir;         // voxel space, unit length
     float4 world_dir;   // world space, unit length
+    float4 inv_dir;     // 1 / dir per axis, 0 where dir is 0 (for cell exits)
     float world_per_t;  // world distance per voxel-space unit of t
     float t_in;         // entry into the box, voxel-space t; t_in > t_out: missed
     float t_out;
@@ -64,6 +65,8 @@ FV_INLINE FvRay fv_camera_ray(FV_CONSTANT const FvRenderParams* P, int px, int p
     float len = length(dv);
     r.dir = dv / len;
     r.world_per_t = 1.0f / len;
+    r.inv_dir = make_float4(r.dir.x != 0.0f ? 1.0f / r.dir.x : 0.0f, r.dir.y != 0.0f ? 1.0f / r.dir.y : 0.0f,
+                            r.dir.z != 0.0f ? 1.0f / r.dir.z : 0.0f, 0.0f);
 
     // slab clipping against the lattice [0, n-1]^3 in voxel space
     float4 hi = make_float4((float)(P->dims_x - 1), (float)(P->dims_y - 1), (float)(P->dims_z - 1), 0.0f);
@@ -112,24 +115,25 @@ FV_INLINE float4 fv_ray_at(const FvRay* r, float t) { return r->origin + r->dir 
 
 // The sample index k_end, furthest from k in direction `dir` (+1: growing t,
 // -1: shrinking t) and within [k_lo, k_hi], such that every sample between k
-// and k_end (inclusive) lies in macro cell c; sample k must lie in c.
+// and k_end (inclusive) lies in cell c of the level of 1 << shift voxels;
+// sample k must lie in c.
 //
 // Why verifying one sample suffices: t_k, the clamp to [t_in, t_out], the
 // position o + d t and fv_macro_axis are all monotone in k (float rounding
 // is monotone), so if samples k and k_end both map to c on every axis, every
 // sample between them does too.
 FV_INLINE int fv_macro_run(const FvVolumeView* V, const FvRay* r, float step, int k, int k_lo, int k_hi, int dir,
-                           FvMacroCell c) {
-    const int m = 1 << V->macro_shift;
+                           FvMacroCell c, int shift, int cells_x, int cells_y) {
+    const int m = 1 << shift;
     float o[3] = {r->origin.x, r->origin.y, r->origin.z};
-    float d[3] = {r->dir.x, r->dir.y, r->dir.z};
+    float inv[3] = {r->inv_dir.x, r->inv_dir.y, r->inv_dir.z};
     int ci[3] = {c.x, c.y, c.z};
     // t where the ray leaves (dir > 0) or enters (dir < 0) the cell shrunk by the margin
     float t_lim = dir > 0 ? FV_INFINITY : -FV_INFINITY;
     for (int a = 0; a < 3; ++a) {
-        if (d[a] == 0.0f) continue;
+        if (inv[a] == 0.0f) continue;  // parallel to this axis' faces
         const float lo = (float)(ci[a] * m) + FV_MACRO_MARGIN, hi = (float)((ci[a] + 1) * m) - FV_MACRO_MARGIN;
-        const float t_lo = (lo - o[a]) / d[a], t_hi = (hi - o[a]) / d[a];
+        const float t_lo = (lo - o[a]) * inv[a], t_hi = (hi - o[a]) * inv[a];
         if (dir > 0)
             t_lim = fmin(t_lim, fmax(t_lo, t_hi));
         else
@@ -145,10 +149,47 @@ FV_INLINE int fv_macro_run(const FvVolumeView* V, const FvRay* r, float step, in
         k_end = (int)ceil(u);
     }
     if (k_end == k) return k;
-    FvMacroCell e = fv_macro_cell(V, fv_ray_at(r, fv_sample_t(r, step, k_end)));
+    FvMacroCell e = fv_macro_cell_at(V, fv_ray_at(r, fv_sample_t(r, step, k_end)), shift, cells_x, cells_y);
     return e.index == c.index ? k_end : k;
 }
 
+// Skipping state of one ray: samples from the current one up to known_*
+// (in the march direction) lie in a non-empty cell of that level.
+typedef struct {
+    int known_fine;
+    int known_coarse;
+} FvSkip;
+
+FV_INLINE FvSkip fv_skip_start(int k_start, int dir) {
+    FvSkip s;
+    s.known_fine = k_start - dir;
+    s.known_coarse = k_start - dir;
+    return s;
+}
+
+// skip: for sample k at p, the last sample (in direction dir) of a run of
+// samples in one empty cell, coarse level first; k - dir when sample k must
+// be taken. A hierarchical DDA driven by the sample grid: cells are found
+// from sample positions, so no sample can be attributed to the wrong cell.
+FV_INLINE int fv_skip_empty(const FvVolumeView* V, const FvRay* r, float step, int k, int k0, int k1, int dir,
+                            float4 p, FvSkip* s, uint* cells) {
+    const int coarse_shift = V->macro_shift + FV_MACRO_COARSE_SHIFT;
+    if (dir > 0 ? k > s->known_coarse : k < s->known_coarse) {
+        FvMacroCell c = fv_macro_cell_at(V, p, coarse_shift, V->coarse_cells_x, V->coarse_cells_y);
+        (*cells)++;
+        int e = fv_macro_run(V, r, step, k, k0, k1, dir, c, coarse_shift, V->coarse_cells_x, V->coarse_cells_y);
+        if (!V->occupancy[V->coarse_offset + c.index]) return e;
+        s->known_coarse = e;
+    }
+    if (dir > 0 ? k > s->known_fine : k < s->known_fine) {
+        FvMacroCell c = fv_macro_cell(V, p);
+        (*cells)++;
+        int e = fv_macro_run(V, r, step, k, k0, k1, dir, c, V->macro_shift, V->cells_x, V->cells_y);
+        if (!V->occupancy[c.index]) return e;
+        s->known_fine = e;
+    }
+    return k - dir;
+}
 
 // classify: the transfer-function table, linearly interpolated
 FV_INLINE FvLutEntry fv_classify(FV_CONSTANT const FvRenderParams* P, FV_GLOBAL const FvLutEntry* lut,
@@ -226,23 +267,20 @@ FV_INLINE FvPixel fv_march_composite(FV_CONSTANT const FvRenderParams* P, FV_GLO
     const int skip = P->skip_empty && V->occupancy != 0;
     if (P->order == FV_ORDER_FRONT_TO_BACK) {
         float4 acc = make_float4(0.0f, 0.0f, 0.0f, 0.0f);
-        int k_known = k0 - 1;  // samples up to here lie in a non-empty macro cell
+        FvSkip sk = fv_skip_start(k0, 1);
         for (int k = k0; k <= k1; ++k) {
             float len = fv_segment_length(r, step, k);
             if (len <= 0.0f) continue;
             float t = fv_sample_t(r, step, k);
             float4 p = fv_ray_at(r, t);
             // skip: an empty cell's samples all classify to alpha 0
-            if (skip && k > k_known) {
-                FvMacroCell c = fv_macro_cell(V, p);
-                px.cells++;
-                int k_end = fv_macro_run(V, r, step, k, k0, k1, 1, c);
-                if (!V->occupancy[c.index]) {
+            if (skip) {
+                int k_end = fv_skip_empty(V, r, step, k, k0, k1, 1, p, &sk, &px.cells);
+                if (k_end >= k) {
                     px.skipped += (uint)(k_end - k + 1);
                     k = k_end;
                     continue;
                 }
-                k_known = k_end;
             }
             px.samples++;
             FvLutEntry e = fv_classify(P, lut, fv_sample_value(V, p));
@@ -261,42 +299,38 @@ FV_INLINE FvPixel fv_march_composite(FV_CONSTANT const FvRenderParams* P, FV_GLO
     } else {
         // depth needs opacity from the front: one classification-only pass
         float a_front = 0.0f;
-        int k_front_known = k0 - 1;
+        FvSkip sk_front = fv_skip_start(k0, 1);
+        uint cells_front = 0;
         for (int k = k0; k <= k1 && px.depth == FV_INFINITY; ++k) {
             float len = fv_segment_length(r, step, k);
             if (len <= 0.0f) continue;
             float t = fv_sample_t(r, step, k);
             float4 p = fv_ray_at(r, t);
-            if (skip && k > k_front_known) {
-                FvMacroCell c = fv_macro_cell(V, p);
-                int k_end = fv_macro_run(V, r, step, k, k0, k1, 1, c);
-                if (!V->occupancy[c.index]) {
+            if (skip) {
+                int k_end = fv_skip_empty(V, r, step, k, k0, k1, 1, p, &sk_front, &cells_front);
+                if (k_end >= k) {
                     k = k_end;
                     continue;
                 }
-                k_front_known = k_end;
             }
             FvLutEntry e = fv_classify(P, lut, fv_sample_value(V, p));
             a_front += (1.0f - a_front) * (1.0f - exp(-e.w * len));
             if (a_front >= 0.5f) px.depth = t * r->world_per_t;
         }
         float4 acc = make_float4(0.0f, 0.0f, 0.0f, 0.0f);
-        int k_known = k1 + 1;  // samples down to here lie in a non-empty macro cell
+        FvSkip sk = fv_skip_start(k1, -1);
         for (int k = k1; k >= k0; --k) {
             float len = fv_segment_length(r, step, k);
             if (len <= 0.0f) continue;
             float t = fv_sample_t(r, step, k);
             float4 p = fv_ray_at(r, t);
-            if (skip && k < k_known) {
-                FvMacroCell c = fv_macro_cell(V, p);
-                px.cells++;
-                int k_end = fv_macro_run(V, r, step, k, k0, k1, -1, c);
-                if (!V->occupancy[c.index]) {
+            if (skip) {
+                int k_end = fv_skip_empty(V, r, step, k, k0, k1, -1, p, &sk, &px.cells);
+                if (k_end <= k) {
                     px.skipped += (uint)(k - k_end + 1);
                     k = k_end;
                     continue;
                 }
-                k_known = k_end;
             }
             px.samples++;
             FvLutEntry e = fv_classify(P, lut, fv_sample_value(V, p));

@@ -19,12 +19,16 @@ typedef struct {
     int dims_y;
     int dims_z;
     // Empty-space skipping (kernels/shared/macro_grid.h); occupancy 0 (null)
-    // turns it off: one byte per macro cell, 0 = empty under the current
-    // transfer function.
+    // turns it off. One byte per cell, 0 = empty under the current transfer
+    // function: the fine cells (x fastest), then from coarse_offset the
+    // coarse cells (FV_MACRO_COARSE fine cells per axis).
     FV_GLOBAL const uchar* occupancy;
-    int macro_shift;  // macro cells of 1 << macro_shift voxels per axis
-    int cells_x;
+    int macro_shift;  // fine cells of 1 << macro_shift voxels per axis
+    int cells_x;      // fine cells along x and y
     int cells_y;
+    int coarse_cells_x;
+    int coarse_cells_y;
+    int coarse_offset;
 } FvVolumeView;
 
 FV_INLINE float fv_lerp(float a, float b, float t) { return a + (b - a) * t; }
