@@ -18,7 +18,8 @@ void BM_Skipping(benchmark::State& state) {
     const auto kind = SceneKind(state.range(0));
     const bool skip = state.range(1) != 0;
     const int macro_cell = int(state.range(2));
-    const int image = 512, n = 256;
+    const int n = 256;
+    const int image = kind == kDense ? 256 : 512;  // dense: every sample shaded, 4x the cost
     OpenClBackend backend("");
     Scene scene;
     if (kind == kDefault) {
@@ -53,7 +54,7 @@ void BM_Skipping(benchmark::State& state) {
     state.counters["samples_per_frame"] = double(samples) / double(frames);
     state.counters["skipped_per_frame"] = double(skipped) / double(frames);
     state.counters["skip_setup_ms"] = 1e3 * setup / double(frames);
-    static const char* const names[] = {"default scene", "sparse spheres 256^3", "dense 256^3"};
+    static const char* const names[] = {"default scene 512^2", "sparse spheres 256^3 512^2", "dense 256^3 256^2"};
     state.SetLabel(std::string(names[kind]) + (skip ? ", skipping on" : ", skipping off") + ", " +
                    backend.deviceName());
 }

@@ -19,4 +19,6 @@ __kernel void fv_layout_probe(__global uint* out) {
     out[i++] = FV_OFF(FvRenderParams, palette_size);
     out[i++] = FV_OFF(FvRenderParams, step);
     out[i++] = FV_OFF(FvRenderParams, gradient_reference);
+    out[i++] = FV_OFF(FvRenderParams, skip_empty);
+    out[i++] = FV_OFF(FvRenderParams, macro_shift);
 }

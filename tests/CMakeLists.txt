@@ -29,6 +29,7 @@ fracvol_test(raycast_test OPENCL LIBS fracvol_test_support)
 fracvol_test(twin_test OPENCL LIBS fracvol_test_support)
 fracvol_test(layout_test OPENCL LIBS fracvol_test_support)
 fracvol_test(skipping_test OPENCL LIBS fracvol_test_support)
+add_dependencies(skipping_test fracvol)
 fracvol_test(cli_test OPENCL LIBS fracvol_test_support)
 add_dependencies(cli_test fracvol)
 

@@ -25,6 +25,8 @@ TEST(LayoutTest, SharedStructsHaveTheSameLayoutOnHostAndDevice) {
         offsetof(FvRenderParams, palette_size),
         offsetof(FvRenderParams, step),
         offsetof(FvRenderParams, gradient_reference),
+        offsetof(FvRenderParams, skip_empty),
+        offsetof(FvRenderParams, macro_shift),
     };
     for (std::size_t i = 0; i < host.size(); ++i) EXPECT_EQ(d[i], host[i]) << "probe entry " << i;
 }

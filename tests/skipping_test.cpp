@@ -1,10 +1,17 @@
 // Empty-space skipping: the macro grid's bounds are true, a jump never passes
 // a sample of another cell, and skipping on or off gives the same image.
 #include <gtest/gtest.h>
+#include <sys/wait.h>
+#include <unistd.h>
 
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
 #include <random>
 
 #include "host/common/error.h"
+#include "host/image/image_io.h"
 #include "host/render/frame_params.h"
 #include "host/render/macro_grid.h"
 #include "host/scene/scene_json.h"
@@ -251,6 +258,44 @@ TEST_P(SkippingTest, SparseSpheresSameImageFarFewerSamples) {
     s.transfer.points = {{0.0, {0, 0, 0, 0}}, {0.6, {1, 1, 1, 0}}, {1.0, {1, 1, 1, 0.9}}};
     const auto [off_b, on_b] = compareOnOff(*b, s, "spheres_tf_b");
     EXPECT_LT(on_b.samples, on_a.samples);
+}
+
+// End to end: --set render.skip_empty=false|true give the same EXR, and the
+// statistics say what was skipped; a bad macro_cell is refused (exit 2).
+TEST(SkippingCliTest, SetSkipEmptyGivesTheSameImageAndReportsStats) {
+    namespace fs = std::filesystem;
+    const fs::path dir = fs::temp_directory_path() / ("fracvol_skip_cli_" + std::to_string(getpid()));
+    fs::create_directories(dir);
+    auto run = [](const std::string& args) {
+        FILE* p = popen((std::string(FRACVOL_BINARY) + " " + args + " 2>&1").c_str(), "r");
+        std::string out;
+        char buf[4096];
+        while (std::size_t n = fread(buf, 1, sizeof buf, p)) out.append(buf, n);
+        const int status = pclose(p);
+        return std::make_pair(WIFEXITED(status) ? WEXITSTATUS(status) : -1, out);
+    };
+    const std::string small = "render --set lattice.dims=[40,40,40] --width 32 --height 32 --quiet";
+    nlohmann::json stats[2];
+    Image img[2];
+    for (int on = 0; on < 2; ++on) {
+        const std::string exr = (dir / ("s" + std::to_string(on) + ".exr")).string();
+        const std::string js = (dir / ("s" + std::to_string(on) + ".json")).string();
+        const auto [code, out] = run(small + " --set render.skip_empty=" + (on ? "true" : "false") + " -o " + exr +
+                                     " --stats-json " + js);
+        ASSERT_EQ(code, 0) << out;
+        std::ifstream(js) >> stats[on];
+        img[on] = readExr(exr);
+    }
+    EXPECT_EQ(stats[0]["samples_skipped"], 0);
+    EXPECT_GT(stats[1]["samples_skipped"].get<double>(), 0.0);
+    EXPECT_GT(stats[1]["cells_visited"].get<double>(), 0.0);
+    EXPECT_LT(stats[1]["samples"].get<double>(), stats[0]["samples"].get<double>());
+    EXPECT_LE(test::compareImages(img[0], img[1], 1e-6).max_abs, 1e-6);
+    const auto [code, out] = run(small + " --set render.macro_cell=12 -o " + (dir / "bad.png").string());
+    EXPECT_EQ(code, 2) << out;
+    EXPECT_NE(out.find("render.macro_cell"), std::string::npos) << out;
+    EXPECT_FALSE(fs::exists(dir / "bad.png"));
+    fs::remove_all(dir);
 }
 
 INSTANTIATE_TEST_SUITE_P(Backends, SkippingTest, ::testing::Values("opencl", "reference"),
