@@ -38,6 +38,8 @@ BENCHMARK(BM_Raycast)
     ->ArgNames({"shade", "n"})
     ->Args({1, 256})
     ->Args({0, 256})
+    ->Args({0, 128})
+    ->Args({0, 64})
     ->UseManualTime()
     ->Unit(benchmark::kMillisecond)
     ->Iterations(10);

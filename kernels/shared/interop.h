@@ -102,11 +102,15 @@ inline float4 mix(float4 a, float4 b, float t) { return a + (b - a) * t; }
 inline float mix(float a, float b, float t) { return a + (b - a) * t; }
 inline float clamp(float x, float lo, float hi) { return std::min(std::max(x, lo), hi); }
 inline int clamp(int x, int lo, int hi) { return std::min(std::max(x, lo), hi); }
+// OpenCL's fmin/fmax (a NaN operand yields the other), inline: the libm calls
+// were 7% of the twin's instructions.
+inline float fmin(float a, float b) { return (b < a || a != a) ? b : a; }
+inline float fmax(float a, float b) { return (b > a || a != a) ? b : a; }
 inline float4 fmin(float4 a, float4 b) {
-    return {std::fmin(a.x, b.x), std::fmin(a.y, b.y), std::fmin(a.z, b.z), std::fmin(a.w, b.w)};
+    return {fmin(a.x, b.x), fmin(a.y, b.y), fmin(a.z, b.z), fmin(a.w, b.w)};
 }
 inline float4 fmax(float4 a, float4 b) {
-    return {std::fmax(a.x, b.x), std::fmax(a.y, b.y), std::fmax(a.z, b.z), std::fmax(a.w, b.w)};
+    return {fmax(a.x, b.x), fmax(a.y, b.y), fmax(a.z, b.z), fmax(a.w, b.w)};
 }
 inline int min(int a, int b) { return std::min(a, b); }
 inline int max(int a, int b) { return std::max(a, b); }
@@ -114,8 +118,6 @@ using std::ceil;
 using std::exp;
 using std::fabs;
 using std::floor;
-using std::fmax;
-using std::fmin;
 using std::isnan;
 using std::log;
 using std::log2;

@@ -25,6 +25,8 @@ typedef struct {
     float t_in;         // entry into the box, voxel-space t; t_in > t_out: missed
     float t_out;
     float jitter;       // in [0, 1): offset of the sample grid, in steps
+    float u_in;         // t_in / step - jitter: entry in units of the sample grid
+    float u_out;
 } FvRay;
 
 typedef struct {
@@ -87,24 +89,30 @@ FV_INLINE FvRay fv_camera_ray(FV_CONSTANT const FvRenderParams* P, int px, int p
     r.t_in = t0;
     r.t_out = t1;
     r.jitter = P->jitter ? fv_pixel_jitter(px, py) : 0.0f;
+    r.u_in = r.t_in / P->step - r.jitter;
+    r.u_out = r.t_out / P->step - r.jitter;
     return r;
 }
 
 // The sample range [k0, k1] of a ray on the anchored grid.
-FV_INLINE int fv_first_sample(const FvRay* r, float step) {
-    return (int)floor(r->t_in / step - r->jitter + 0.5f);
-}
-FV_INLINE int fv_last_sample(const FvRay* r, float step) {
-    return (int)floor(r->t_out / step - r->jitter + 0.5f);
-}
+FV_INLINE int fv_first_sample(const FvRay* r, float step) { return (int)floor(r->u_in + 0.5f); }
+FV_INLINE int fv_last_sample(const FvRay* r, float step) { return (int)floor(r->u_out + 0.5f); }
 // Length (voxel units) of sample k's segment inside the box; t of its position.
 FV_INLINE float fv_segment_length(const FvRay* r, float step, int k) {
-    float u_in = r->t_in / step - r->jitter, u_out = r->t_out / step - r->jitter;
-    float lo = fmax((float)k - 0.5f, u_in), hi = fmin((float)k + 0.5f, u_out);
+    float lo = fmax((float)k - 0.5f, r->u_in), hi = fmin((float)k + 0.5f, r->u_out);
     return fmax(hi - lo, 0.0f) * step;
 }
 FV_INLINE float fv_sample_t(const FvRay* r, float step, int k) {
     return clamp(((float)k + r->jitter) * step, r->t_in, r->t_out);
+}
+// The same two for the composite loops' hot path: samples strictly between
+// the first and the last are whole steps inside the box (k + 1/2 <= u_out and
+// k - 1/2 >= u_in follow from k0 < k < k1), so they need no clipping.
+FV_INLINE float fv_segment_length_in(const FvRay* r, float step, int k, int k0, int k1) {
+    return (k > k0 && k < k1) ? step : fv_segment_length(r, step, k);
+}
+FV_INLINE float fv_sample_t_in(const FvRay* r, float step, int k, int k0, int k1) {
+    return (k > k0 && k < k1) ? ((float)k + r->jitter) * step : fv_sample_t(r, step, k);
 }
 FV_INLINE float4 fv_ray_at(const FvRay* r, float t) { return r->origin + r->dir * t; }
 
@@ -271,9 +279,9 @@ FV_INLINE FvPixel fv_march_composite(FV_CONSTANT const FvRenderParams* P, FV_GLO
         float4 acc = make_float4(0.0f, 0.0f, 0.0f, 0.0f);
         FvSkip sk = fv_skip_start(k0, 1);
         for (int k = k0; k <= k1; ++k) {
-            float len = fv_segment_length(r, step, k);
+            float len = fv_segment_length_in(r, step, k, k0, k1);
             if (len <= 0.0f) continue;
-            float t = fv_sample_t(r, step, k);
+            float t = fv_sample_t_in(r, step, k, k0, k1);
             float4 p = fv_ray_at(r, t);
             // skip: an empty cell's samples all classify to alpha 0
             if (skip) {
@@ -304,9 +312,9 @@ FV_INLINE FvPixel fv_march_composite(FV_CONSTANT const FvRenderParams* P, FV_GLO
         FvSkip sk_front = fv_skip_start(k0, 1);
         uint cells_front = 0;
         for (int k = k0; k <= k1 && px.depth == FV_INFINITY; ++k) {
-            float len = fv_segment_length(r, step, k);
+            float len = fv_segment_length_in(r, step, k, k0, k1);
             if (len <= 0.0f) continue;
-            float t = fv_sample_t(r, step, k);
+            float t = fv_sample_t_in(r, step, k, k0, k1);
             float4 p = fv_ray_at(r, t);
             if (skip) {
                 int k_end = fv_skip_empty(V, r, step, k, k0, k1, 1, p, &sk_front, &cells_front);
@@ -322,9 +330,9 @@ FV_INLINE FvPixel fv_march_composite(FV_CONSTANT const FvRenderParams* P, FV_GLO
         float4 acc = make_float4(0.0f, 0.0f, 0.0f, 0.0f);
         FvSkip sk = fv_skip_start(k1, -1);
         for (int k = k1; k >= k0; --k) {
-            float len = fv_segment_length(r, step, k);
+            float len = fv_segment_length_in(r, step, k, k0, k1);
             if (len <= 0.0f) continue;
-            float t = fv_sample_t(r, step, k);
+            float t = fv_sample_t_in(r, step, k, k0, k1);
             float4 p = fv_ray_at(r, t);
             if (skip) {
                 int k_end = fv_skip_empty(V, r, step, k, k0, k1, -1, p, &sk, &px.cells);
