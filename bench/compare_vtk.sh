@@ -1,0 +1,16 @@
+#!/usr/bin/env bash
+# Side by side: VTK 9.1's CPU ray casters, then fracvol's ray caster, on the
+# same 256^3 Julia lattice, view, transfer function and shading (see
+# bench/README.md). Run on an otherwise idle machine: both use every core.
+#   bash bench/compare_vtk.sh [BUILD_DIR]     (default: build)
+set -euo pipefail
+root=$(cd "$(dirname "$0")/.." && pwd)
+build=${1:-$root/build}
+shared=$root/../shared/bench/vtk
+[ -d "$shared" ] || { echo "compare_vtk: $shared not found (the shared/ folder beside the checkout)" >&2; exit 2; }
+out=$(mktemp -d)
+trap 'rm -rf "$out"' EXIT
+echo "== VTK (fixed-point CPU mapper and GPU mapper on llvmpipe), 512x512, median of 10 frames"
+MAPPERS="fixed" bash "$shared/run.sh" "$out" | grep -E "^julia_256"
+echo "== fracvol (OpenCL), same lattice and camera path"
+"$build/bench/raycast_bench" --benchmark_filter='n:256' | grep -E "BM_Raycast"
