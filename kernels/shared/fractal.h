@@ -61,7 +61,7 @@ FV_INLINE FvFractalLanes fv_fractal_lanes(FV_CONSTANT const FvFractalParams* P, 
         fv_lanei escaped_now = alive & (r2 > r2_bail);
         n_escape = select(n_escape, FV_LANEI(n), escaped_now);
         r2_escape = select(r2_escape, r2, escaped_now);
-        dr_escape = select(dr_escape, dr, escaped_now);
+        if (want_de) dr_escape = select(dr_escape, dr, escaped_now);
         alive = select(alive, FV_LANEI(0), escaped_now);
         if (!FV_ANY(alive)) break;
     }
