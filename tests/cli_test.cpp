@@ -74,6 +74,15 @@ TEST_F(CliTest, RendersTheDefaultSceneToPngAndExrWithStats) {
     EXPECT_TRUE(r.output.empty()) << "--quiet: " << r.output;
 }
 
+// Each --set takes one value: a scene file after it is still the scene.
+TEST_F(CliTest, SceneFileAfterSetIsTheScene) {
+    const std::string scene = writeFile("s.json", R"({"render": {"mode": "mip"}})");
+    const auto r = run("render --set lattice.dims=[16,16,16] " + scene + " --width 8 --height 8 -q -o " +
+                       path("m.png") + " --stats-json " + path("m.json"));
+    EXPECT_EQ(r.code, 0) << r.output;
+    EXPECT_TRUE(fs::exists(path("m.png")));
+}
+
 TEST_F(CliTest, ReferenceBackendRenders) {
     auto r = run(std::string("render ") + kSmall + " --backend reference -q -o " + path("r.png"));
     EXPECT_EQ(r.code, 0) << r.output;

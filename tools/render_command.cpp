@@ -87,7 +87,8 @@ std::function<int()> addRenderCommand(CLI::App& app) {
     sub->add_option("--width", o->width, "Image width in pixels (overrides render.width)");
     sub->add_option("--height", o->height, "Image height in pixels (overrides render.height)");
     sub->add_option("--set", o->sets, "Override a scene key: --set render.step=0.25 (repeatable; value is JSON or a "
-                                      "plain string)");
+                                      "plain string)")
+        ->allow_extra_args(false);  // one value per --set, so a scene file after it stays positional
     sub->add_option("--device", o->device, "OpenCL device: index or name substring (see 'fracvol devices')");
     sub->add_option("--backend", o->backend, "opencl (the kernels) or reference (the plain C++ twin)")
         ->capture_default_str();
