@@ -17,8 +17,22 @@ typedef struct {
     fv_lanei iterations;  // useful iterations: until escape, or max_iterations
 } FvFractalLanes;
 
-// Squares once per iteration and reuses them for both q^2 and |q|^2:
-// (a, b, c, d)^2 = (a^2 - b^2 - c^2 - d^2, 2ab, 2ac, 2ad).
+// q <- q^2 + c, with the squares of the new q left in a2..d2: they serve both
+// the next q^2 and |q|^2. (a, b, c, d)^2 = (a^2 - b^2 - c^2 - d^2, 2ab, 2ac, 2ad).
+FV_INLINE void fv_quat_square_add(fv_lanef* a, fv_lanef* b, fv_lanef* c, fv_lanef* d, fv_lanef* a2, fv_lanef* b2,
+                                  fv_lanef* c2, fv_lanef* d2, fv_lanef ca, fv_lanef cb, fv_lanef cc, fv_lanef cd) {
+    fv_lanef two_a = *a + *a;
+    fv_lanef na = ((*a2 - *b2) - (*c2 + *d2)) + ca;
+    *b = two_a * *b + cb;
+    *c = two_a * *c + cc;
+    *d = two_a * *d + cd;
+    *a = na;
+    *a2 = *a * *a;
+    *b2 = *b * *b;
+    *c2 = *c * *c;
+    *d2 = *d * *d;
+}
+
 FV_INLINE FvFractalLanes fv_fractal_lanes(FV_CONSTANT const FvFractalParams* P, fv_lanef px,
                                           fv_lanef py, fv_lanef pz) {
     // 4D point of each lane
@@ -50,13 +64,7 @@ FV_INLINE FvFractalLanes fv_fractal_lanes(FV_CONSTANT const FvFractalParams* P, 
     fv_lanef a2 = a * a, b2 = b * b, c2 = c * c, d2 = d * d;
     for (int n = 1; n <= max_it; ++n) {
         if (want_de) dr = 2.0f * sqrt(a2 + b2 + c2 + d2) * dr + dr_add;
-        fv_lanef two_a = a + a;
-        fv_lanef na = ((a2 - b2) - (c2 + d2)) + ca;
-        b = two_a * b + cb;
-        c = two_a * c + cc;
-        d = two_a * d + cd;
-        a = na;
-        a2 = a * a; b2 = b * b; c2 = c * c; d2 = d * d;
+        fv_quat_square_add(&a, &b, &c, &d, &a2, &b2, &c2, &d2, ca, cb, cc, cd);
         fv_lanef r2 = (a2 + b2) + (c2 + d2);
         fv_lanei escaped_now = alive & (r2 > r2_bail);
         n_escape = select(n_escape, FV_LANEI(n), escaped_now);
@@ -86,13 +94,7 @@ FV_INLINE FvFractalLanes fv_fractal_lanes(FV_CONSTANT const FvFractalParams* P, 
         const float tol2 = P->period_tolerance * P->period_tolerance;
         fv_lanef ra = a, rb = b, rc = c, rd = d;
         for (int k = 1; k <= P->max_period; ++k) {
-            fv_lanef two_a = a + a;
-            fv_lanef na = ((a2 - b2) - (c2 + d2)) + ca;
-            b = two_a * b + cb;
-            c = two_a * c + cc;
-            d = two_a * d + cd;
-            a = na;
-            a2 = a * a; b2 = b * b; c2 = c * c; d2 = d * d;
+            fv_quat_square_add(&a, &b, &c, &d, &a2, &b2, &c2, &d2, ca, cb, cc, cd);
             fv_lanef da = a - ra, db = b - rb, dc = c - rc, dd = d - rd;
             fv_lanef dist2 = (da * da + db * db) + (dc * dc + dd * dd);
             fv_lanei closed = pending & (dist2 < tol2);
