@@ -11,6 +11,7 @@ target_compile_options(fracvol_cl PRIVATE ${FRACVOL_WARNINGS})
 add_library(fracvol_render STATIC
   common/progress_bar.cpp
   render/frame_params.cpp
+  render/brick_pool.cpp
   render/macro_grid.cpp
   render/opencl_backend.cpp
   render/render_job.cpp

@@ -1,6 +1,6 @@
 # Device code only. Each .cl file becomes a C++ string in fracvol_kernels, with
 # the shared headers inlined, so the binary runs from any directory.
-set(FRACVOL_KERNEL_SOURCES fractal gradient raycast layout_probe macro_grid)
+set(FRACVOL_KERNEL_SOURCES fractal gradient raycast layout_probe macro_grid brick)
 file(GLOB FRACVOL_SHARED_HEADERS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/shared/*.h)
 
 set(generated)

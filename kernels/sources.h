@@ -6,4 +6,5 @@ extern const char* const kgradientSource;
 extern const char* const kraycastSource;
 extern const char* const klayout_probeSource;
 extern const char* const kmacro_gridSource;
+extern const char* const kbrickSource;
 }  // namespace fracvol::kernels

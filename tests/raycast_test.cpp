@@ -4,6 +4,7 @@
 #include <cmath>
 #include <random>
 
+#include "host/render/brick_pool.h"
 #include "host/render/frame_params.h"
 #include "kernels/shared/raycast.h"
 #include "tests/test_support.h"
@@ -66,7 +67,8 @@ TEST(TrilinearTest, ReproducesALinearFieldExactly) {
     auto f = [](double x, double y, double z) { return 0.03 * x - 0.02 * y + 0.05 * z + 0.1; };
     auto l = test::syntheticLattice(dims, [&](int x, int y, int z) { return float(f(x, y, z)); });
     l.gradients.assign(l.values.size(), float4{});
-    shared::FvVolumeView v{l.values.data(), l.gradients.data(), l.periods.data(), dims[0], dims[1], dims[2], nullptr, 0, 0, 0, 0, 0, 0};
+    const HostBrickPool pool = buildBrickPool(l, 4);
+    const shared::FvVolumeView v = brickedView(pool);
     std::mt19937 rng(3);
     std::uniform_real_distribution<float> ux(0, 8), uy(0, 6), uz(0, 4);
     for (int i = 0; i < 10000; ++i) {
@@ -152,7 +154,8 @@ TEST(IsosurfaceNormalTest, NormalsAreRadial) {
     s.render.iso_value = 0.0;
     s.render.width = s.render.height = 97;  // rays between voxel columns too
     const auto P = makeRenderParams(s);
-    shared::FvVolumeView v{lat.values.data(), lat.gradients.data(), lat.periods.data(), n, n, n, nullptr, 0, 0, 0, 0, 0, 0};
+    const HostBrickPool pool = buildBrickPool(lat, 8);
+    const shared::FvVolumeView v = brickedView(pool);
     double worst = 0;
     int hits = 0;
     for (int py = 0; py < 97; ++py)

@@ -12,6 +12,7 @@
 
 #include "host/common/error.h"
 #include "host/image/image_io.h"
+#include "host/render/brick_pool.h"
 #include "host/render/frame_params.h"
 #include "host/render/macro_grid.h"
 #include "host/scene/scene_json.h"
@@ -63,8 +64,11 @@ TEST(MacroGridTest, EverySampleLiesWithinItsCellsBounds) {
     l.gradients.assign(l.values.size(), float4{});
     for (int shift = 1; shift <= 3; ++shift) {
         const auto g = buildMacroGrid(l.values, dims, shift);
-        shared::FvVolumeView v{l.values.data(), l.gradients.data(), l.periods.data(), dims[0], dims[1], dims[2],
-                               nullptr, shift, g.cells[0], g.cells[1], 0, 0, 0};
+        const HostBrickPool pool = buildBrickPool(l, 8);
+        shared::FvVolumeView v = brickedView(pool);
+        v.macro_shift = shift;
+        v.cells_x = g.cells[0];
+        v.cells_y = g.cells[1];
         std::mt19937 rng(5);
         std::uniform_real_distribution<float> ux(-0.5f, 18.5f), uy(-0.5f, 10.5f), uz(-0.5f, 13.5f);
         std::uniform_int_distribution<int> snap(0, 3);
@@ -93,7 +97,11 @@ TEST(MacroGridTest, RunsNeverLeaveTheirCell) {
         s.render.macro_cell = 1 << shift;
         const FvRenderParams P = makeRenderParams(s);
         const auto cells = macroCells(l.dims, shift);
-        shared::FvVolumeView v{l.values.data(), nullptr, l.periods.data(), n, n, n, nullptr, shift, cells[0], cells[1], 0, 0, 0};
+        shared::FvVolumeView v{};  // fv_macro_cell reads only dims and the macro fields
+        v.dims_x = v.dims_y = v.dims_z = n;
+        v.macro_shift = shift;
+        v.cells_x = cells[0];
+        v.cells_y = cells[1];
         long long runs = 0, longer = 0;
         for (int py = 0; py < P.height; ++py)
             for (int px = 0; px < P.width; ++px) {

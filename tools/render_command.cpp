@@ -64,6 +64,7 @@ int run(const RenderOptions& o) {
     checkOutputWritable(o.output);
     if (!o.stats_json.empty()) checkDirectoryWritable(o.stats_json);
     auto backend = makeBackend(o.backend, o.device);
+    backend->configureBricks(scene.lattice.brick_size);  // the memory check depends on it
     checkSceneFits(scene, *backend);
 
     const bool progress = !o.quiet && stderrIsTerminal();

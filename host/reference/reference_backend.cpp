@@ -45,7 +45,24 @@ std::string ReferenceBackend::deviceName() const {
 void ReferenceBackend::checkLatticeFits(const std::array<int, 3>& dims) const {
     // the twin holds the lattice in host memory; leave half of it to everything else
     const std::uint64_t host = std::uint64_t(sysconf(_SC_PHYS_PAGES)) * std::uint64_t(sysconf(_SC_PAGE_SIZE));
-    checkLatticeFitsMemory(dims, host / 2, host / 2, "the host (half of its memory)");
+    checkLatticeFitsMemory(dims, host / 2, host / 2, "the host (half of its memory)", brick_size_);
+}
+
+void ReferenceBackend::configureBricks(int brick_size, int pool_slots) {
+    brickShift(brick_size);  // validates
+    if (pool_slots < 0) throw InputError("brick pool slots " + std::to_string(pool_slots) + ": expected >= 0");
+    brick_size_ = brick_size;
+    pool_request_ = pool_slots;
+    if (!lattice_.values.empty()) {
+        checkLatticeFits(lattice_.dims);
+        buildBricks();
+    }
+}
+
+double ReferenceBackend::buildBricks() {
+    const auto t0 = Clock::now();
+    pool_ = buildBrickPool(lattice_, brick_size_, pool_request_, threads_);
+    return secondsSince(t0);
 }
 
 LatticeStats ReferenceBackend::generateFractal(const FvFractalParams& p, const ProgressFn& progress) {
@@ -84,6 +101,7 @@ LatticeStats ReferenceBackend::generateFractal(const FvFractalParams& p, const P
     const auto t1 = Clock::now();
     computeGradients();
     s.gradient_seconds = secondsSince(t1);
+    s.brick_seconds = buildBricks();
     return s;
 }
 
@@ -105,6 +123,7 @@ void ReferenceBackend::setLattice(const HostLattice& lattice) {
         throw RuntimeError("setLattice: value/period arrays do not match the lattice dimensions");
     lattice_ = lattice;
     computeGradients();
+    buildBricks();
 }
 
 void ReferenceBackend::computeGradients() {
@@ -137,8 +156,9 @@ FrameStats ReferenceBackend::render(const FvRenderParams& p, const std::vector<F
         occupancy = macroOccupancy(grid_, lut, p);
         skip_setup = secondsSince(ts);
     }
-    shared::FvVolumeView view{lattice_.values.data(), lattice_.gradients.data(), lattice_.periods.data(),
-                              lattice_.dims[0], lattice_.dims[1], lattice_.dims[2], nullptr, 0, 0, 0, 0, 0, 0};
+    std::vector<std::uint8_t> touched(std::size_t(pool_.layout.count()), 0);
+    unsigned status = 0;
+    shared::FvVolumeView view = brickedView(pool_, touched.data(), &status);
     if (p.skip_empty) view = skippingView(view, grid_, occupancy.data());
     const auto tiles = cutIntoTiles(p.width, p.height, 32);
     std::atomic<std::uint64_t> samples{0}, skipped{0}, visited{0};
@@ -176,6 +196,10 @@ FrameStats ReferenceBackend::render(const FvRenderParams& p, const std::vector<F
     s.cells_visited = visited;
     s.seconds = secondsSince(t0) - skip_setup;
     s.skip_setup_seconds = skip_setup;
+    if (status & FV_STATUS_BRICK_MISSING)
+        throw RuntimeError("render: the ray caster met a brick that is not resident (page table -1)");
+    s.bricks = std::uint64_t(pool_.layout.count());
+    for (auto t : touched) s.bricks_touched += t ? 1 : 0;
     return s;
 }
 

@@ -18,6 +18,7 @@ struct LatticeStats {
     std::uint64_t iterations = 0;  // useful quaternion iterations (until escape, or max_iterations)
     double seconds = 0;            // field generation, kernel time
     double gradient_seconds = 0;
+    double brick_seconds = 0;      // building the brick pool from the flat lattice
 };
 
 struct FrameStats {
@@ -27,6 +28,8 @@ struct FrameStats {
     std::uint64_t cells_visited = 0;    // macro-cell lookups along rays
     double seconds = 0;                 // the ray-casting kernel(s)
     double skip_setup_seconds = 0;      // macro min/max (when the lattice or cell size changed) + occupancy
+    std::uint64_t bricks = 0;           // resident bricks (all of them for now)
+    std::uint64_t bricks_touched = 0;   // distinct bricks sampled at least once
 };
 
 // A lattice on the host: used to hand synthetic volumes to a backend and to
@@ -53,6 +56,11 @@ public:
     // Throws InputError when a lattice of these dimensions cannot be held
     // (device memory for OpenCL, host memory for the twin); allocates nothing.
     virtual void checkLatticeFits(const std::array<int, 3>& dims) const = 0;
+
+    // Brick size B (a power of two in [2, 64]) and pool slots (0: one per
+    // brick; fewer is refused for now) of the sampled lattice; InputError for
+    // bad values. Takes effect now for a lattice already held, else at the next.
+    virtual void configureBricks(int brick_size, int pool_slots = 0) = 0;
 
     // Computes the fractal field and its gradients into the backend's lattice.
     virtual LatticeStats generateFractal(const FvFractalParams& params, const ProgressFn& progress = {}) = 0;

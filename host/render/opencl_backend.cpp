@@ -8,6 +8,7 @@
 #include "host/cl/cl_error.h"
 #include "host/cl/program.h"
 #include "host/common/error.h"
+#include "host/render/brick_pool.h"
 #include "host/render/macro_grid.h"
 #include "host/render/tiles.h"
 #include "kernels/sources.h"
@@ -36,26 +37,37 @@ std::string gib(std::uint64_t bytes) {
 }  // namespace
 
 void checkLatticeFitsMemory(const std::array<int, 3>& dims, std::uint64_t global_mem_bytes,
-                            std::uint64_t max_alloc_bytes, const std::string& device_name) {
+                            std::uint64_t max_alloc_bytes, const std::string& device_name, int brick_size) {
     const std::uint64_t voxels = std::uint64_t(dims[0]) * dims[1] * dims[2];
-    const std::uint64_t need = voxels * kBytesPerVoxel, largest = voxels * sizeof(float4);
     const std::string what = "lattice.dims " + std::to_string(dims[0]) + "x" + std::to_string(dims[1]) + "x" +
                              std::to_string(dims[2]);
+    const BrickLayout layout = brickLayout(dims, brick_size);
+    const int slots = layout.count();
+    const std::uint64_t pool_voxels = std::uint64_t(slots) * layout.slotVoxels();
+    const std::uint64_t need = voxels * kBytesPerVoxel + poolBytes(layout, slots);
+    const std::uint64_t largest = std::max(voxels, pool_voxels) * sizeof(float4);
     if (need > global_mem_bytes)
         throw InputError(what + " needs " + gib(need) + " of memory; " + device_name + " has " +
                          gib(global_mem_bytes));
     if (largest > max_alloc_bytes)
-        throw InputError(what + " needs a " + gib(largest) + " gradient buffer; " + device_name +
+        throw InputError(what + " (bricks of " + std::to_string(brick_size) + ") needs a " + gib(largest) +
+                         " gradient buffer; " + device_name +
                          " allows buffers up to " + gib(max_alloc_bytes));
+    poolSlots(layout, 0);  // the kernels' int indexing
 }
 
 struct OpenClBackend::State {
     cl_util::DeviceInfo info;
     cl::Context context;
     cl::CommandQueue queue;
-    std::optional<cl::Program> fractal, gradient, raycast, macro;
+    std::optional<cl::Program> fractal, gradient, raycast, macro, brick;
     std::array<int, 3> dims{0, 0, 0};
-    cl::Buffer values, gradients, periods;
+    cl::Buffer values, gradients, periods;  // flat staging lattice, from which the bricks are built
+    // the brick pool and its page table (host/render/brick_pool.h)
+    int brick_size = kDefaultBrickSize, pool_request = 0;
+    BrickLayout layout;
+    int slots = 0;
+    cl::Buffer pool_values, pool_gradients, pool_periods, page_table, touched, status;
     MacroGrid grid;  // host copy of the lattice's macro min/max; shift -1 after a lattice change
 
     // Min/max per macro cell, computed on the device, read back (a few hundred KiB at most).
@@ -82,6 +94,51 @@ struct OpenClBackend::State {
         grid = std::move(g);
     }
 
+    // (Re)builds the pool from the staging lattice: all bricks resident. Returns seconds.
+    double buildBricks() {
+        const auto t0 = Clock::now();
+        layout = brickLayout(dims, brick_size);
+        slots = poolSlots(layout, pool_request);
+        std::vector<int> table, slot_brick;
+        residentAll(layout, slots, table, slot_brick);
+        const std::size_t n = std::size_t(slots) * layout.slotVoxels();
+        try {
+            pool_values = cl::Buffer(context, CL_MEM_READ_WRITE, n * sizeof(float));
+            pool_gradients = cl::Buffer(context, CL_MEM_READ_WRITE, n * sizeof(float4));
+            pool_periods = cl::Buffer(context, CL_MEM_READ_WRITE, n);
+        } catch (const cl::Error& e) {
+            cl_util::rethrow(e, "allocating the brick pool (" + std::to_string(slots) + " slots, " +
+                                    gib(poolBytes(layout, slots)) + ")");
+        }
+        try {
+            page_table = cl::Buffer(context, CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR, table.size() * sizeof(int),
+                                    table.data());
+            cl::Buffer sb(context, CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR, slot_brick.size() * sizeof(int),
+                          slot_brick.data());
+            touched = cl::Buffer(context, CL_MEM_READ_WRITE, std::size_t(layout.count()));
+            status = cl::Buffer(context, CL_MEM_READ_WRITE, sizeof(cl_uint));
+            cl::Kernel k(program(brick, kernels::kbrickSource, "brick.cl"), "fv_build_bricks");
+            int a = 0;
+            k.setArg(a++, values);
+            k.setArg(a++, gradients);
+            k.setArg(a++, periods);
+            k.setArg(a++, dims[0]);
+            k.setArg(a++, dims[1]);
+            k.setArg(a++, dims[2]);
+            k.setArg(a++, layout.shift);
+            k.setArg(a++, sb);
+            k.setArg(a++, slots);
+            k.setArg(a++, pool_values);
+            k.setArg(a++, pool_gradients);
+            k.setArg(a++, pool_periods);
+            queue.enqueueNDRangeKernel(k, cl::NullRange, cl::NDRange(n));
+            queue.finish();
+        } catch (const cl::Error& e) {
+            cl_util::rethrow(e, "kernel fv_build_bricks");
+        }
+        return secondsSince(t0);
+    }
+
     cl::Program& program(std::optional<cl::Program>& slot, const char* source, const char* name,
                          const std::string& options = {}) {
         if (!slot) slot = cl_util::buildProgram(context, info.device, source, name, options);
@@ -89,7 +146,7 @@ struct OpenClBackend::State {
     }
 
     void allocate(const std::array<int, 3>& d) {
-        checkLatticeFitsMemory(d, info.global_mem_bytes, info.max_alloc_bytes, info.name);
+        checkLatticeFitsMemory(d, info.global_mem_bytes, info.max_alloc_bytes, info.name, brick_size);
         const std::size_t voxels = std::size_t(d[0]) * d[1] * d[2];
         if (dims == d) return;
         try {
@@ -134,7 +191,19 @@ OpenClBackend::OpenClBackend(const std::string& device_selector) : s_(std::make_
 OpenClBackend::~OpenClBackend() = default;
 
 void OpenClBackend::checkLatticeFits(const std::array<int, 3>& dims) const {
-    checkLatticeFitsMemory(dims, s_->info.global_mem_bytes, s_->info.max_alloc_bytes, "device " + s_->info.name);
+    checkLatticeFitsMemory(dims, s_->info.global_mem_bytes, s_->info.max_alloc_bytes, "device " + s_->info.name,
+                           s_->brick_size);
+}
+
+void OpenClBackend::configureBricks(int brick_size, int pool_slots) {
+    brickShift(brick_size);  // validates
+    if (pool_slots < 0) throw InputError("brick pool slots " + std::to_string(pool_slots) + ": expected >= 0");
+    s_->brick_size = brick_size;
+    s_->pool_request = pool_slots;
+    if (s_->dims[0] != 0) {
+        checkLatticeFits(s_->dims);
+        s_->buildBricks();
+    }
 }
 
 std::string OpenClBackend::deviceName() const { return s_->info.platform + " / " + s_->info.name; }
@@ -180,6 +249,7 @@ LatticeStats OpenClBackend::generateFractal(const FvFractalParams& p, const Prog
         cl_util::rethrow(e, "kernel fv_fractal_lattice");
     }
     stats.gradient_seconds = s_->computeGradients();
+    stats.brick_seconds = s_->buildBricks();
     return stats;
 }
 
@@ -230,6 +300,7 @@ void OpenClBackend::setLattice(const HostLattice& lattice) {
         cl_util::rethrow(e, "uploading the lattice");
     }
     s_->computeGradients();
+    s_->buildBricks();
 }
 
 HostLattice OpenClBackend::readLattice() {
@@ -258,6 +329,8 @@ FrameStats OpenClBackend::render(const FvRenderParams& p, const std::vector<FvLu
     std::vector<float4> rgba(pixels);
     std::vector<float> depth(pixels);
     std::vector<cl_uint> counts(3 * pixels);
+    std::vector<cl_uchar> touched(std::size_t(s_->layout.count()));
+    cl_uint status = 0;
     try {
         cl::Kernel k(s_->program(s_->raycast, kernels::kraycastSource, "raycast.cl"), "fv_render");
         auto& ctx = s_->context;
@@ -279,19 +352,26 @@ FrameStats OpenClBackend::render(const FvRenderParams& p, const std::vector<FvLu
         cl::Buffer rgba_buf(ctx, CL_MEM_WRITE_ONLY, pixels * sizeof(float4));
         cl::Buffer depth_buf(ctx, CL_MEM_WRITE_ONLY, pixels * sizeof(float));
         cl::Buffer counts_buf(ctx, CL_MEM_WRITE_ONLY, counts.size() * sizeof(cl_uint));
+        const cl_uchar zero_byte = 0;
+        const cl_uint zero = 0;
+        s_->queue.enqueueFillBuffer(s_->touched, zero_byte, 0, std::size_t(s_->layout.count()));
+        s_->queue.enqueueFillBuffer(s_->status, zero, 0, sizeof zero);
         int a = 0;
-        for (const cl::Buffer* b : {&params, &lut_buf, &pal_buf, &s_->values, &s_->gradients, &s_->periods, &occ_buf,
-                                    &rgba_buf, &depth_buf, &counts_buf})
+        for (const cl::Buffer* b : {&params, &lut_buf, &pal_buf, &s_->pool_values, &s_->pool_gradients,
+                                    &s_->pool_periods, &s_->page_table})
+            k.setArg(a++, *b);
+        k.setArg(a++, s_->layout.shift);
+        for (const cl::Buffer* b : {&s_->touched, &s_->status, &occ_buf, &rgba_buf, &depth_buf, &counts_buf})
             k.setArg(a++, *b);
         s_->queue.finish();
         const auto t0 = Clock::now();
         const auto tiles = cutIntoTiles(p.width, p.height, kTileSize);
         for (std::size_t t = 0; t < tiles.size(); ++t) {
             const Tile& tile = tiles[t];
-            k.setArg(10, tile.x);
-            k.setArg(11, tile.y);
-            k.setArg(12, tile.width);
-            k.setArg(13, tile.height);
+            k.setArg(a + 0, tile.x);
+            k.setArg(a + 1, tile.y);
+            k.setArg(a + 2, tile.width);
+            k.setArg(a + 3, tile.height);
             // work-group shape left to PoCL: 1x1, 8x8 and 64x1 measured the same
             s_->queue.enqueueNDRangeKernel(k, cl::NullRange, cl::NDRange(tile.width, tile.height));
             if (progress) {
@@ -303,7 +383,9 @@ FrameStats OpenClBackend::render(const FvRenderParams& p, const std::vector<FvLu
         stats.seconds = secondsSince(t0);
         s_->queue.enqueueReadBuffer(rgba_buf, CL_FALSE, 0, pixels * sizeof(float4), rgba.data());
         s_->queue.enqueueReadBuffer(depth_buf, CL_FALSE, 0, pixels * sizeof(float), depth.data());
-        s_->queue.enqueueReadBuffer(counts_buf, CL_TRUE, 0, counts.size() * sizeof(cl_uint), counts.data());
+        s_->queue.enqueueReadBuffer(counts_buf, CL_FALSE, 0, counts.size() * sizeof(cl_uint), counts.data());
+        s_->queue.enqueueReadBuffer(s_->touched, CL_FALSE, 0, touched.size(), touched.data());
+        s_->queue.enqueueReadBuffer(s_->status, CL_TRUE, 0, sizeof status, &status);
     } catch (const cl::Error& e) {
         cl_util::rethrow(e, "kernel fv_render");
     }
@@ -320,6 +402,10 @@ FrameStats OpenClBackend::render(const FvRenderParams& p, const std::vector<FvLu
         stats.cells_visited += counts[3 * i + 2];
     }
     out.depth = std::move(depth);
+    if (status & FV_STATUS_BRICK_MISSING)
+        throw RuntimeError("render: the ray caster met a brick that is not resident (page table -1)");
+    stats.bricks = std::uint64_t(s_->layout.count());
+    for (auto t : touched) stats.bricks_touched += t ? 1 : 0;
     return stats;
 }
 

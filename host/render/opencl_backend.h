@@ -17,6 +17,7 @@ public:
     const cl_util::DeviceInfo& device() const;
 
     void checkLatticeFits(const std::array<int, 3>& dims) const override;
+    void configureBricks(int brick_size, int pool_slots = 0) override;
     LatticeStats generateFractal(const FvFractalParams& params, const ProgressFn& progress = {}) override;
     void setLattice(const HostLattice& lattice) override;
     PointResults evaluateFractal(const FvFractalParams& params, const std::vector<float4>& points) override;
@@ -32,9 +33,10 @@ private:
     std::unique_ptr<State> s_;
 };
 
-// Throws InputError when a lattice of these dimensions cannot fit in memory of
-// `memory_bytes` with buffers of at most `max_buffer_bytes`.
+// Throws InputError when a lattice of these dimensions, as flat staging
+// arrays plus a pool of bricks of brick_size holding all of it, cannot fit in
+// memory of `memory_bytes` with buffers of at most `max_buffer_bytes`.
 void checkLatticeFitsMemory(const std::array<int, 3>& dims, std::uint64_t memory_bytes, std::uint64_t max_buffer_bytes,
-                            const std::string& where);
+                            const std::string& where, int brick_size);
 
 }  // namespace fracvol

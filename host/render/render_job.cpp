@@ -31,6 +31,7 @@ void checkSceneFits(const Scene& scene, const RenderBackend& backend) {
 }
 
 RenderResult renderScene(const Scene& scene, RenderBackend& backend, bool show_progress) {
+    backend.configureBricks(scene.lattice.brick_size);  // before the memory check, which depends on it
     checkSceneFits(scene, backend);
     RenderResult r;
     r.backend = backend.name();
@@ -57,11 +58,12 @@ std::string summaryLine(const RenderResult& r) {
     const double total = r.lattice.seconds + r.lattice.gradient_seconds + r.frame.seconds;
     std::snprintf(buf, sizeof buf,
                   "%dx%d in %.2f s (lattice %.2f s + gradients %.2f s, frame %.3f s) on %s: %llu rays, %.3g "
-                  "samples (%.3g skipped, %.3g macro cells), %.3g samples/s, %.3g quaternion iterations/s",
+                  "samples (%.3g skipped, %.3g macro cells), %llu of %llu bricks touched, %.3g samples/s, %.3g quaternion iterations/s",
                   r.image.width, r.image.height, total, r.lattice.seconds, r.lattice.gradient_seconds,
                   r.frame.seconds, r.device.c_str(), static_cast<unsigned long long>(r.frame.rays),
                   double(r.frame.samples), double(r.frame.samples_skipped), double(r.frame.cells_visited),
-                  perSecond(double(r.frame.samples), r.frame.seconds),
+                  static_cast<unsigned long long>(r.frame.bricks_touched),
+                  static_cast<unsigned long long>(r.frame.bricks), perSecond(double(r.frame.samples), r.frame.seconds),
                   perSecond(double(r.lattice.iterations), r.lattice.seconds));
     return buf;
 }
@@ -84,6 +86,9 @@ std::string statsJson(const RenderResult& r) {
     j["samples_skipped"] = r.frame.samples_skipped;
     j["cells_visited"] = r.frame.cells_visited;
     j["skip_setup_seconds"] = r.frame.skip_setup_seconds;
+    j["brick_seconds"] = r.lattice.brick_seconds;
+    j["bricks"] = r.frame.bricks;
+    j["bricks_touched"] = r.frame.bricks_touched;
     j["samples_per_second"] = perSecond(double(r.frame.samples), r.frame.seconds);
     return j.dump(2) + "\n";
 }

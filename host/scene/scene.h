@@ -54,6 +54,7 @@ struct LatticeSettings {
     std::array<int, 3> dims{192, 192, 192};
     Vec3 box_min{-1.5, -1.5, -1.5};
     Vec3 box_max{1.5, 1.5, 1.5};
+    int brick_size = 32;  // brick edge B in cells (storage layout; the image does not depend on it)
 };
 
 struct CameraSettings {

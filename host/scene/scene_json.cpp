@@ -341,6 +341,11 @@ void readLattice(const Reader& r, const Node& node, LatticeSettings& l) {
          }},
         {"box_min", [&](auto& n) { l.box_min = r.vec<3>(n); }},
         {"box_max", [&](auto& n) { l.box_max = r.vec<3>(n); }},
+        {"brick_size", [&](auto& n) {
+             const int b = r.integer(n, 2, 64);
+             if (b & (b - 1)) r.fail(n.path, "expected a power of two (2, 4, 8, 16, 32 or 64), got " + std::to_string(b));
+             l.brick_size = b;
+         }},
     });
 }
 
@@ -794,6 +799,7 @@ nlohmann::ordered_json sceneToJson(const Scene& s) {
     lattice["dims"] = s.lattice.dims;
     lattice["box_min"] = toJson(s.lattice.box_min);
     lattice["box_max"] = toJson(s.lattice.box_max);
+    lattice["brick_size"] = s.lattice.brick_size;
 
     const auto& c = s.camera;
     ordered_json camera = ordered_json::object();

@@ -55,6 +55,13 @@ typedef int8 fv_lanei;
 // are of moderate size, so the plain forms do.
 #define fv_normalize(v) ((v) * native_rsqrt(dot((v), (v))))
 #define fv_length(v) sqrt(dot((v), (v)))
+// Per-brick flags and status bits written by many work-items: a byte store
+// only when the flag is still clear (keeps cache lines shared), an atomic or.
+#define fv_flag_byte(p) \
+    do {                \
+        if (!*(p)) *(p) = 1; \
+    } while (0)
+#define fv_status_or(p, bit) atomic_or((p), (bit))
 
 #else  // C++ host twin
 
@@ -141,6 +148,12 @@ inline float fv_powr(float x, float y) { return std::pow(x, y); }
 inline float4 fv_normalize(float4 v) { return v * (1.0f / std::sqrt(dot(v, v))); }
 inline float fv_length(float4 v) { return std::sqrt(dot(v, v)); }
 inline int select(int a, int b, int c) { return c ? b : a; }
+// The same flags from the twin's host threads: relaxed atomics, so the
+// concurrent stores are defined behaviour.
+inline void fv_flag_byte(uchar* p) {
+    if (!__atomic_load_n(p, __ATOMIC_RELAXED)) __atomic_store_n(p, uchar{1}, __ATOMIC_RELAXED);
+}
+inline void fv_status_or(uint* p, uint bit) { __atomic_fetch_or(p, bit, __ATOMIC_RELAXED); }
 
 }  // namespace fracvol::shared
 

@@ -1,23 +1,35 @@
-// Reconstruction from the lattice: trilinear values and gradients, nearest
-// periods, and the per-voxel central-difference gradient that is precomputed
-// once so that shading a sample costs one more trilinear fetch instead of six.
+// Reconstruction from the bricked lattice (kernels/shared/brick.h):
+// trilinear values and gradients, nearest periods, and the per-voxel
+// central-difference gradient that is precomputed once (on the flat staging
+// lattice) so that shading a sample costs one more trilinear fetch instead of
+// six.
 //
-// Samplers take an FvVolumeView, so that a bricked volume (page table + pool)
-// can replace the single lattice without touching the ray caster.
+// Samplers take an FvVolumeView: page table + pool. Cell and fractional
+// offsets come from global voxel coordinates exactly as for a flat lattice,
+// and the apron holds the same voxels, so the result is bit-identical to flat
+// trilinear sampling; only the address of the 2x2x2 corners changes.
 #ifndef FV_SHARED_VOLUME_H
 #define FV_SHARED_VOLUME_H
 
 #include "types.h"
+#include "brick.h"
 
 FV_NAMESPACE_BEGIN
 
 typedef struct {
-    FV_GLOBAL const float* values;      // dims_x * dims_y * dims_z, x fastest
+    // The pool: slots of fv_slot_voxels(brick_shift) voxels, x fastest within a slot.
+    FV_GLOBAL const float* values;
     FV_GLOBAL const float4* gradients;  // xyz: d value / d voxel; same indexing
     FV_GLOBAL const uchar* periods;     // attracting-cycle length, 0 = none/unknown
+    FV_GLOBAL const int* page_table;    // level-0 brick index -> slot, -1 = not resident
+    FV_GLOBAL uchar* touched;           // per brick index, set to 1 when sampled; null: not recorded
+    FV_GLOBAL uint* status;             // FV_STATUS_* bits; null: not recorded
     int dims_x;
     int dims_y;
     int dims_z;
+    int brick_shift;  // bricks of 1 << brick_shift cells per axis
+    int bricks_x;     // bricks along x and y (fv_bricks_along)
+    int bricks_y;
     // Empty-space skipping (kernels/shared/macro_grid.h); occupancy 0 (null)
     // turns it off. One byte per cell, 0 = empty under the current transfer
     // function: the fine cells (x fastest), then from coarse_offset the
@@ -34,8 +46,25 @@ typedef struct {
 FV_INLINE float fv_lerp(float a, float b, float t) { return a + (b - a) * t; }
 FV_INLINE float4 fv_lerp4(float4 a, float4 b, float t) { return a + (b - a) * t; }
 
-// Cell of a voxel-space position: corner index and fractional offsets.
-// Positions are clamped to the lattice, so the box boundary samples its faces.
+// Pool index of local voxel (lx, ly, lz) (each in [0, B]) of level-0 brick
+// (bx, by, bz); records the brick as touched. A brick that is not resident
+// sets FV_STATUS_BRICK_MISSING and reads slot 0 instead (valid memory, wrong
+// values): the host turns the bit into an error or, later, a cache request.
+FV_INLINE int fv_pool_index(const FvVolumeView* V, int bx, int by, int bz, int lx, int ly, int lz) {
+    const int b = bx + V->bricks_x * (by + V->bricks_y * bz);
+    int slot = V->page_table[b];
+    if (V->touched) fv_flag_byte(V->touched + b);
+    if (slot < 0) {
+        if (V->status) fv_status_or(V->status, FV_STATUS_BRICK_MISSING);
+        slot = 0;
+    }
+    const int e = fv_slot_edge(V->brick_shift);
+    return slot * (e * e * e) + lx + e * (ly + e * lz);
+}
+
+// Cell of a voxel-space position: pool index of its low corner and
+// fractional offsets. Positions are clamped to the lattice, so the box
+// boundary samples its faces.
 typedef struct {
     int base;
     float tx;
@@ -52,16 +81,20 @@ FV_INLINE int fv_cell_axis(float p, int n, float* t) {
 
 FV_INLINE FvCell fv_locate(const FvVolumeView* V, float4 p) {
     FvCell c;
-    int ix = fv_cell_axis(p.x, V->dims_x, &c.tx);
-    int iy = fv_cell_axis(p.y, V->dims_y, &c.ty);
-    int iz = fv_cell_axis(p.z, V->dims_z, &c.tz);
-    c.base = ix + V->dims_x * (iy + V->dims_y * iz);
+    const int ix = fv_cell_axis(p.x, V->dims_x, &c.tx);
+    const int iy = fv_cell_axis(p.y, V->dims_y, &c.ty);
+    const int iz = fv_cell_axis(p.z, V->dims_z, &c.tz);
+    // cell i lies in brick i >> shift at local i & (B - 1); its corner i + 1 is
+    // local <= B, inside the apron
+    const int s = V->brick_shift, m = (1 << s) - 1;
+    c.base = fv_pool_index(V, ix >> s, iy >> s, iz >> s, ix & m, iy & m, iz & m);
     return c;
 }
 
 FV_INLINE float fv_sample_value(const FvVolumeView* V, float4 p) {
     FvCell c = fv_locate(V, p);
-    const int sx = 1, sy = V->dims_x, sz = V->dims_x * V->dims_y;
+    const int e = fv_slot_edge(V->brick_shift);
+    const int sx = 1, sy = e, sz = e * e;
     FV_GLOBAL const float* v = V->values + c.base;
     float x00 = fv_lerp(v[0], v[sx], c.tx);
     float x10 = fv_lerp(v[sy], v[sy + sx], c.tx);
@@ -72,7 +105,8 @@ FV_INLINE float fv_sample_value(const FvVolumeView* V, float4 p) {
 
 FV_INLINE float4 fv_sample_gradient(const FvVolumeView* V, float4 p) {
     FvCell c = fv_locate(V, p);
-    const int sx = 1, sy = V->dims_x, sz = V->dims_x * V->dims_y;
+    const int e = fv_slot_edge(V->brick_shift);
+    const int sx = 1, sy = e, sz = e * e;
     FV_GLOBAL const float4* g = V->gradients + c.base;
     float4 x00 = fv_lerp4(g[0], g[sx], c.tx);
     float4 x10 = fv_lerp4(g[sy], g[sy + sx], c.tx);
@@ -81,11 +115,23 @@ FV_INLINE float4 fv_sample_gradient(const FvVolumeView* V, float4 p) {
     return fv_lerp4(fv_lerp4(x00, x10, c.ty), fv_lerp4(x01, x11, c.ty), c.tz);
 }
 
+// Nearest voxel v in [0, n-1]: brick min(v >> shift, bricks - 1), so the
+// lattice's last voxel is the apron of the last brick when n - 1 is a
+// multiple of B.
+FV_INLINE int fv_nearest_axis(float p, int n, int shift, int bricks, int* offset) {
+    const int v = clamp((int)floor(p + 0.5f), 0, n - 1);
+    const int b = min(v >> shift, bricks - 1);
+    *offset = v - (b << shift);
+    return b;
+}
+
 FV_INLINE int fv_nearest_period(const FvVolumeView* V, float4 p) {
-    int ix = clamp((int)floor(p.x + 0.5f), 0, V->dims_x - 1);
-    int iy = clamp((int)floor(p.y + 0.5f), 0, V->dims_y - 1);
-    int iz = clamp((int)floor(p.z + 0.5f), 0, V->dims_z - 1);
-    return (int)V->periods[ix + V->dims_x * (iy + V->dims_y * iz)];
+    const int s = V->brick_shift;
+    int lx, ly, lz;
+    const int bx = fv_nearest_axis(p.x, V->dims_x, s, V->bricks_x, &lx);
+    const int by = fv_nearest_axis(p.y, V->dims_y, s, V->bricks_y, &ly);
+    const int bz = fv_nearest_axis(p.z, V->dims_z, s, fv_bricks_along(V->dims_z, s), &lz);
+    return (int)V->periods[fv_pool_index(V, bx, by, bz, lx, ly, lz)];
 }
 
 // Central differences in voxel units; one-sided on the lattice faces.

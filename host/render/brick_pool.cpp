@@ -1,0 +1,99 @@
+#include "host/render/brick_pool.h"
+
+#include <atomic>
+#include <limits>
+#include <string>
+#include <thread>
+
+#include "host/common/error.h"
+
+namespace fracvol {
+
+int brickShift(int brick_size) {
+    for (int s = 1; s <= 6; ++s)
+        if (brick_size == (1 << s)) return s;
+    throw InputError("brick size " + std::to_string(brick_size) + ": expected a power of two in [2, 64]");
+}
+
+BrickLayout brickLayout(const std::array<int, 3>& dims, int brick_size) {
+    BrickLayout l;
+    l.dims = dims;
+    l.shift = brickShift(brick_size);
+    for (int a = 0; a < 3; ++a) l.bricks[a] = shared::fv_bricks_along(dims[a], l.shift);
+    return l;
+}
+
+int poolSlots(const BrickLayout& layout, int pool_slots) {
+    const int slots = pool_slots == 0 ? layout.count() : pool_slots;
+    if (slots < layout.count())
+        throw InputError("brick pool of " + std::to_string(slots) + " slots is smaller than the lattice's " +
+                         std::to_string(layout.count()) + " bricks of " + std::to_string(layout.size()) +
+                         "^3; partial residency is not implemented yet");
+    if (std::uint64_t(slots) * layout.slotVoxels() > std::uint64_t(std::numeric_limits<int>::max()))
+        throw InputError("brick pool of " + std::to_string(slots) + " slots of " +
+                         std::to_string(layout.slotVoxels()) +
+                         " voxels exceeds 2^31 - 1 voxels (the kernels index the pool with int)");
+    return slots;
+}
+
+std::uint64_t poolBytes(const BrickLayout& layout, int slots) {
+    return std::uint64_t(slots) * layout.slotVoxels() * kBytesPerVoxel;
+}
+
+void residentAll(const BrickLayout& layout, int slots, std::vector<int>& page_table, std::vector<int>& slot_brick) {
+    page_table.resize(layout.count());
+    slot_brick.assign(slots, -1);
+    for (int b = 0; b < layout.count(); ++b) {
+        page_table[b] = b;
+        slot_brick[b] = b;
+    }
+}
+
+HostBrickPool buildBrickPool(const HostLattice& lattice, int brick_size, int pool_slots, int threads) {
+    HostBrickPool p;
+    p.layout = brickLayout(lattice.dims, brick_size);
+    p.slots = poolSlots(p.layout, pool_slots);
+    residentAll(p.layout, p.slots, p.page_table, p.slot_brick);
+    const std::size_t n = std::size_t(p.slots) * p.layout.slotVoxels();
+    p.values.assign(n, 0.0f);
+    p.gradients.assign(n, float4{});
+    p.periods.assign(n, 0);
+    const auto [nx, ny, nz] = lattice.dims;
+    const int per_slot = p.layout.slotVoxels();
+    std::atomic<int> next{0};
+    auto worker = [&] {
+        for (int slot = next++; slot < p.slots; slot = next++) {
+            const int brick = p.slot_brick[slot];
+            if (brick < 0) continue;
+            for (int local = 0; local < per_slot; ++local)
+                shared::fv_brick_fill_voxel(lattice.values.data(), lattice.gradients.data(), lattice.periods.data(),
+                                            nx, ny, nz, p.layout.shift, brick, slot, local, p.values.data(),
+                                            p.gradients.data(), p.periods.data());
+        }
+    };
+    std::vector<std::thread> pool;
+    for (int t = 1; t < threads; ++t) pool.emplace_back(worker);
+    worker();
+    for (auto& th : pool) th.join();
+    return p;
+}
+
+shared::FvVolumeView brickedView(const HostBrickPool& pool, std::uint8_t* touched, unsigned* status) {
+    shared::FvVolumeView v{};
+    v.values = pool.values.data();
+    v.gradients = pool.gradients.data();
+    v.periods = pool.periods.data();
+    v.page_table = pool.page_table.data();
+    v.touched = touched;
+    v.status = status;
+    v.dims_x = pool.layout.dims[0];
+    v.dims_y = pool.layout.dims[1];
+    v.dims_z = pool.layout.dims[2];
+    v.brick_shift = pool.layout.shift;
+    v.bricks_x = pool.layout.bricks[0];
+    v.bricks_y = pool.layout.bricks[1];
+    v.occupancy = nullptr;
+    return v;
+}
+
+}  // namespace fracvol

@@ -1,0 +1,61 @@
+#pragma once
+// Bricks on the host: layout of a lattice in bricks (kernels/shared/brick.h),
+// the pool configuration, and a host-memory pool with its page table for the
+// twin and the tests (the OpenCL backend builds the same pool on the device).
+#include <array>
+#include <cstdint>
+#include <vector>
+
+#include "host/render/backend.h"
+#include "kernels/shared/volume.h"
+
+namespace fracvol {
+
+// B = 32: fastest of 8/16/32/64 in bench/brick_bench (docs/volume.md).
+constexpr int kDefaultBrickSize = 32;
+
+// log2 of a brick size (a power of two in [2, 64]); InputError otherwise.
+int brickShift(int brick_size);
+
+struct BrickLayout {
+    std::array<int, 3> dims{0, 0, 0};
+    int shift = 0;
+    std::array<int, 3> bricks{0, 0, 0};  // level-0 bricks per axis
+    int count() const { return bricks[0] * bricks[1] * bricks[2]; }
+    int size() const { return 1 << shift; }
+    int slotVoxels() const { return shared::fv_slot_voxels(shift); }
+};
+BrickLayout brickLayout(const std::array<int, 3>& dims, int brick_size);
+
+// pool_slots = 0: one slot per brick. Fewer slots than bricks is refused
+// (InputError) until residency is partial (the brick cache issue); the page
+// table and the kernels already handle "not resident". Also refuses pools
+// whose voxel count does not fit the kernels' int indexing.
+int poolSlots(const BrickLayout& layout, int pool_slots);
+
+// Bytes of device memory the pool of `slots` slots takes (value, gradient, period).
+std::uint64_t poolBytes(const BrickLayout& layout, int slots);
+
+struct HostBrickPool {
+    BrickLayout layout;
+    int slots = 0;
+    std::vector<float> values;
+    std::vector<float4> gradients;
+    std::vector<std::uint8_t> periods;
+    std::vector<int> page_table;  // brick index -> slot, -1 = not resident
+    std::vector<int> slot_brick;  // slot -> brick index, -1 = free
+};
+
+// Identity residency: brick i in slot i for every brick (the only kind for now).
+void residentAll(const BrickLayout& layout, int slots, std::vector<int>& page_table, std::vector<int>& slot_brick);
+
+// The pool of a lattice with gradients (HostLattice::gradients filled), built
+// with the shared fv_brick_fill_voxel on `threads` host threads.
+HostBrickPool buildBrickPool(const HostLattice& lattice, int brick_size, int pool_slots = 0, int threads = 1);
+
+// A view of the pool with skipping off; touched (one byte per brick) and
+// status may be null.
+shared::FvVolumeView brickedView(const HostBrickPool& pool, std::uint8_t* touched = nullptr,
+                                 unsigned* status = nullptr);
+
+}  // namespace fracvol
