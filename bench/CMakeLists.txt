@@ -9,6 +9,7 @@ endfunction()
 
 fracvol_bench(fractal_bench)
 fracvol_bench(raycast_bench)
+fracvol_bench(brick_bench)
 
 # --- issue 4: empty-space skipping (bench/skipping_bench.cpp) ---------------
 # Uses the synthetic volumes of tests/test_support (sparse spheres, dense).

@@ -165,6 +165,11 @@ TEST(BrickSamplingTest, BrickedEqualsFlatEverywhere) {
                         ASSERT_EQ(g.z, h.z) << "B " << b << " at " << x << " " << y << " " << z;
                         ASSERT_EQ(shared::fv_nearest_period(&v, p), flatPeriod(l, p))
                             << "B " << b << " at " << x << " " << y << " " << z;
+                        // the brick fv_touch flags is the one whose slot the sample reads
+                        int last = -1;
+                        shared::fv_touch(&v, p, &last);
+                        ASSERT_EQ(pool.page_table[last], shared::fv_locate(&v, p).base / pool.layout.slotVoxels())
+                            << "B " << b << " at " << x << " " << y << " " << z;
                         ++checked;
                     }
             EXPECT_GT(checked, 10000);

@@ -275,6 +275,8 @@ FV_INLINE FvPixel fv_march_composite(FV_CONSTANT const FvRenderParams* P, FV_GLO
     const int k0 = fv_first_sample(r, step), k1 = fv_last_sample(r, step);
     const int stop_early = P->ert_threshold < 1.0f;
     const int skip = P->skip_empty && V->occupancy != 0;
+    // the depth pass of back to front samples a subset of what the main pass does
+    int last_brick = -1;
     if (P->order == FV_ORDER_FRONT_TO_BACK) {
         float4 acc = make_float4(0.0f, 0.0f, 0.0f, 0.0f);
         FvSkip sk = fv_skip_start(k0, 1);
@@ -293,6 +295,7 @@ FV_INLINE FvPixel fv_march_composite(FV_CONSTANT const FvRenderParams* P, FV_GLO
                 }
             }
             px.samples++;
+            fv_touch(V, p, &last_brick);
             FvLutEntry e = fv_classify(P, lut, fv_sample_value(V, p));
             if (e.w <= 0.0f) continue;
             float4 s = fv_sample_rgba(P, lut, palette, V, r, p, e, len);
@@ -343,6 +346,7 @@ FV_INLINE FvPixel fv_march_composite(FV_CONSTANT const FvRenderParams* P, FV_GLO
                 }
             }
             px.samples++;
+            fv_touch(V, p, &last_brick);
             FvLutEntry e = fv_classify(P, lut, fv_sample_value(V, p));
             if (e.w <= 0.0f) continue;
             float4 s = fv_sample_rgba(P, lut, palette, V, r, p, e, len);
@@ -370,10 +374,13 @@ FV_INLINE FvPixel fv_march_mip(FV_CONSTANT const FvRenderParams* P, FV_GLOBAL co
     const float step = P->step;
     const int k0 = fv_first_sample(r, step), k1 = fv_last_sample(r, step);
     float vmax = -FV_INFINITY, tmax = 0.0f;
+    int last_brick = -1;
     for (int k = k0; k <= k1; ++k) {
         if (fv_segment_length(r, step, k) <= 0.0f) continue;
         float t = fv_sample_t(r, step, k);
-        float v = fv_sample_value(V, fv_ray_at(r, t));
+        float4 p = fv_ray_at(r, t);
+        fv_touch(V, p, &last_brick);
+        float v = fv_sample_value(V, p);
         px.samples++;
         if (v > vmax) {
             vmax = v;
@@ -406,10 +413,13 @@ FV_INLINE FvIsoHit fv_find_iso(FV_CONSTANT const FvRenderParams* P, const FvVolu
     const int k0 = fv_first_sample(r, step), k1 = fv_last_sample(r, step);
     float t_prev = 0.0f, d_prev = 0.0f;
     int have_prev = 0;
+    int last_brick = -1;
     for (int k = k0; k <= k1; ++k) {
         if (fv_segment_length(r, step, k) <= 0.0f) continue;
         float t = fv_sample_t(r, step, k);
-        float d = fv_sample_value(V, fv_ray_at(r, t)) - iso;
+        float4 p = fv_ray_at(r, t);
+        fv_touch(V, p, &last_brick);
+        float d = fv_sample_value(V, p) - iso;
         (*samples)++;
         if (!have_prev) {
             if (d == 0.0f) {
@@ -420,7 +430,9 @@ FV_INLINE FvIsoHit fv_find_iso(FV_CONSTANT const FvRenderParams* P, const FvVolu
             float lo = t_prev, hi = t;
             for (int i = 0; i < 12; ++i) {
                 float mid = 0.5f * (lo + hi);
-                float dm = fv_sample_value(V, fv_ray_at(r, mid)) - iso;
+                float4 pm = fv_ray_at(r, mid);
+                fv_touch(V, pm, &last_brick);
+                float dm = fv_sample_value(V, pm) - iso;
                 if ((dm < 0.0f) == (d_prev < 0.0f)) lo = mid; else hi = mid;
             }
             hit.t = 0.5f * (lo + hi);

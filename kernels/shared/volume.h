@@ -22,7 +22,7 @@ typedef struct {
     FV_GLOBAL const float4* gradients;  // xyz: d value / d voxel; same indexing
     FV_GLOBAL const uchar* periods;     // attracting-cycle length, 0 = none/unknown
     FV_GLOBAL const int* page_table;    // level-0 brick index -> slot, -1 = not resident
-    FV_GLOBAL uchar* touched;           // per brick index, set to 1 when sampled; null: not recorded
+    FV_GLOBAL uchar* touched;           // per brick index, set to 1 when sampled (fv_touch); null: not recorded
     FV_GLOBAL uint* status;             // FV_STATUS_* bits; null: not recorded
     int dims_x;
     int dims_y;
@@ -47,13 +47,11 @@ FV_INLINE float fv_lerp(float a, float b, float t) { return a + (b - a) * t; }
 FV_INLINE float4 fv_lerp4(float4 a, float4 b, float t) { return a + (b - a) * t; }
 
 // Pool index of local voxel (lx, ly, lz) (each in [0, B]) of level-0 brick
-// (bx, by, bz); records the brick as touched. A brick that is not resident
-// sets FV_STATUS_BRICK_MISSING and reads slot 0 instead (valid memory, wrong
-// values): the host turns the bit into an error or, later, a cache request.
+// (bx, by, bz). A brick that is not resident sets FV_STATUS_BRICK_MISSING and
+// reads slot 0 instead (valid memory, wrong values): the host turns the bit
+// into an error or, later, a cache request.
 FV_INLINE int fv_pool_index(const FvVolumeView* V, int bx, int by, int bz, int lx, int ly, int lz) {
-    const int b = bx + V->bricks_x * (by + V->bricks_y * bz);
-    int slot = V->page_table[b];
-    if (V->touched) fv_flag_byte(V->touched + b);
+    int slot = V->page_table[bx + V->bricks_x * (by + V->bricks_y * bz)];
     if (slot < 0) {
         if (V->status) fv_status_or(V->status, FV_STATUS_BRICK_MISSING);
         slot = 0;
@@ -115,23 +113,43 @@ FV_INLINE float4 fv_sample_gradient(const FvVolumeView* V, float4 p) {
     return fv_lerp4(fv_lerp4(x00, x10, c.ty), fv_lerp4(x01, x11, c.ty), c.tz);
 }
 
-// Nearest voxel v in [0, n-1]: brick min(v >> shift, bricks - 1), so the
-// lattice's last voxel is the apron of the last brick when n - 1 is a
-// multiple of B.
-FV_INLINE int fv_nearest_axis(float p, int n, int shift, int bricks, int* offset) {
+// Nearest voxel v = clamp(floor(p + 1/2), 0, n-1) per axis, read from the
+// brick of p's trilinear cell i: v is i or i + 1 (the clamps agree at the
+// faces), so it lies in that brick's slot, apron included. Every read of a
+// sample therefore goes to one brick, which is what residency will need.
+FV_INLINE int fv_nearest_axis(float p, int n, int shift, int* brick) {
+    float t;
+    const int i = fv_cell_axis(p, n, &t);
     const int v = clamp((int)floor(p + 0.5f), 0, n - 1);
-    const int b = min(v >> shift, bricks - 1);
-    *offset = v - (b << shift);
-    return b;
+    *brick = i >> shift;
+    return v - (*brick << shift);
 }
 
 FV_INLINE int fv_nearest_period(const FvVolumeView* V, float4 p) {
     const int s = V->brick_shift;
-    int lx, ly, lz;
-    const int bx = fv_nearest_axis(p.x, V->dims_x, s, V->bricks_x, &lx);
-    const int by = fv_nearest_axis(p.y, V->dims_y, s, V->bricks_y, &ly);
-    const int bz = fv_nearest_axis(p.z, V->dims_z, s, fv_bricks_along(V->dims_z, s), &lz);
+    int bx, by, bz;
+    const int lx = fv_nearest_axis(p.x, V->dims_x, s, &bx);
+    const int ly = fv_nearest_axis(p.y, V->dims_y, s, &by);
+    const int lz = fv_nearest_axis(p.z, V->dims_z, s, &bz);
     return (int)V->periods[fv_pool_index(V, bx, by, bz, lx, ly, lz)];
+}
+
+// Bricks touched: the level-0 brick of p's trilinear cell is flagged when it
+// differs from the ray's previous one (*last, start with -1), so a ray writes
+// a flag a few times, not once per sample (per-sample flags cost 50% of the
+// frame on PoCL).
+FV_INLINE void fv_touch(const FvVolumeView* V, float4 p, int* last) {
+    if (!V->touched) return;
+    float t;
+    const int s = V->brick_shift;
+    const int bx = fv_cell_axis(p.x, V->dims_x, &t) >> s;
+    const int by = fv_cell_axis(p.y, V->dims_y, &t) >> s;
+    const int bz = fv_cell_axis(p.z, V->dims_z, &t) >> s;
+    const int b = bx + V->bricks_x * (by + V->bricks_y * bz);
+    if (b != *last) {
+        *last = b;
+        fv_flag_byte(V->touched + b);
+    }
 }
 
 // Central differences in voxel units; one-sided on the lattice faces.
