@@ -167,8 +167,9 @@ TEST(BrickSamplingTest, BrickedEqualsFlatEverywhere) {
                             << "B " << b << " at " << x << " " << y << " " << z;
                         // the brick fv_touch flags is the one whose slot the sample reads
                         int last = -1;
-                        shared::fv_touch(&v, p, &last);
-                        ASSERT_EQ(pool.page_table[last], shared::fv_locate(&v, p).base / pool.layout.slotVoxels())
+                        const shared::FvCell cell = shared::fv_locate(&v, p);
+                        shared::fv_touch(&v, &cell, &last);
+                        ASSERT_EQ(pool.page_table[last], cell.base / pool.layout.slotVoxels())
                             << "B " << b << " at " << x << " " << y << " " << z;
                         ++checked;
                     }

@@ -96,6 +96,7 @@ TEST(SceneJson, NonDefaultRoundTripsExactly) {
     s.render.mode = RenderMode::Isosurface;
     s.render.order = CompositeOrder::BackToFront;
     s.render.step = 0.1;
+    s.lattice.brick_size = 16;
     const auto first = sceneToJson(s);
     EXPECT_EQ(sceneToJson(sceneFromJson(json(first), defaultScene(), "rt")), first)
         << first.dump(2);
@@ -335,6 +336,10 @@ TEST(SceneJsonBadInput, OtherRanges) {
                        "render.early_termination: expected a number in (0, 1], got 0");
     EXPECT_MESSAGE_HAS(errorOfJson(R"({"render": {"background": [0, 0, 2]}})"),
                        "render.background[2]");
+    EXPECT_MESSAGE_HAS(errorOfJson(R"({"lattice": {"brick_size": 12}})"),
+                       "lattice.brick_size: expected a power of two (2, 4, 8, 16, 32 or 64), got 12");
+    EXPECT_MESSAGE_HAS(errorOfJson(R"({"lattice": {"brick_size": 128}})"), "lattice.brick_size");
+    EXPECT_EQ(fromJson(R"({"lattice": {"brick_size": 8}})").lattice.brick_size, 8);
 }
 
 TEST(SceneJsonBadInput, Camera) {

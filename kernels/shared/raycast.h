@@ -255,9 +255,9 @@ FV_INLINE float4 fv_shade(FV_CONSTANT const FvRenderParams* P, float4 rgb, float
 // Colour and opacity of one sample; opacity for a segment of `length` voxels.
 FV_INLINE float4 fv_sample_rgba(FV_CONSTANT const FvRenderParams* P, FV_GLOBAL const FvLutEntry* lut,
                                 FV_GLOBAL const float4* palette, const FvVolumeView* V, const FvRay* r,
-                                float4 p, FvLutEntry e, float seg_len) {
+                                float4 p, const FvCell* c, FvLutEntry e, float seg_len) {
     float4 rgb = fv_base_colour(P, palette, V, p, e);
-    if (P->shading != FV_SHADING_NONE) rgb = fv_shade(P, rgb, fv_sample_gradient(V, p), -r->world_dir, -1.0f);
+    if (P->shading != FV_SHADING_NONE) rgb = fv_shade(P, rgb, fv_cell_gradient(V, c), -r->world_dir, -1.0f);
     rgb.w = 1.0f - fv_exp(-e.w * seg_len);
     return rgb;
 }
@@ -295,10 +295,11 @@ FV_INLINE FvPixel fv_march_composite(FV_CONSTANT const FvRenderParams* P, FV_GLO
                 }
             }
             px.samples++;
-            fv_touch(V, p, &last_brick);
-            FvLutEntry e = fv_classify(P, lut, fv_sample_value(V, p));
+            FvCell c = fv_locate(V, p);
+            fv_touch(V, &c, &last_brick);
+            FvLutEntry e = fv_classify(P, lut, fv_cell_value(V, &c));
             if (e.w <= 0.0f) continue;
-            float4 s = fv_sample_rgba(P, lut, palette, V, r, p, e, len);
+            float4 s = fv_sample_rgba(P, lut, palette, V, r, p, &c, e, len);
             // composite, front to back
             float w = (1.0f - acc.w) * s.w;
             acc.x += w * s.x;
@@ -346,10 +347,11 @@ FV_INLINE FvPixel fv_march_composite(FV_CONSTANT const FvRenderParams* P, FV_GLO
                 }
             }
             px.samples++;
-            fv_touch(V, p, &last_brick);
-            FvLutEntry e = fv_classify(P, lut, fv_sample_value(V, p));
+            FvCell c = fv_locate(V, p);
+            fv_touch(V, &c, &last_brick);
+            FvLutEntry e = fv_classify(P, lut, fv_cell_value(V, &c));
             if (e.w <= 0.0f) continue;
-            float4 s = fv_sample_rgba(P, lut, palette, V, r, p, e, len);
+            float4 s = fv_sample_rgba(P, lut, palette, V, r, p, &c, e, len);
             // composite, back to front ("over")
             float keep = 1.0f - s.w;
             acc.x = s.w * s.x + keep * acc.x;
@@ -378,9 +380,9 @@ FV_INLINE FvPixel fv_march_mip(FV_CONSTANT const FvRenderParams* P, FV_GLOBAL co
     for (int k = k0; k <= k1; ++k) {
         if (fv_segment_length(r, step, k) <= 0.0f) continue;
         float t = fv_sample_t(r, step, k);
-        float4 p = fv_ray_at(r, t);
-        fv_touch(V, p, &last_brick);
-        float v = fv_sample_value(V, p);
+        FvCell c = fv_locate(V, fv_ray_at(r, t));
+        fv_touch(V, &c, &last_brick);
+        float v = fv_cell_value(V, &c);
         px.samples++;
         if (v > vmax) {
             vmax = v;
@@ -417,9 +419,9 @@ FV_INLINE FvIsoHit fv_find_iso(FV_CONSTANT const FvRenderParams* P, const FvVolu
     for (int k = k0; k <= k1; ++k) {
         if (fv_segment_length(r, step, k) <= 0.0f) continue;
         float t = fv_sample_t(r, step, k);
-        float4 p = fv_ray_at(r, t);
-        fv_touch(V, p, &last_brick);
-        float d = fv_sample_value(V, p) - iso;
+        FvCell c = fv_locate(V, fv_ray_at(r, t));
+        fv_touch(V, &c, &last_brick);
+        float d = fv_cell_value(V, &c) - iso;
         (*samples)++;
         if (!have_prev) {
             if (d == 0.0f) {
@@ -430,9 +432,9 @@ FV_INLINE FvIsoHit fv_find_iso(FV_CONSTANT const FvRenderParams* P, const FvVolu
             float lo = t_prev, hi = t;
             for (int i = 0; i < 12; ++i) {
                 float mid = 0.5f * (lo + hi);
-                float4 pm = fv_ray_at(r, mid);
-                fv_touch(V, pm, &last_brick);
-                float dm = fv_sample_value(V, pm) - iso;
+                FvCell cm = fv_locate(V, fv_ray_at(r, mid));
+                fv_touch(V, &cm, &last_brick);
+                float dm = fv_cell_value(V, &cm) - iso;
                 if ((dm < 0.0f) == (d_prev < 0.0f)) lo = mid; else hi = mid;
             }
             hit.t = 0.5f * (lo + hi);

@@ -47,11 +47,11 @@ FV_INLINE float fv_lerp(float a, float b, float t) { return a + (b - a) * t; }
 FV_INLINE float4 fv_lerp4(float4 a, float4 b, float t) { return a + (b - a) * t; }
 
 // Pool index of local voxel (lx, ly, lz) (each in [0, B]) of level-0 brick
-// (bx, by, bz). A brick that is not resident sets FV_STATUS_BRICK_MISSING and
+// b = bx + bricks_x * (by + bricks_y * bz). A brick that is not resident sets FV_STATUS_BRICK_MISSING and
 // reads slot 0 instead (valid memory, wrong values): the host turns the bit
 // into an error or, later, a cache request.
-FV_INLINE int fv_pool_index(const FvVolumeView* V, int bx, int by, int bz, int lx, int ly, int lz) {
-    int slot = V->page_table[bx + V->bricks_x * (by + V->bricks_y * bz)];
+FV_INLINE int fv_pool_index(const FvVolumeView* V, int b, int lx, int ly, int lz) {
+    int slot = V->page_table[b];
     if (slot < 0) {
         if (V->status) fv_status_or(V->status, FV_STATUS_BRICK_MISSING);
         slot = 0;
@@ -64,7 +64,8 @@ FV_INLINE int fv_pool_index(const FvVolumeView* V, int bx, int by, int bz, int l
 // fractional offsets. Positions are clamped to the lattice, so the box
 // boundary samples its faces.
 typedef struct {
-    int base;
+    int base;   // pool index of the low corner
+    int brick;  // level-0 brick index (page-table entry) the corners are read from
     float tx;
     float ty;
     float tz;
@@ -85,32 +86,43 @@ FV_INLINE FvCell fv_locate(const FvVolumeView* V, float4 p) {
     // cell i lies in brick i >> shift at local i & (B - 1); its corner i + 1 is
     // local <= B, inside the apron
     const int s = V->brick_shift, m = (1 << s) - 1;
-    c.base = fv_pool_index(V, ix >> s, iy >> s, iz >> s, ix & m, iy & m, iz & m);
+    c.brick = (ix >> s) + V->bricks_x * ((iy >> s) + V->bricks_y * (iz >> s));
+    c.base = fv_pool_index(V, c.brick, ix & m, iy & m, iz & m);
     return c;
+}
+
+// Trilinear value and gradient of a located cell: the ray caster locates a
+// sample once (one page-table lookup) for classification and shading.
+FV_INLINE float fv_cell_value(const FvVolumeView* V, const FvCell* c) {
+    const int e = fv_slot_edge(V->brick_shift);
+    const int sx = 1, sy = e, sz = e * e;
+    FV_GLOBAL const float* v = V->values + c->base;
+    float x00 = fv_lerp(v[0], v[sx], c->tx);
+    float x10 = fv_lerp(v[sy], v[sy + sx], c->tx);
+    float x01 = fv_lerp(v[sz], v[sz + sx], c->tx);
+    float x11 = fv_lerp(v[sz + sy], v[sz + sy + sx], c->tx);
+    return fv_lerp(fv_lerp(x00, x10, c->ty), fv_lerp(x01, x11, c->ty), c->tz);
+}
+
+FV_INLINE float4 fv_cell_gradient(const FvVolumeView* V, const FvCell* c) {
+    const int e = fv_slot_edge(V->brick_shift);
+    const int sx = 1, sy = e, sz = e * e;
+    FV_GLOBAL const float4* g = V->gradients + c->base;
+    float4 x00 = fv_lerp4(g[0], g[sx], c->tx);
+    float4 x10 = fv_lerp4(g[sy], g[sy + sx], c->tx);
+    float4 x01 = fv_lerp4(g[sz], g[sz + sx], c->tx);
+    float4 x11 = fv_lerp4(g[sz + sy], g[sz + sy + sx], c->tx);
+    return fv_lerp4(fv_lerp4(x00, x10, c->ty), fv_lerp4(x01, x11, c->ty), c->tz);
 }
 
 FV_INLINE float fv_sample_value(const FvVolumeView* V, float4 p) {
     FvCell c = fv_locate(V, p);
-    const int e = fv_slot_edge(V->brick_shift);
-    const int sx = 1, sy = e, sz = e * e;
-    FV_GLOBAL const float* v = V->values + c.base;
-    float x00 = fv_lerp(v[0], v[sx], c.tx);
-    float x10 = fv_lerp(v[sy], v[sy + sx], c.tx);
-    float x01 = fv_lerp(v[sz], v[sz + sx], c.tx);
-    float x11 = fv_lerp(v[sz + sy], v[sz + sy + sx], c.tx);
-    return fv_lerp(fv_lerp(x00, x10, c.ty), fv_lerp(x01, x11, c.ty), c.tz);
+    return fv_cell_value(V, &c);
 }
 
 FV_INLINE float4 fv_sample_gradient(const FvVolumeView* V, float4 p) {
     FvCell c = fv_locate(V, p);
-    const int e = fv_slot_edge(V->brick_shift);
-    const int sx = 1, sy = e, sz = e * e;
-    FV_GLOBAL const float4* g = V->gradients + c.base;
-    float4 x00 = fv_lerp4(g[0], g[sx], c.tx);
-    float4 x10 = fv_lerp4(g[sy], g[sy + sx], c.tx);
-    float4 x01 = fv_lerp4(g[sz], g[sz + sx], c.tx);
-    float4 x11 = fv_lerp4(g[sz + sy], g[sz + sy + sx], c.tx);
-    return fv_lerp4(fv_lerp4(x00, x10, c.ty), fv_lerp4(x01, x11, c.ty), c.tz);
+    return fv_cell_gradient(V, &c);
 }
 
 // Nearest voxel v = clamp(floor(p + 1/2), 0, n-1) per axis, read from the
@@ -131,24 +143,16 @@ FV_INLINE int fv_nearest_period(const FvVolumeView* V, float4 p) {
     const int lx = fv_nearest_axis(p.x, V->dims_x, s, &bx);
     const int ly = fv_nearest_axis(p.y, V->dims_y, s, &by);
     const int lz = fv_nearest_axis(p.z, V->dims_z, s, &bz);
-    return (int)V->periods[fv_pool_index(V, bx, by, bz, lx, ly, lz)];
+    return (int)V->periods[fv_pool_index(V, bx + V->bricks_x * (by + V->bricks_y * bz), lx, ly, lz)];
 }
 
-// Bricks touched: the level-0 brick of p's trilinear cell is flagged when it
-// differs from the ray's previous one (*last, start with -1), so a ray writes
-// a flag a few times, not once per sample (per-sample flags cost 50% of the
-// frame on PoCL).
-FV_INLINE void fv_touch(const FvVolumeView* V, float4 p, int* last) {
-    if (!V->touched) return;
-    float t;
-    const int s = V->brick_shift;
-    const int bx = fv_cell_axis(p.x, V->dims_x, &t) >> s;
-    const int by = fv_cell_axis(p.y, V->dims_y, &t) >> s;
-    const int bz = fv_cell_axis(p.z, V->dims_z, &t) >> s;
-    const int b = bx + V->bricks_x * (by + V->bricks_y * bz);
-    if (b != *last) {
-        *last = b;
-        fv_flag_byte(V->touched + b);
+// Bricks touched: a located cell's brick is flagged when it differs from the
+// ray's previous one (*last, start with -1), so a ray writes a flag a few
+// times, not once per sample (per-sample flags cost 50% of the frame on PoCL).
+FV_INLINE void fv_touch(const FvVolumeView* V, const FvCell* c, int* last) {
+    if (V->touched && c->brick != *last) {
+        *last = c->brick;
+        fv_flag_byte(V->touched + c->brick);
     }
 }
 
