@@ -5,6 +5,7 @@
 // the sizes are measured side by side in one run.
 #include <benchmark/benchmark.h>
 
+#include <chrono>
 #include <memory>
 
 #include "bench/bench_scenes.h"
@@ -28,7 +29,9 @@ OpenClBackend& backend() {
 void BM_BrickSize(benchmark::State& state) {
     const int brick = int(state.range(0));
     OpenClBackend& be = backend();
+    const auto t0 = std::chrono::steady_clock::now();
     be.configureBricks(brick);
+    const double build_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     Scene scene = bench::vtkComparisonScene(35, true, kN);
     const auto lut = bakeTransferFunction(scene.transfer);
     const auto palette = periodPalette(scene.transfer);
@@ -46,6 +49,7 @@ void BM_BrickSize(benchmark::State& state) {
     }
     state.counters["samples_per_s"] = benchmark::Counter(double(samples), benchmark::Counter::kIsRate);
     state.counters["bricks"] = double(bricks);
+    state.counters["pool_build_ms"] = 1e3 * build_s;
     state.counters["touched_per_frame"] = double(touched) / double(frames);
     state.SetLabel(be.deviceName() + ", B = " + std::to_string(brick));
 }
@@ -56,9 +60,13 @@ BENCHMARK(BM_BrickSize)
     ->Arg(16)
     ->Arg(32)
     ->Arg(64)
+    ->Arg(8)  // the sizes again: the machine is shared and noisy, so compare rounds
+    ->Arg(16)
+    ->Arg(32)
+    ->Arg(64)
     ->UseManualTime()
     ->Unit(benchmark::kMillisecond)
-    ->Iterations(4);
+    ->Iterations(3);
 
 }  // namespace
 }  // namespace fracvol

@@ -59,16 +59,17 @@ HostBrickPool buildBrickPool(const HostLattice& lattice, int brick_size, int poo
     p.gradients.assign(n, float4{});
     p.periods.assign(n, 0);
     const auto [nx, ny, nz] = lattice.dims;
-    const int per_slot = p.layout.slotVoxels();
+    const int e = shared::fv_slot_edge(p.layout.shift);
     std::atomic<int> next{0};
     auto worker = [&] {
         for (int slot = next++; slot < p.slots; slot = next++) {
             const int brick = p.slot_brick[slot];
             if (brick < 0) continue;
-            for (int local = 0; local < per_slot; ++local)
-                shared::fv_brick_fill_voxel(lattice.values.data(), lattice.gradients.data(), lattice.periods.data(),
-                                            nx, ny, nz, p.layout.shift, brick, slot, local, p.values.data(),
-                                            p.gradients.data(), p.periods.data());
+            for (int lz = 0; lz < e; ++lz)
+                for (int ly = 0; ly < e; ++ly)
+                    shared::fv_brick_fill_row(lattice.values.data(), lattice.gradients.data(), lattice.periods.data(),
+                                              nx, ny, nz, p.layout.shift, brick, slot, ly, lz, p.values.data(),
+                                              p.gradients.data(), p.periods.data());
         }
     };
     std::vector<std::thread> pool;

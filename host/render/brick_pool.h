@@ -50,7 +50,7 @@ struct HostBrickPool {
 void residentAll(const BrickLayout& layout, int slots, std::vector<int>& page_table, std::vector<int>& slot_brick);
 
 // The pool of a lattice with gradients (HostLattice::gradients filled), built
-// with the shared fv_brick_fill_voxel on `threads` host threads.
+// with the shared fv_brick_fill_row on `threads` host threads.
 HostBrickPool buildBrickPool(const HostLattice& lattice, int brick_size, int pool_slots = 0, int threads = 1);
 
 // A view of the pool with skipping off; touched (one byte per brick) and

@@ -131,7 +131,8 @@ struct OpenClBackend::State {
             k.setArg(a++, pool_values);
             k.setArg(a++, pool_gradients);
             k.setArg(a++, pool_periods);
-            queue.enqueueNDRangeKernel(k, cl::NullRange, cl::NDRange(n));
+            const int e = shared::fv_slot_edge(layout.shift);
+            queue.enqueueNDRangeKernel(k, cl::NullRange, cl::NDRange(std::size_t(e) * e, std::size_t(slots)));
             queue.finish();
         } catch (const cl::Error& e) {
             cl_util::rethrow(e, "kernel fv_build_bricks");

@@ -81,25 +81,27 @@ FV_INLINE FvBrickId fv_brick_id(int index, int nx, int ny, int nz, int shift) {
 // Level-0 voxel of a brick's local voxel (0, 0, 0) along one axis.
 FV_INLINE int fv_brick_origin(int b, int shift, int level) { return b << (shift + level); }
 
-// Copies local voxel `voxel` (x fastest, slot edge B + 1) of level-0 brick
-// `brick` from the flat lattice into slot `slot` of the pool, clamping at the
-// lattice's last voxel. The OpenCL kernel fv_build_bricks and the twin's host
-// loop both call this, so the two pools are bit-identical.
-FV_INLINE void fv_brick_fill_voxel(FV_GLOBAL const float* values, FV_GLOBAL const float4* gradients,
-                                   FV_GLOBAL const uchar* periods, int nx, int ny, int nz, int shift, int brick,
-                                   int slot, int voxel, FV_GLOBAL float* pool_values,
-                                   FV_GLOBAL float4* pool_gradients, FV_GLOBAL uchar* pool_periods) {
+// Copies row (ly, lz) (B + 1 voxels along x) of level-0 brick `brick` from
+// the flat lattice into slot `slot` of the pool, clamping at the lattice's
+// last voxel. The OpenCL kernel fv_build_bricks and the twin's host loop both
+// call this, so the two pools are bit-identical.
+FV_INLINE void fv_brick_fill_row(FV_GLOBAL const float* values, FV_GLOBAL const float4* gradients,
+                                 FV_GLOBAL const uchar* periods, int nx, int ny, int nz, int shift, int brick,
+                                 int slot, int ly, int lz, FV_GLOBAL float* pool_values,
+                                 FV_GLOBAL float4* pool_gradients, FV_GLOBAL uchar* pool_periods) {
     const int e = fv_slot_edge(shift);
     const FvBrickId id = fv_brick_id(brick, nx, ny, nz, shift);
-    const int lx = voxel % e, ly = (voxel / e) % e, lz = voxel / (e * e);
-    const int x = min(fv_brick_origin(id.x, shift, 0) + lx, nx - 1);
+    const int x0 = fv_brick_origin(id.x, shift, 0);
     const int y = min(fv_brick_origin(id.y, shift, 0) + ly, ny - 1);
     const int z = min(fv_brick_origin(id.z, shift, 0) + lz, nz - 1);
-    const int src = x + nx * (y + ny * z);
-    const int dst = slot * e * e * e + voxel;
-    pool_values[dst] = values[src];
-    pool_gradients[dst] = gradients[src];
-    pool_periods[dst] = periods[src];
+    const int row = nx * (y + ny * z);
+    const int dst = slot * e * e * e + e * (ly + e * lz);
+    for (int lx = 0; lx < e; ++lx) {
+        const int src = row + min(x0 + lx, nx - 1);
+        pool_values[dst + lx] = values[src];
+        pool_gradients[dst + lx] = gradients[src];
+        pool_periods[dst + lx] = periods[src];
+    }
 }
 
 FV_NAMESPACE_END
