@@ -281,6 +281,8 @@ TEST(BrickRenderTest, ImagesAreIndependentOfBrickSizeAndBricksAreCounted) {
     const Image c64 = renderWith(*cl, s);
     EXPECT_EQ(c8.rgba, c64.rgba);
     EXPECT_THROW(cl->configureBricks(24), InputError);
+    EXPECT_THROW(cl->configureBricks(8, 3), InputError) << "a pool smaller than the lattice";
+    EXPECT_EQ(renderWith(*cl, s).rgba, c64.rgba) << "a refused configuration changes nothing";
 
     const Dims d{30, 21, 40};
     const Scene syn = test::syntheticScene(d, 0.05);

@@ -51,12 +51,10 @@ void ReferenceBackend::checkLatticeFits(const std::array<int, 3>& dims) const {
 void ReferenceBackend::configureBricks(int brick_size, int pool_slots) {
     brickShift(brick_size);  // validates
     if (pool_slots < 0) throw InputError("brick pool slots " + std::to_string(pool_slots) + ": expected >= 0");
+    if (!lattice_.values.empty()) poolSlots(brickLayout(lattice_.dims, brick_size), pool_slots);  // refused before anything changes
     brick_size_ = brick_size;
     pool_request_ = pool_slots;
-    if (!lattice_.values.empty()) {
-        checkLatticeFits(lattice_.dims);
-        buildBricks();
-    }
+    if (!lattice_.values.empty()) buildBricks();
 }
 
 double ReferenceBackend::buildBricks() {

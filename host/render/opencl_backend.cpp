@@ -199,12 +199,15 @@ void OpenClBackend::checkLatticeFits(const std::array<int, 3>& dims) const {
 void OpenClBackend::configureBricks(int brick_size, int pool_slots) {
     brickShift(brick_size);  // validates
     if (pool_slots < 0) throw InputError("brick pool slots " + std::to_string(pool_slots) + ": expected >= 0");
+    if (s_->dims[0] != 0) {
+        // refused before anything changes
+        checkLatticeFitsMemory(s_->dims, s_->info.global_mem_bytes, s_->info.max_alloc_bytes,
+                               "device " + s_->info.name, brick_size);
+        poolSlots(brickLayout(s_->dims, brick_size), pool_slots);
+    }
     s_->brick_size = brick_size;
     s_->pool_request = pool_slots;
-    if (s_->dims[0] != 0) {
-        checkLatticeFits(s_->dims);
-        s_->buildBricks();
-    }
+    if (s_->dims[0] != 0) s_->buildBricks();
 }
 
 std::string OpenClBackend::deviceName() const { return s_->info.platform + " / " + s_->info.name; }
