@@ -1,23 +1,35 @@
-// Reconstruction from the lattice: trilinear values and gradients, nearest
-// periods, and the per-voxel central-difference gradient that is precomputed
-// once so that shading a sample costs one more trilinear fetch instead of six.
+// Reconstruction from the bricked lattice (kernels/shared/brick.h):
+// trilinear values and gradients, nearest periods, and the per-voxel
+// central-difference gradient that is precomputed once (on the flat staging
+// lattice) so that shading a sample costs one more trilinear fetch instead of
+// six.
 //
-// Samplers take an FvVolumeView, so that a bricked volume (page table + pool)
-// can replace the single lattice without touching the ray caster.
+// Samplers take an FvVolumeView: page table + pool. Cell and fractional
+// offsets come from global voxel coordinates exactly as for a flat lattice,
+// and the apron holds the same voxels, so the result is bit-identical to flat
+// trilinear sampling; only the address of the 2x2x2 corners changes.
 #ifndef FV_SHARED_VOLUME_H
 #define FV_SHARED_VOLUME_H
 
 #include "types.h"
+#include "brick.h"
 
 FV_NAMESPACE_BEGIN
 
 typedef struct {
-    FV_GLOBAL const float* values;      // dims_x * dims_y * dims_z, x fastest
+    // The pool: slots of fv_slot_voxels(brick_shift) voxels, x fastest within a slot.
+    FV_GLOBAL const float* values;
     FV_GLOBAL const float4* gradients;  // xyz: d value / d voxel; same indexing
     FV_GLOBAL const uchar* periods;     // attracting-cycle length, 0 = none/unknown
+    FV_GLOBAL const int* page_table;    // level-0 brick index -> slot, -1 = not resident
+    FV_GLOBAL uchar* touched;           // per brick index, set to 1 when sampled (fv_touch); null: not recorded
+    FV_GLOBAL uint* status;             // FV_STATUS_* bits; null: not recorded
     int dims_x;
     int dims_y;
     int dims_z;
+    int brick_shift;  // bricks of 1 << brick_shift cells per axis
+    int bricks_x;     // bricks along x and y (fv_bricks_along)
+    int bricks_y;
     // Empty-space skipping (kernels/shared/macro_grid.h); occupancy 0 (null)
     // turns it off. One byte per cell, 0 = empty under the current transfer
     // function: the fine cells (x fastest), then from coarse_offset the
@@ -34,10 +46,26 @@ typedef struct {
 FV_INLINE float fv_lerp(float a, float b, float t) { return a + (b - a) * t; }
 FV_INLINE float4 fv_lerp4(float4 a, float4 b, float t) { return a + (b - a) * t; }
 
-// Cell of a voxel-space position: corner index and fractional offsets.
-// Positions are clamped to the lattice, so the box boundary samples its faces.
+// Pool index of local voxel (lx, ly, lz) (each in [0, B]) of level-0 brick
+// b = bx + bricks_x * (by + bricks_y * bz). A brick that is not resident sets FV_STATUS_BRICK_MISSING and
+// reads slot 0 instead (valid memory, wrong values): the host turns the bit
+// into an error or, later, a cache request.
+FV_INLINE int fv_pool_index(const FvVolumeView* V, int b, int lx, int ly, int lz) {
+    int slot = V->page_table[b];
+    if (slot < 0) {
+        if (V->status) fv_status_or(V->status, FV_STATUS_BRICK_MISSING);
+        slot = 0;
+    }
+    const int e = fv_slot_edge(V->brick_shift);
+    return slot * (e * e * e) + lx + e * (ly + e * lz);
+}
+
+// Cell of a voxel-space position: pool index of its low corner and
+// fractional offsets. Positions are clamped to the lattice, so the box
+// boundary samples its faces.
 typedef struct {
-    int base;
+    int base;   // pool index of the low corner
+    int brick;  // level-0 brick index (page-table entry) the corners are read from
     float tx;
     float ty;
     float tz;
@@ -52,40 +80,80 @@ FV_INLINE int fv_cell_axis(float p, int n, float* t) {
 
 FV_INLINE FvCell fv_locate(const FvVolumeView* V, float4 p) {
     FvCell c;
-    int ix = fv_cell_axis(p.x, V->dims_x, &c.tx);
-    int iy = fv_cell_axis(p.y, V->dims_y, &c.ty);
-    int iz = fv_cell_axis(p.z, V->dims_z, &c.tz);
-    c.base = ix + V->dims_x * (iy + V->dims_y * iz);
+    const int ix = fv_cell_axis(p.x, V->dims_x, &c.tx);
+    const int iy = fv_cell_axis(p.y, V->dims_y, &c.ty);
+    const int iz = fv_cell_axis(p.z, V->dims_z, &c.tz);
+    // cell i lies in brick i >> shift at local i & (B - 1); its corner i + 1 is
+    // local <= B, inside the apron
+    const int s = V->brick_shift, m = (1 << s) - 1;
+    c.brick = (ix >> s) + V->bricks_x * ((iy >> s) + V->bricks_y * (iz >> s));
+    c.base = fv_pool_index(V, c.brick, ix & m, iy & m, iz & m);
     return c;
+}
+
+// Trilinear value and gradient of a located cell: the ray caster locates a
+// sample once (one page-table lookup) for classification and shading.
+FV_INLINE float fv_cell_value(const FvVolumeView* V, const FvCell* c) {
+    const int e = fv_slot_edge(V->brick_shift);
+    const int sx = 1, sy = e, sz = e * e;
+    FV_GLOBAL const float* v = V->values + c->base;
+    float x00 = fv_lerp(v[0], v[sx], c->tx);
+    float x10 = fv_lerp(v[sy], v[sy + sx], c->tx);
+    float x01 = fv_lerp(v[sz], v[sz + sx], c->tx);
+    float x11 = fv_lerp(v[sz + sy], v[sz + sy + sx], c->tx);
+    return fv_lerp(fv_lerp(x00, x10, c->ty), fv_lerp(x01, x11, c->ty), c->tz);
+}
+
+FV_INLINE float4 fv_cell_gradient(const FvVolumeView* V, const FvCell* c) {
+    const int e = fv_slot_edge(V->brick_shift);
+    const int sx = 1, sy = e, sz = e * e;
+    FV_GLOBAL const float4* g = V->gradients + c->base;
+    float4 x00 = fv_lerp4(g[0], g[sx], c->tx);
+    float4 x10 = fv_lerp4(g[sy], g[sy + sx], c->tx);
+    float4 x01 = fv_lerp4(g[sz], g[sz + sx], c->tx);
+    float4 x11 = fv_lerp4(g[sz + sy], g[sz + sy + sx], c->tx);
+    return fv_lerp4(fv_lerp4(x00, x10, c->ty), fv_lerp4(x01, x11, c->ty), c->tz);
 }
 
 FV_INLINE float fv_sample_value(const FvVolumeView* V, float4 p) {
     FvCell c = fv_locate(V, p);
-    const int sx = 1, sy = V->dims_x, sz = V->dims_x * V->dims_y;
-    FV_GLOBAL const float* v = V->values + c.base;
-    float x00 = fv_lerp(v[0], v[sx], c.tx);
-    float x10 = fv_lerp(v[sy], v[sy + sx], c.tx);
-    float x01 = fv_lerp(v[sz], v[sz + sx], c.tx);
-    float x11 = fv_lerp(v[sz + sy], v[sz + sy + sx], c.tx);
-    return fv_lerp(fv_lerp(x00, x10, c.ty), fv_lerp(x01, x11, c.ty), c.tz);
+    return fv_cell_value(V, &c);
 }
 
 FV_INLINE float4 fv_sample_gradient(const FvVolumeView* V, float4 p) {
     FvCell c = fv_locate(V, p);
-    const int sx = 1, sy = V->dims_x, sz = V->dims_x * V->dims_y;
-    FV_GLOBAL const float4* g = V->gradients + c.base;
-    float4 x00 = fv_lerp4(g[0], g[sx], c.tx);
-    float4 x10 = fv_lerp4(g[sy], g[sy + sx], c.tx);
-    float4 x01 = fv_lerp4(g[sz], g[sz + sx], c.tx);
-    float4 x11 = fv_lerp4(g[sz + sy], g[sz + sy + sx], c.tx);
-    return fv_lerp4(fv_lerp4(x00, x10, c.ty), fv_lerp4(x01, x11, c.ty), c.tz);
+    return fv_cell_gradient(V, &c);
+}
+
+// Nearest voxel v = clamp(floor(p + 1/2), 0, n-1) per axis, read from the
+// brick of p's trilinear cell i: v is i or i + 1 (the clamps agree at the
+// faces), so it lies in that brick's slot, apron included. Every read of a
+// sample therefore goes to one brick, which is what residency will need.
+FV_INLINE int fv_nearest_axis(float p, int n, int shift, int* brick) {
+    float t;
+    const int i = fv_cell_axis(p, n, &t);
+    const int v = clamp((int)floor(p + 0.5f), 0, n - 1);
+    *brick = i >> shift;
+    return v - (*brick << shift);
 }
 
 FV_INLINE int fv_nearest_period(const FvVolumeView* V, float4 p) {
-    int ix = clamp((int)floor(p.x + 0.5f), 0, V->dims_x - 1);
-    int iy = clamp((int)floor(p.y + 0.5f), 0, V->dims_y - 1);
-    int iz = clamp((int)floor(p.z + 0.5f), 0, V->dims_z - 1);
-    return (int)V->periods[ix + V->dims_x * (iy + V->dims_y * iz)];
+    const int s = V->brick_shift;
+    int bx, by, bz;
+    const int lx = fv_nearest_axis(p.x, V->dims_x, s, &bx);
+    const int ly = fv_nearest_axis(p.y, V->dims_y, s, &by);
+    const int lz = fv_nearest_axis(p.z, V->dims_z, s, &bz);
+    return (int)V->periods[fv_pool_index(V, bx + V->bricks_x * (by + V->bricks_y * bz), lx, ly, lz)];
+}
+
+// Bricks touched: a located cell's brick is flagged when it differs from the
+// ray's previous one (*last, start with -1), so a ray writes a flag a few
+// times, not once per sample (per-sample flags cost 50% of the frame on PoCL).
+FV_INLINE void fv_touch(const FvVolumeView* V, const FvCell* c, int* last) {
+    if (V->touched && c->brick != *last) {
+        *last = c->brick;
+        fv_flag_byte(V->touched + c->brick);
+    }
 }
 
 // Central differences in voxel units; one-sided on the lattice faces.
