@@ -10,7 +10,7 @@ shared=$root/../shared/bench/vtk
 [ -d "$shared" ] || { echo "compare_vtk: $shared not found (the shared/ folder beside the checkout)" >&2; exit 2; }
 out=$(mktemp -d)
 trap 'rm -rf "$out"' EXIT
-echo "== VTK (fixed-point CPU mapper and GPU mapper on llvmpipe), 512x512, median of 10 frames"
-MAPPERS="fixed" bash "$shared/run.sh" "$out" | grep -E "^julia_256"
+echo "== VTK 9.1 vtkFixedPointVolumeRayCastMapper, 2 threads, 512x512, median of 10 frames"
+MAPPERS="fixed" bash "$shared/run.sh" "$out" 2>&1 | grep -E "^julia_256" | cut -c1-100
 echo "== fracvol (OpenCL), same lattice and camera path"
-"$build/bench/raycast_bench" --benchmark_filter='n:256' | grep -E "BM_Raycast"
+"$build/bench/raycast_bench" --benchmark_filter="n:256" 2>/dev/null | grep -E "BM_Raycast" | cut -c1-150
