@@ -37,6 +37,17 @@ typedef struct {
     uint cells;    // macro cells looked up
 } FvPixel;
 
+// A ray that has composited nothing yet: transparent, no depth, no samples.
+FV_INLINE FvPixel fv_empty_pixel(void) {
+    FvPixel px;
+    px.rgba = make_float4(0.0f, 0.0f, 0.0f, 0.0f);
+    px.depth = FV_INFINITY;
+    px.samples = 0;
+    px.skipped = 0;
+    px.cells = 0;
+    return px;
+}
+
 FV_INLINE float fv_pixel_jitter(int px, int py) {
     uint h = (uint)px * 0x8da6b343u ^ (uint)py * 0xd8163841u;
     h ^= h >> 15;
@@ -264,12 +275,7 @@ FV_INLINE float4 fv_sample_rgba(FV_CONSTANT const FvRenderParams* P, FV_GLOBAL c
 
 FV_INLINE FvPixel fv_march_composite(FV_CONSTANT const FvRenderParams* P, FV_GLOBAL const FvLutEntry* lut,
                                      FV_GLOBAL const float4* palette, const FvVolumeView* V, const FvRay* r) {
-    FvPixel px;
-    px.rgba = make_float4(0.0f, 0.0f, 0.0f, 0.0f);
-    px.depth = FV_INFINITY;
-    px.samples = 0;
-    px.skipped = 0;
-    px.cells = 0;
+    FvPixel px = fv_empty_pixel();
     if (!(r->t_in <= r->t_out)) return px;
     const float step = P->step;
     const int k0 = fv_first_sample(r, step), k1 = fv_last_sample(r, step);
@@ -366,12 +372,7 @@ FV_INLINE FvPixel fv_march_composite(FV_CONSTANT const FvRenderParams* P, FV_GLO
 
 FV_INLINE FvPixel fv_march_mip(FV_CONSTANT const FvRenderParams* P, FV_GLOBAL const FvLutEntry* lut,
                                const FvVolumeView* V, const FvRay* r) {
-    FvPixel px;
-    px.rgba = make_float4(0.0f, 0.0f, 0.0f, 0.0f);
-    px.depth = FV_INFINITY;
-    px.samples = 0;
-    px.skipped = 0;
-    px.cells = 0;
+    FvPixel px = fv_empty_pixel();
     if (!(r->t_in <= r->t_out)) return px;
     const float step = P->step;
     const int k0 = fv_first_sample(r, step), k1 = fv_last_sample(r, step);
@@ -450,12 +451,7 @@ FV_INLINE FvIsoHit fv_find_iso(FV_CONSTANT const FvRenderParams* P, const FvVolu
 
 FV_INLINE FvPixel fv_march_iso(FV_CONSTANT const FvRenderParams* P, FV_GLOBAL const FvLutEntry* lut,
                                FV_GLOBAL const float4* palette, const FvVolumeView* V, const FvRay* r) {
-    FvPixel px;
-    px.rgba = make_float4(0.0f, 0.0f, 0.0f, 0.0f);
-    px.depth = FV_INFINITY;
-    px.samples = 0;
-    px.skipped = 0;
-    px.cells = 0;
+    FvPixel px = fv_empty_pixel();
     FvIsoHit hit = fv_find_iso(P, V, r, &px.samples);
     if (hit.t < 0.0f) return px;
     float4 rgb = fv_base_colour(P, palette, V, hit.position, fv_classify(P, lut, P->iso_value));
