@@ -219,11 +219,12 @@ FV_INLINE FvLutEntry fv_classify(FV_CONSTANT const FvRenderParams* P, FV_GLOBAL 
 }
 
 FV_INLINE float4 fv_base_colour(FV_CONSTANT const FvRenderParams* P, FV_GLOBAL const float4* palette,
-                                const FvVolumeView* V, float4 p, FvLutEntry e) {
+                                const FvVolumeView* V, const FvCell* c, FvLutEntry e) {
     float4 rgb = e;
     if (P->palette_size > 0) {
-        int period = fv_nearest_period(V, p);
-        if (period > 0) rgb = palette[(period - 1) % P->palette_size];
+        float inside;
+        int period = fv_cell_period(V, c, &inside);
+        if (period > 0) rgb = fv_lerp4(rgb, palette[(period - 1) % P->palette_size], inside);
     }
     rgb.w = 0.0f;
     return rgb;
@@ -267,7 +268,7 @@ FV_INLINE float4 fv_shade(FV_CONSTANT const FvRenderParams* P, float4 rgb, float
 FV_INLINE float4 fv_sample_rgba(FV_CONSTANT const FvRenderParams* P, FV_GLOBAL const FvLutEntry* lut,
                                 FV_GLOBAL const float4* palette, const FvVolumeView* V, const FvRay* r,
                                 float4 p, const FvCell* c, FvLutEntry e, float seg_len) {
-    float4 rgb = fv_base_colour(P, palette, V, p, e);
+    float4 rgb = fv_base_colour(P, palette, V, c, e);
     if (P->shading != FV_SHADING_NONE) rgb = fv_shade(P, rgb, fv_cell_gradient(V, c), -r->world_dir, -1.0f);
     rgb.w = 1.0f - fv_exp(-e.w * seg_len);
     return rgb;
@@ -454,7 +455,8 @@ FV_INLINE FvPixel fv_march_iso(FV_CONSTANT const FvRenderParams* P, FV_GLOBAL co
     FvPixel px = fv_empty_pixel();
     FvIsoHit hit = fv_find_iso(P, V, r, &px.samples);
     if (hit.t < 0.0f) return px;
-    float4 rgb = fv_base_colour(P, palette, V, hit.position, fv_classify(P, lut, P->iso_value));
+    FvCell hit_cell = fv_locate(V, hit.position);
+    float4 rgb = fv_base_colour(P, palette, V, &hit_cell, fv_classify(P, lut, P->iso_value));
     rgb = fv_shade(P, rgb, fv_sample_gradient(V, hit.position), -r->world_dir, 1.0f);
     px.rgba = make_float4(rgb.x, rgb.y, rgb.z, 1.0f);
     px.depth = hit.t * r->world_per_t;

@@ -115,6 +115,24 @@ FV_INLINE float4 fv_cell_gradient(const FvVolumeView* V, const FvCell* c) {
     return fv_lerp4(fv_lerp4(x00, x10, c->ty), fv_lerp4(x01, x11, c->ty), c->tz);
 }
 
+// Interior colouring of a located cell: the largest period among its eight
+// corners, and how much of the sample is inside (the trilinear blend of
+// "this corner has a period"). Blending by that weight keeps the colour as
+// smooth as the field; a nearest-voxel period would paint the voxel grid.
+FV_INLINE int fv_cell_period(const FvVolumeView* V, const FvCell* c, float* inside) {
+    const int e = fv_slot_edge(V->brick_shift);
+    const int sx = 1, sy = e, sz = e * e;
+    FV_GLOBAL const uchar* q = V->periods + c->base;
+    const int p000 = q[0], p100 = q[sx], p010 = q[sy], p110 = q[sy + sx];
+    const int p001 = q[sz], p101 = q[sz + sx], p011 = q[sz + sy], p111 = q[sz + sy + sx];
+    float x00 = fv_lerp(p000 > 0 ? 1.0f : 0.0f, p100 > 0 ? 1.0f : 0.0f, c->tx);
+    float x10 = fv_lerp(p010 > 0 ? 1.0f : 0.0f, p110 > 0 ? 1.0f : 0.0f, c->tx);
+    float x01 = fv_lerp(p001 > 0 ? 1.0f : 0.0f, p101 > 0 ? 1.0f : 0.0f, c->tx);
+    float x11 = fv_lerp(p011 > 0 ? 1.0f : 0.0f, p111 > 0 ? 1.0f : 0.0f, c->tx);
+    *inside = fv_lerp(fv_lerp(x00, x10, c->ty), fv_lerp(x01, x11, c->ty), c->tz);
+    return max(max(max(p000, p100), max(p010, p110)), max(max(p001, p101), max(p011, p111)));
+}
+
 FV_INLINE float fv_sample_value(const FvVolumeView* V, float4 p) {
     FvCell c = fv_locate(V, p);
     return fv_cell_value(V, &c);
