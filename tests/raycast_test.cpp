@@ -206,6 +206,35 @@ TEST_P(RaycastTest, JitterKeepsTheSlabIntegral) {
     for (int i = 0; i < 64; ++i) ASSERT_NEAR(img.rgba[4 * i + 3], expected, 1e-4);
 }
 
+// Truth: interior voxels take their period's palette colour, exterior ones the
+// transfer function's; with rays along voxel columns there is no blending.
+TEST_P(RaycastTest, InteriorColouredByPeriod) {
+    auto b = backend();
+    const std::array<int, 3> dims{8, 8, 12};
+    auto lat = test::syntheticLattice(dims, [](int, int, int) { return 0.5f; });
+    for (int z = 0; z < 12; ++z)
+        for (int y = 0; y < 8; ++y)
+            for (int x = 0; x < 4; ++x) lat.periods[x + 8 * (y + 8 * z)] = 2;
+    b->setLattice(lat);
+    Scene s = test::syntheticScene(dims, 0.3);
+    s.transfer.points = {{0.0, {1, 1, 1, 0.3}}, {1.0, {1, 1, 1, 0.3}}};
+    s.transfer.color_by_period = true;
+    s.transfer.period_palette = {{1, 0, 0}, {0, 1, 0}};
+    const Image img = render(*b, s);
+    for (int py = 0; py < 8; ++py)
+        for (int px = 0; px < 8; ++px) {
+            const float* c = &img.rgba[4 * (px + 8 * py)];
+            const int x = 7 - px;
+            EXPECT_GT(c[3], 0.9f);
+            EXPECT_NEAR(c[1], c[3], 1e-5) << "column " << x;
+            if (x <= 3) {
+                EXPECT_NEAR(c[0], 0.0f, 1e-5) << "column " << x << " is inside: palette green";
+            } else {
+                EXPECT_NEAR(c[0], c[3], 1e-5) << "column " << x << " is outside: transfer-function white";
+            }
+        }
+}
+
 INSTANTIATE_TEST_SUITE_P(Backends, RaycastTest, ::testing::Values("reference", "opencl"));
 
 }  // namespace
