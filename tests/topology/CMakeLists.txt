@@ -9,4 +9,4 @@ add_executable(topology_test
 target_link_libraries(topology_test PRIVATE fracvol_topology GTest::gtest_main)
 target_compile_options(topology_test PRIVATE ${FRACVOL_WARNINGS})
 include(GoogleTest)
-gtest_discover_tests(topology_test)
+gtest_discover_tests(topology_test PROPERTIES LABELS cpu)
