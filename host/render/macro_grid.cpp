@@ -63,15 +63,23 @@ std::vector<std::uint8_t> macroOccupancy(const MacroGrid& grid, const std::vecto
     const auto c = coarseCells(grid);
     const std::size_t fine = grid.size();
     std::vector<std::uint8_t> occ(fine + std::size_t(c[0]) * c[1] * c[2], 0);
+    // per coarse cell: fine cells that exist and fine cells that are non-empty
+    std::vector<std::uint16_t> present(occ.size() - fine, 0), occupied(occ.size() - fine, 0);
+    const int s = FV_MACRO_COARSE_SHIFT;
     for (int z = 0; z < f[2]; ++z)
         for (int y = 0; y < f[1]; ++y)
             for (int x = 0; x < f[0]; ++x) {
                 const std::size_t i = x + std::size_t(f[0]) * (y + std::size_t(f[1]) * z);
+                const std::size_t ci = (x >> s) + std::size_t(c[0]) * ((y >> s) + std::size_t(c[1]) * (z >> s));
+                ++present[ci];
                 if (table.empty(grid.minmax[2 * i], grid.minmax[2 * i + 1])) continue;
                 occ[i] = 1;
-                const int s = FV_MACRO_COARSE_SHIFT;
-                occ[fine + (x >> s) + std::size_t(c[0]) * ((y >> s) + std::size_t(c[1]) * (z >> s))] = 1;
+                ++occupied[ci];
             }
+    // coarse: 0 all empty, 1 some fine cell non-empty, 2 every fine cell non-empty
+    // (then the ray caster needs no fine look-ups inside it: dense data stays cheap)
+    for (std::size_t ci = 0; ci < present.size(); ++ci)
+        occ[fine + ci] = occupied[ci] == 0 ? 0 : occupied[ci] == present[ci] ? 2 : 1;
     return occ;
 }
 

@@ -197,8 +197,11 @@ FV_INLINE int fv_skip_empty(const FvVolumeView* V, const FvRay* r, float step, i
         FvMacroCell c = fv_macro_cell_at(V, p, coarse_shift, V->coarse_cells_x, V->coarse_cells_y);
         (*cells)++;
         int e = fv_macro_run(V, r, step, k, k0, k1, dir, c, coarse_shift, V->coarse_cells_x, V->coarse_cells_y);
-        if (!V->occupancy[V->coarse_offset + c.index]) return e;
+        const uchar occupied = V->occupancy[V->coarse_offset + c.index];
+        if (!occupied) return e;
         s->known_coarse = e;
+        // every fine cell of this coarse cell is non-empty: the whole run is
+        if (occupied == 2) s->known_fine = e;
     }
     if (dir > 0 ? k > s->known_fine : k < s->known_fine) {
         FvMacroCell c = fv_macro_cell(V, p);
