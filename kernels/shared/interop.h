@@ -45,6 +45,13 @@ typedef int8 fv_lanei;
 #define FV_CONVERT_LANEF(x) convert_float8(x)
 #endif
 #define FV_INFINITY INFINITY
+#if FV_LANES == 16
+#define FV_AS_LANEI(x) as_int16(x)
+#define FV_AS_LANEF(x) as_float16(x)
+#else
+#define FV_AS_LANEI(x) as_int8(x)
+#define FV_AS_LANEF(x) as_float8(x)
+#endif
 #define make_float4(x, y, z, w) ((float4)((x), (y), (z), (w)))
 // Per-sample transcendental functions of the ray caster: the native_ forms,
 // whose few-ulp error is far below the twin tolerance (1e-4) and which PoCL
@@ -66,6 +73,7 @@ typedef int8 fv_lanei;
 #else  // C++ host twin
 
 #include <algorithm>
+#include <bit>
 #include <cmath>
 #include <cstdint>
 #include <limits>
@@ -141,6 +149,8 @@ using fv_lanei = int;
 #define FV_LANEF(x) (static_cast<float>(x))
 #define FV_LANEI(x) (static_cast<int>(x))
 #define FV_CONVERT_LANEF(x) (static_cast<float>(x))
+inline int FV_AS_LANEI(float x) { return std::bit_cast<int>(x); }
+inline float FV_AS_LANEF(int x) { return std::bit_cast<float>(x); }
 #define FV_INFINITY (std::numeric_limits<float>::infinity())
 inline float select(float a, float b, int c) { return c ? b : a; }
 inline float fv_exp(float x) { return std::exp(x); }
