@@ -6,6 +6,7 @@
 #include <random>
 
 #include "host/render/frame_params.h"
+#include "kernels/shared/fractal.h"
 #include "host/scene/scene.h"
 #include "tests/oracle/quaternion_oracle.h"
 #include "tests/test_support.h"
@@ -158,6 +159,16 @@ TEST_P(FractalTest, LatticeMatchesPointEvaluation) {
 }
 
 INSTANTIATE_TEST_SUITE_P(Backends, FractalTest, ::testing::Values("reference", "opencl"));
+
+// Truth: std::log. The lane log of the smooth count is a series, not libm.
+TEST(LanesLogTest, MatchesTheNaturalLogarithm) {
+    double worst = 0;
+    for (double x = 1e-3; x < 1e7; x *= 1.0137) {
+        const double got = shared::fv_lanes_log(float(x)), want = std::log(double(float(x)));
+        worst = std::max(worst, std::fabs(got - want) / std::max(1.0, std::fabs(want)));
+    }
+    EXPECT_LT(worst, 1e-6);
+}
 
 // Twin and kernel agree voxel by voxel on a lattice of the default scene.
 TEST(FractalTwinTest, KernelMatchesTwin) {
