@@ -1,0 +1,30 @@
+// Transcendental functions in plain arithmetic, identical on the device and in
+// the twin, for the hot loops (PoCL evaluates log() of a float16 lane by lane).
+#ifndef FV_SHARED_FAST_MATH_H
+#define FV_SHARED_FAST_MATH_H
+
+#include "interop.h"
+
+FV_NAMESPACE_BEGIN
+
+// Natural log of positive, finite, normal lanes, in plain arithmetic so that it
+// vectorises: PoCL evaluates log() of a float16 lane by lane, which made the
+// two logs of the smooth count 35% of the lattice kernel. x = m 2^e with m in
+// [sqrt(1/2), sqrt(2)); log m = 2 atanh(t), t = (m - 1)/(m + 1), |t| < 0.172,
+// by its series to t^9 (truncation < 2e-9).
+FV_INLINE fv_lanef fv_lanes_log(fv_lanef x) {
+    fv_lanei bits = FV_AS_LANEI(x);
+    fv_lanei e = ((bits >> 23) & 0xff) - 127;
+    fv_lanef m = FV_AS_LANEF((bits & 0x007fffff) | 0x3f800000);
+    fv_lanei high = m > 1.41421356f;
+    m = select(m, m * 0.5f, high);
+    e = e + select(FV_LANEI(0), FV_LANEI(1), high);
+    fv_lanef t = (m - 1.0f) / (m + 1.0f);
+    fv_lanef t2 = t * t;
+    fv_lanef series = t * (2.0f + t2 * (0.666666667f + t2 * (0.4f + t2 * (0.285714286f + t2 * 0.222222222f))));
+    return series + FV_CONVERT_LANEF(e) * 0.693147181f;
+}
+
+FV_NAMESPACE_END
+
+#endif  // FV_SHARED_FAST_MATH_H
