@@ -2,10 +2,7 @@
 # Installs the Debian packages fracvol needs (idempotent) and builds it in ./build.
 set -euo pipefail
 cd "$(dirname "$0")/.."
-packages=(cmake ninja-build g++ pkg-config clang-14
-          pocl-opencl-icd ocl-icd-opencl-dev opencl-headers opencl-clhpp-headers clinfo
-          libopenexr-dev libpng-dev nlohmann-json3-dev libcli11-dev
-          libgtest-dev libgmock-dev libbenchmark-dev)
+mapfile -t packages < tools/packages.txt  # the Debian packages fracvol builds and runs with
 missing=()
 for p in "${packages[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
