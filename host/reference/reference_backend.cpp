@@ -8,8 +8,8 @@
 #include <unistd.h>
 
 #include "host/common/error.h"
+#include "host/render/brick_pool.h"
 #include "host/render/macro_grid.h"
-#include "host/render/opencl_backend.h"
 #include "host/render/tiles.h"
 #include "kernels/shared/fractal.h"
 #include "kernels/shared/raycast.h"

@@ -1,6 +1,8 @@
 #include "host/render/brick_pool.h"
 
+#include <algorithm>
 #include <atomic>
+#include <cstdio>
 #include <limits>
 #include <string>
 #include <thread>
@@ -95,6 +97,32 @@ shared::FvVolumeView brickedView(const HostBrickPool& pool, std::uint8_t* touche
     v.bricks_y = pool.layout.bricks[1];
     v.occupancy = nullptr;
     return v;
+}
+
+std::string formatGiB(std::uint64_t bytes) {
+    char buf[32];
+    std::snprintf(buf, sizeof buf, "%.2f GiB", bytes / double(1ull << 30));
+    return buf;
+}
+
+void checkLatticeFitsMemory(const std::array<int, 3>& dims, std::uint64_t global_mem_bytes,
+                            std::uint64_t max_alloc_bytes, const std::string& device_name, int brick_size) {
+    const std::uint64_t voxels = std::uint64_t(dims[0]) * dims[1] * dims[2];
+    const std::string what = "lattice.dims " + std::to_string(dims[0]) + "x" + std::to_string(dims[1]) + "x" +
+                             std::to_string(dims[2]);
+    const BrickLayout layout = brickLayout(dims, brick_size);
+    const int slots = layout.count();
+    const std::uint64_t pool_voxels = std::uint64_t(slots) * layout.slotVoxels();
+    const std::uint64_t need = voxels * kBytesPerVoxel + poolBytes(layout, slots);
+    const std::uint64_t largest = std::max(voxels, pool_voxels) * sizeof(float4);
+    if (need > global_mem_bytes)
+        throw InputError(what + " needs " + formatGiB(need) + " of memory; " + device_name + " has " +
+                         formatGiB(global_mem_bytes));
+    if (largest > max_alloc_bytes)
+        throw InputError(what + " (bricks of " + std::to_string(brick_size) + ") needs a " + formatGiB(largest) +
+                         " gradient buffer; " + device_name +
+                         " allows buffers up to " + formatGiB(max_alloc_bytes));
+    poolSlots(layout, 0);  // the kernels' int indexing
 }
 
 }  // namespace fracvol

@@ -4,6 +4,7 @@
 // twin and the tests (the OpenCL backend builds the same pool on the device).
 #include <array>
 #include <cstdint>
+#include <string>
 #include <vector>
 
 #include "host/render/backend.h"
@@ -57,5 +58,14 @@ HostBrickPool buildBrickPool(const HostLattice& lattice, int brick_size, int poo
 // status may be null.
 shared::FvVolumeView brickedView(const HostBrickPool& pool, std::uint8_t* touched = nullptr,
                                  unsigned* status = nullptr);
+
+// "1.25 GiB", for messages about memory.
+std::string formatGiB(std::uint64_t bytes);
+
+// Throws InputError when a lattice of these dimensions, as flat staging
+// arrays plus a pool of bricks of brick_size holding all of it, cannot fit in
+// memory of `memory_bytes` with buffers of at most `max_buffer_bytes`.
+void checkLatticeFitsMemory(const std::array<int, 3>& dims, std::uint64_t memory_bytes, std::uint64_t max_buffer_bytes,
+                            const std::string& where, int brick_size);
 
 }  // namespace fracvol

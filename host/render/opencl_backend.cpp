@@ -28,33 +28,9 @@ constexpr int kFractalGroup[2] = {1, 1};
 
 int roundUp(int n, int m) { return (n + m - 1) / m * m; }
 
-std::string gib(std::uint64_t bytes) {
-    char buf[32];
-    std::snprintf(buf, sizeof buf, "%.2f GiB", bytes / double(1ull << 30));
-    return buf;
-}
 
 }  // namespace
 
-void checkLatticeFitsMemory(const std::array<int, 3>& dims, std::uint64_t global_mem_bytes,
-                            std::uint64_t max_alloc_bytes, const std::string& device_name, int brick_size) {
-    const std::uint64_t voxels = std::uint64_t(dims[0]) * dims[1] * dims[2];
-    const std::string what = "lattice.dims " + std::to_string(dims[0]) + "x" + std::to_string(dims[1]) + "x" +
-                             std::to_string(dims[2]);
-    const BrickLayout layout = brickLayout(dims, brick_size);
-    const int slots = layout.count();
-    const std::uint64_t pool_voxels = std::uint64_t(slots) * layout.slotVoxels();
-    const std::uint64_t need = voxels * kBytesPerVoxel + poolBytes(layout, slots);
-    const std::uint64_t largest = std::max(voxels, pool_voxels) * sizeof(float4);
-    if (need > global_mem_bytes)
-        throw InputError(what + " needs " + gib(need) + " of memory; " + device_name + " has " +
-                         gib(global_mem_bytes));
-    if (largest > max_alloc_bytes)
-        throw InputError(what + " (bricks of " + std::to_string(brick_size) + ") needs a " + gib(largest) +
-                         " gradient buffer; " + device_name +
-                         " allows buffers up to " + gib(max_alloc_bytes));
-    poolSlots(layout, 0);  // the kernels' int indexing
-}
 
 struct OpenClBackend::State {
     cl_util::DeviceInfo info;
@@ -108,7 +84,7 @@ struct OpenClBackend::State {
             pool_periods = cl::Buffer(context, CL_MEM_READ_WRITE, n);
         } catch (const cl::Error& e) {
             cl_util::rethrow(e, "allocating the brick pool (" + std::to_string(slots) + " slots, " +
-                                    gib(poolBytes(layout, slots)) + ")");
+                                    formatGiB(poolBytes(layout, slots)) + ")");
         }
         try {
             page_table = cl::Buffer(context, CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR, table.size() * sizeof(int),
@@ -155,7 +131,7 @@ struct OpenClBackend::State {
             gradients = cl::Buffer(context, CL_MEM_READ_WRITE, voxels * sizeof(float4));
             periods = cl::Buffer(context, CL_MEM_READ_WRITE, voxels);
         } catch (const cl::Error& e) {
-            cl_util::rethrow(e, "allocating the lattice buffers (" + gib(voxels * kBytesPerVoxel) + ")");
+            cl_util::rethrow(e, "allocating the lattice buffers (" + formatGiB(voxels * kBytesPerVoxel) + ")");
         }
         dims = d;
     }

@@ -33,10 +33,5 @@ private:
     std::unique_ptr<State> s_;
 };
 
-// Throws InputError when a lattice of these dimensions, as flat staging
-// arrays plus a pool of bricks of brick_size holding all of it, cannot fit in
-// memory of `memory_bytes` with buffers of at most `max_buffer_bytes`.
-void checkLatticeFitsMemory(const std::array<int, 3>& dims, std::uint64_t memory_bytes, std::uint64_t max_buffer_bytes,
-                            const std::string& where, int brick_size);
 
 }  // namespace fracvol
