@@ -6,7 +6,7 @@
 __kernel void fv_build_bricks(__global const float* values, __global const float4* gradients,
                               __global const uchar* periods, int nx, int ny, int nz, int shift,
                               __global const int* slot_brick, int slots, __global float* pool_values,
-                              __global float4* pool_gradients, __global uchar* pool_periods) {
+                              __global uint* pool_gradients, __global uchar* pool_periods) {
     const int row = get_global_id(0), slot = get_global_id(1);
     const int e = fv_slot_edge(shift);
     if (row >= e * e || slot >= slots) return;

@@ -3,7 +3,7 @@
 
 __kernel void fv_render(__constant FvRenderParams* P, __global const FvLutEntry* lut,
                         __global const float4* palette, __global const float* pool_values,
-                        __global const float4* pool_gradients, __global const uchar* pool_periods,
+                        __global const uint* pool_gradients, __global const uchar* pool_periods,
                         __global const int* page_table, int brick_shift, __global uchar* touched,
                         __global uint* status, __global const uchar* occupancy, __global float4* out_rgba, __global float* out_depth,
                         __global uint* out_counts,

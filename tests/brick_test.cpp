@@ -109,7 +109,7 @@ TEST(BrickIdTest, MappingRoundTripsForAllBricks) {
 
 // Truth: slot voxel (lx, ly, lz) of brick (bx, by, bz) holds the lattice's
 // voxel (bx*B + lx, ...) clamped to the last one; the stored gradients are
-// the lattice-wide central differences (so across brick borders too).
+// the lattice-wide central differences (so across brick borders too), packed.
 TEST(BrickPoolTest, SlotsHoldTheLatticeVoxelsWithTheirApron) {
     for (Dims d : {Dims{19, 9, 17}, Dims{17, 33, 5}})
         for (int b : {4, 8}) {
@@ -128,16 +128,21 @@ TEST(BrickPoolTest, SlotsHoldTheLatticeVoxelsWithTheirApron) {
                                                               std::min(id.z * b + lz, d[2] - 1));
                             const std::size_t dst = std::size_t(slot) * e * e * e + lx + e * (ly + e * lz);
                             ASSERT_EQ(pool.values[dst], l.values[src]) << "brick " << brick << " local " << lx << "," << ly << "," << lz;
-                            ASSERT_EQ(pool.gradients[dst].x, l.gradients[src].x);
-                            ASSERT_EQ(pool.gradients[dst].y, l.gradients[src].y);
-                            ASSERT_EQ(pool.gradients[dst].z, l.gradients[src].z);
+                            ASSERT_EQ(pool.gradients[dst], shared::fv_pack_gradient(l.gradients[src]));
                             ASSERT_EQ(pool.periods[dst], l.periods[src]);
                         }
             }
         }
 }
 
-// Truth: the flat layout's trilinear value and gradient and nearest period,
+// The lattice's gradients as the pool stores them: packed and unpacked.
+std::vector<float4> packedGradients(const HostLattice& l) {
+    std::vector<float4> g(l.gradients.size());
+    for (std::size_t i = 0; i < g.size(); ++i) g[i] = shared::fv_unpack_gradient(shared::fv_pack_gradient(l.gradients[i]));
+    return g;
+}
+
+// Truth: the flat layout's trilinear value and (packed) gradient and nearest period,
 // bit for bit, at every voxel, on and around every brick border, edge and
 // corner, and outside the box (clamped), for B = 8 and 32, on lattices whose
 // cell counts are and are not multiples of B.
@@ -146,6 +151,7 @@ TEST(BrickSamplingTest, BrickedEqualsFlatEverywhere) {
         for (int b : {8, 32}) {
             const auto l = randomLattice(d, 17u + b);
             const auto pool = buildBrickPool(l, b);
+            const auto packed = packedGradients(l);
             std::vector<std::uint8_t> touched(pool.layout.count(), 0);
             unsigned status = 0;
             const auto v = brickedView(pool, touched.data(), &status);
@@ -159,7 +165,7 @@ TEST(BrickSamplingTest, BrickedEqualsFlatEverywhere) {
                         const float4 p{x, y, z, 0};
                         ASSERT_EQ(shared::fv_sample_value(&v, p), flatTrilinear(l.values, d, p))
                             << "B " << b << " at " << x << " " << y << " " << z;
-                        const float4 g = shared::fv_sample_gradient(&v, p), h = flatTrilinear(l.gradients, d, p);
+                        const float4 g = shared::fv_sample_gradient(&v, p), h = flatTrilinear(packed, d, p);
                         ASSERT_EQ(g.x, h.x) << "B " << b << " at " << x << " " << y << " " << z;
                         ASSERT_EQ(g.y, h.y) << "B " << b << " at " << x << " " << y << " " << z;
                         ASSERT_EQ(g.z, h.z) << "B " << b << " at " << x << " " << y << " " << z;
@@ -180,7 +186,7 @@ TEST(BrickSamplingTest, BrickedEqualsFlatEverywhere) {
 }
 
 // Truth: at a voxel on a brick border, the sampled gradient is the central
-// difference of its two neighbours, which lie in different bricks.
+// difference of its two neighbours, which lie in different bricks (as packed).
 TEST(BrickSamplingTest, GradientsAcrossBrickBordersAreCentralDifferences) {
     const Dims d{41, 23, 30};
     const auto l = randomLattice(d, 5);
@@ -192,9 +198,13 @@ TEST(BrickSamplingTest, GradientsAcrossBrickBordersAreCentralDifferences) {
                 for (int x = b; x < d[0] - 1; x += b) {
                     const float4 g = shared::fv_sample_gradient(&v, float4{float(x), float(y), float(z), 0});
                     const auto at = [&](int i, int j, int k) { return l.values[flatIndex(d, i, j, k)]; };
-                    ASSERT_EQ(g.x, (at(x + 1, y, z) - at(x - 1, y, z)) / 2.0f) << "B " << b << " voxel " << x << "," << y << "," << z;
-                    ASSERT_EQ(g.y, (at(x, y + 1, z) - at(x, y - 1, z)) / 2.0f);
-                    ASSERT_EQ(g.z, (at(x, y, z + 1) - at(x, y, z - 1)) / 2.0f);
+                    const float4 central{(at(x + 1, y, z) - at(x - 1, y, z)) / 2.0f,
+                                         (at(x, y + 1, z) - at(x, y - 1, z)) / 2.0f,
+                                         (at(x, y, z + 1) - at(x, y, z - 1)) / 2.0f, 0.0f};
+                    const float4 h = shared::fv_unpack_gradient(shared::fv_pack_gradient(central));
+                    ASSERT_EQ(g.x, h.x) << "B " << b << " voxel " << x << "," << y << "," << z;
+                    ASSERT_EQ(g.y, h.y);
+                    ASSERT_EQ(g.z, h.z);
                 }
     }
 }
@@ -292,6 +302,39 @@ TEST(BrickRenderTest, ImagesAreIndependentOfBrickSizeAndBricksAreCounted) {
     const auto st = cl->render(makeRenderParams(syn), bakeTransferFunction(syn.transfer), periodPalette(syn.transfer), img, {});
     EXPECT_EQ(st.bricks, std::uint64_t(4 * 3 * 5));
     EXPECT_EQ(st.bricks_touched, st.bricks);
+}
+
+// Truth: a packed gradient keeps each component to within 1/255 of the
+// largest one (8-bit mantissas under a shared exponent), so its direction to
+// within sqrt(3)/255 rad (0.4 degrees); zero stays exactly zero, NaN and
+// infinities become zero, gradients beyond 2^7 saturate.
+TEST(PackedGradientTest, ComponentsWithinOnePart255OfTheLargest) {
+    std::mt19937 rng(11);
+    std::uniform_real_distribution<float> unit(-1.0f, 1.0f), expo(-20.0f, 6.0f);
+    double worst_angle = 0;
+    for (int i = 0; i < 200000; ++i) {
+        const float s = std::exp2(expo(rng));
+        const float4 g{unit(rng) * s, unit(rng) * s, unit(rng) * s, 0.0f};
+        const float4 h = shared::fv_unpack_gradient(shared::fv_pack_gradient(g));
+        const float m = std::max({std::fabs(g.x), std::fabs(g.y), std::fabs(g.z)});
+        ASSERT_LE(std::fabs(h.x - g.x), m / 255) << i;
+        ASSERT_LE(std::fabs(h.y - g.y), m / 255) << i;
+        ASSERT_LE(std::fabs(h.z - g.z), m / 255) << i;
+        ASSERT_EQ(h.w, 0.0f);
+        const double c = shared::dot(g, h) / (shared::length(g) * shared::length(h));
+        worst_angle = std::max(worst_angle, std::acos(std::min(1.0, c)));
+    }
+    EXPECT_LE(worst_angle, std::sqrt(3.0) / 255);
+    const auto roundTrip = [](float4 g) { return shared::fv_unpack_gradient(shared::fv_pack_gradient(g)); };
+    for (const float4 g : {float4{0, 0, 0, 0}, float4{NAN, 1, 0, 0}, float4{INFINITY, 0, 0, 0}, float4{1e-9f, 0, 0, 0}}) {
+        const float4 h = roundTrip(g);
+        EXPECT_EQ(h.x, 0.0f);
+        EXPECT_EQ(h.y, 0.0f);
+        EXPECT_EQ(h.z, 0.0f);
+    }
+    EXPECT_EQ(roundTrip(float4{1000, 0, 0, 0}).x, 255.0f / 256.0f * 128.0f);
+    EXPECT_EQ(roundTrip(float4{-0.5f, 0.25f, 0, 0}).x, -0.5f);
+    EXPECT_EQ(roundTrip(float4{-0.5f, 0.25f, 0, 0}).y, 0.25f);
 }
 
 }  // namespace

@@ -46,6 +46,8 @@ using ProgressFn = std::function<void(double fraction)>;
 
 // Bytes of device memory a lattice of `voxels` voxels needs (value, gradient, period).
 constexpr std::uint64_t kBytesPerVoxel = sizeof(float) + sizeof(float4) + 1;
+// ... and per voxel of the brick pool (value, packed gradient, period).
+constexpr std::uint64_t kPoolBytesPerVoxel = sizeof(float) + sizeof(std::uint32_t) + 1;
 
 class RenderBackend {
 public:

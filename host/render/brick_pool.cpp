@@ -39,7 +39,7 @@ int poolSlots(const BrickLayout& layout, int pool_slots) {
 }
 
 std::uint64_t poolBytes(const BrickLayout& layout, int slots) {
-    return std::uint64_t(slots) * layout.slotVoxels() * kBytesPerVoxel;
+    return std::uint64_t(slots) * layout.slotVoxels() * kPoolBytesPerVoxel;
 }
 
 void residentAll(const BrickLayout& layout, int slots, std::vector<int>& page_table, std::vector<int>& slot_brick) {
@@ -58,7 +58,7 @@ HostBrickPool buildBrickPool(const HostLattice& lattice, int brick_size, int poo
     residentAll(p.layout, p.slots, p.page_table, p.slot_brick);
     const std::size_t n = std::size_t(p.slots) * p.layout.slotVoxels();
     p.values.assign(n, 0.0f);
-    p.gradients.assign(n, float4{});
+    p.gradients.assign(n, FV_GRADIENT_ZERO);
     p.periods.assign(n, 0);
     const auto [nx, ny, nz] = lattice.dims;
     const int e = shared::fv_slot_edge(p.layout.shift);
@@ -114,7 +114,7 @@ void checkLatticeFitsMemory(const std::array<int, 3>& dims, std::uint64_t global
     const int slots = layout.count();
     const std::uint64_t pool_voxels = std::uint64_t(slots) * layout.slotVoxels();
     const std::uint64_t need = voxels * kBytesPerVoxel + poolBytes(layout, slots);
-    const std::uint64_t largest = std::max(voxels, pool_voxels) * sizeof(float4);
+    const std::uint64_t largest = std::max(voxels * sizeof(float4), pool_voxels * sizeof(float));
     if (need > global_mem_bytes)
         throw InputError(what + " needs " + formatGiB(need) + " of memory; " + device_name + " has " +
                          formatGiB(global_mem_bytes));

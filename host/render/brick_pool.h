@@ -41,7 +41,7 @@ struct HostBrickPool {
     BrickLayout layout;
     int slots = 0;
     std::vector<float> values;
-    std::vector<float4> gradients;
+    std::vector<std::uint32_t> gradients;  // packed (fv_pack_gradient)
     std::vector<std::uint8_t> periods;
     std::vector<int> page_table;  // brick index -> slot, -1 = not resident
     std::vector<int> slot_brick;  // slot -> brick index, -1 = free

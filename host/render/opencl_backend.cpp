@@ -80,7 +80,7 @@ struct OpenClBackend::State {
         const std::size_t n = std::size_t(slots) * layout.slotVoxels();
         try {
             pool_values = cl::Buffer(context, CL_MEM_READ_WRITE, n * sizeof(float));
-            pool_gradients = cl::Buffer(context, CL_MEM_READ_WRITE, n * sizeof(float4));
+            pool_gradients = cl::Buffer(context, CL_MEM_READ_WRITE, n * sizeof(std::uint32_t));
             pool_periods = cl::Buffer(context, CL_MEM_READ_WRITE, n);
         } catch (const cl::Error& e) {
             cl_util::rethrow(e, "allocating the brick pool (" + std::to_string(slots) + " slots, " +

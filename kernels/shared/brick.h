@@ -8,7 +8,8 @@
 // [b*B, b*B + B]: B + 1 per axis, an apron of one voxel on the high side.
 // The gradients are copied from the lattice-wide precomputed per-voxel
 // central differences, so they need no apron of their own (the differences
-// were taken before bricking, across brick borders). Voxels past the
+// were taken before bricking, across brick borders); the pool stores them
+// packed (kernels/shared/gradient_pack.h). Voxels past the
 // lattice's last one (edge bricks of sizes not divisible by B) repeat it:
 // they are stored but never read.
 //
@@ -20,6 +21,7 @@
 #ifndef FV_SHARED_BRICK_H
 #define FV_SHARED_BRICK_H
 
+#include "gradient_pack.h"
 #include "types.h"
 
 FV_NAMESPACE_BEGIN
@@ -88,7 +90,7 @@ FV_INLINE int fv_brick_origin(int b, int shift, int level) { return b << (shift 
 FV_INLINE void fv_brick_fill_row(FV_GLOBAL const float* values, FV_GLOBAL const float4* gradients,
                                  FV_GLOBAL const uchar* periods, int nx, int ny, int nz, int shift, int brick,
                                  int slot, int ly, int lz, FV_GLOBAL float* pool_values,
-                                 FV_GLOBAL float4* pool_gradients, FV_GLOBAL uchar* pool_periods) {
+                                 FV_GLOBAL uint* pool_gradients, FV_GLOBAL uchar* pool_periods) {
     const int e = fv_slot_edge(shift);
     const FvBrickId id = fv_brick_id(brick, nx, ny, nz, shift);
     const int x0 = fv_brick_origin(id.x, shift, 0);
@@ -99,7 +101,7 @@ FV_INLINE void fv_brick_fill_row(FV_GLOBAL const float* values, FV_GLOBAL const 
     for (int lx = 0; lx < e; ++lx) {
         const int src = row + min(x0 + lx, nx - 1);
         pool_values[dst + lx] = values[src];
-        pool_gradients[dst + lx] = gradients[src];
+        pool_gradients[dst + lx] = fv_pack_gradient(gradients[src]);
         pool_periods[dst + lx] = periods[src];
     }
 }

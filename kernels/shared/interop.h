@@ -52,6 +52,60 @@ typedef int8 fv_lanei;
 #define FV_AS_LANEI(x) as_int8(x)
 #define FV_AS_LANEF(x) as_float8(x)
 #endif
+
+// Lanes for the packet ray caster (kernels/shared/raycast_lanes.h): unsigned
+// lanes, conversions, horizontal reductions, one element per lane gathered
+// from global memory, and lanes spilled to a private array.
+#if FV_LANES == 16
+typedef uint16 fv_laneu;
+#define FV_CONVERT_LANEI(x) convert_int16(x)
+#define FV_AS_LANEU(x) as_uint16(x)
+#define FV_LANE_STORE(v, arr) vstore16((v), 0, (arr))
+#define FV_GATHER_LANES(T, p, i)                                                                              \
+    ((T)((p)[(i).s0], (p)[(i).s1], (p)[(i).s2], (p)[(i).s3], (p)[(i).s4], (p)[(i).s5], (p)[(i).s6], (p)[(i).s7], \
+         (p)[(i).s8], (p)[(i).s9], (p)[(i).sa], (p)[(i).sb], (p)[(i).sc], (p)[(i).sd], (p)[(i).se], (p)[(i).sf]))
+#define FV_GATHER_MEMBER(T, p, i, m)                                                                          \
+    ((T)((p)[(i).s0].m, (p)[(i).s1].m, (p)[(i).s2].m, (p)[(i).s3].m, (p)[(i).s4].m, (p)[(i).s5].m,             \
+         (p)[(i).s6].m, (p)[(i).s7].m, (p)[(i).s8].m, (p)[(i).s9].m, (p)[(i).sa].m, (p)[(i).sb].m,             \
+         (p)[(i).sc].m, (p)[(i).sd].m, (p)[(i).se].m, (p)[(i).sf].m))
+FV_INLINE int fv_hmin_lanes(int16 v) {
+    int8 a = min(v.lo, v.hi);
+    int4 b = min(a.lo, a.hi);
+    int2 c = min(b.lo, b.hi);
+    return min(c.x, c.y);
+}
+FV_INLINE int fv_hmax_lanes(int16 v) {
+    int8 a = max(v.lo, v.hi);
+    int4 b = max(a.lo, a.hi);
+    int2 c = max(b.lo, b.hi);
+    return max(c.x, c.y);
+}
+#else
+typedef uint8 fv_laneu;
+#define FV_CONVERT_LANEI(x) convert_int8(x)
+#define FV_AS_LANEU(x) as_uint8(x)
+#define FV_LANE_STORE(v, arr) vstore8((v), 0, (arr))
+#define FV_GATHER_LANES(T, p, i) \
+    ((T)((p)[(i).s0], (p)[(i).s1], (p)[(i).s2], (p)[(i).s3], (p)[(i).s4], (p)[(i).s5], (p)[(i).s6], (p)[(i).s7]))
+#define FV_GATHER_MEMBER(T, p, i, m)                                                                   \
+    ((T)((p)[(i).s0].m, (p)[(i).s1].m, (p)[(i).s2].m, (p)[(i).s3].m, (p)[(i).s4].m, (p)[(i).s5].m,      \
+         (p)[(i).s6].m, (p)[(i).s7].m))
+FV_INLINE int fv_hmin_lanes(int8 v) {
+    int4 b = min(v.lo, v.hi);
+    int2 c = min(b.lo, b.hi);
+    return min(c.x, c.y);
+}
+FV_INLINE int fv_hmax_lanes(int8 v) {
+    int4 b = max(v.lo, v.hi);
+    int2 c = max(b.lo, b.hi);
+    return max(c.x, c.y);
+}
+#endif
+#define FV_GATHERF(p, i) FV_GATHER_LANES(fv_lanef, p, i)
+#define FV_GATHERI(p, i) FV_GATHER_LANES(fv_lanei, p, i)
+#define FV_GATHERU(p, i) FV_GATHER_LANES(fv_laneu, p, i)
+#define FV_GATHER4(p, i, m) FV_GATHER_MEMBER(fv_lanef, p, i, m)
+#define fv_lanes_rsqrt(x) native_rsqrt(x)
 #define make_float4(x, y, z, w) ((float4)((x), (y), (z), (w)))
 // Per-sample transcendental functions of the ray caster: the native_ forms,
 // whose few-ulp error is far below the twin tolerance (1e-4) and which PoCL
@@ -132,6 +186,10 @@ inline int max(int a, int b) { return std::max(a, b); }
 using std::ceil;
 using std::exp;
 using std::fabs;
+using std::ilogb;
+using std::isinf;
+using std::ldexp;
+using std::rint;
 using std::floor;
 using std::isnan;
 using std::log;
@@ -158,6 +216,19 @@ inline float fv_powr(float x, float y) { return std::pow(x, y); }
 inline float4 fv_normalize(float4 v) { return v * (1.0f / std::sqrt(dot(v, v))); }
 inline float fv_length(float4 v) { return std::sqrt(dot(v, v)); }
 inline int select(int a, int b, int c) { return c ? b : a; }
+// Packet lanes of the ray caster on the host: one ray.
+using fv_laneu = uint;
+#define FV_CONVERT_LANEI(x) (static_cast<int>(x))
+inline uint FV_AS_LANEU(int x) { return static_cast<uint>(x); }
+inline int FV_AS_LANEI(uint x) { return static_cast<int>(x); }
+#define FV_LANE_STORE(v, arr) ((arr)[0] = (v))
+#define FV_GATHERF(p, i) ((p)[i])
+#define FV_GATHERI(p, i) (static_cast<int>((p)[i]))
+#define FV_GATHERU(p, i) (static_cast<uint>((p)[i]))
+#define FV_GATHER4(p, i, m) ((p)[i].m)
+inline int fv_hmin_lanes(int v) { return v; }
+inline int fv_hmax_lanes(int v) { return v; }
+inline float fv_lanes_rsqrt(float x) { return 1.0f / std::sqrt(x); }
 // The same flags from the twin's host threads: relaxed atomics, so the
 // concurrent stores are defined behaviour.
 inline void fv_flag_byte(uchar* p) {

@@ -19,7 +19,7 @@ FV_NAMESPACE_BEGIN
 typedef struct {
     // The pool: slots of fv_slot_voxels(brick_shift) voxels, x fastest within a slot.
     FV_GLOBAL const float* values;
-    FV_GLOBAL const float4* gradients;  // xyz: d value / d voxel; same indexing
+    FV_GLOBAL const uint* gradients;    // d value / d voxel, packed (fv_pack_gradient); same indexing
     FV_GLOBAL const uchar* periods;     // attracting-cycle length, 0 = none/unknown
     FV_GLOBAL const int* page_table;    // level-0 brick index -> slot, -1 = not resident
     FV_GLOBAL uchar* touched;           // per brick index, set to 1 when sampled (fv_touch); null: not recorded
@@ -107,11 +107,11 @@ FV_INLINE float fv_cell_value(const FvVolumeView* V, const FvCell* c) {
 FV_INLINE float4 fv_cell_gradient(const FvVolumeView* V, const FvCell* c) {
     const int e = fv_slot_edge(V->brick_shift);
     const int sx = 1, sy = e, sz = e * e;
-    FV_GLOBAL const float4* g = V->gradients + c->base;
-    float4 x00 = fv_lerp4(g[0], g[sx], c->tx);
-    float4 x10 = fv_lerp4(g[sy], g[sy + sx], c->tx);
-    float4 x01 = fv_lerp4(g[sz], g[sz + sx], c->tx);
-    float4 x11 = fv_lerp4(g[sz + sy], g[sz + sy + sx], c->tx);
+    FV_GLOBAL const uint* g = V->gradients + c->base;
+    float4 x00 = fv_lerp4(fv_unpack_gradient(g[0]), fv_unpack_gradient(g[sx]), c->tx);
+    float4 x10 = fv_lerp4(fv_unpack_gradient(g[sy]), fv_unpack_gradient(g[sy + sx]), c->tx);
+    float4 x01 = fv_lerp4(fv_unpack_gradient(g[sz]), fv_unpack_gradient(g[sz + sx]), c->tx);
+    float4 x11 = fv_lerp4(fv_unpack_gradient(g[sz + sy]), fv_unpack_gradient(g[sz + sy + sx]), c->tx);
     return fv_lerp4(fv_lerp4(x00, x10, c->ty), fv_lerp4(x01, x11, c->ty), c->tz);
 }
 

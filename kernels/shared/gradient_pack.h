@@ -1,0 +1,61 @@
+// The brick pool's gradient format (kernels/shared/brick.h fills it,
+// kernels/shared/volume.h and the packet ray caster read it).
+#ifndef FV_SHARED_GRADIENT_PACK_H
+#define FV_SHARED_GRADIENT_PACK_H
+
+#include "interop.h"
+
+FV_NAMESPACE_BEGIN
+
+// Gradients in the pool: 32 bits per voxel, a shared exponent and three 9-bit
+// mantissas, because shading gathers eight gradients per sample and a float4
+// each made those gathers the largest cost of a shaded frame (4 bytes
+// instead of 16 per voxel, one load instead of four). Bits 0-8, 9-17, 18-26:
+// q + 256 with q in [-255, 255]; bits 27-31: E; g = q * 2^(E - 32). The
+// largest component keeps 8 bits: each component is within 1/255 of the
+// largest, the direction within 0.4 degrees. Components below 2^-9 of the
+// largest round to 0; gradients below 2^-24 and any with a NaN or infinite
+// component become 0; beyond 2^7 they saturate.
+#define FV_GRADIENT_ZERO (256u | (256u << 9) | (256u << 18))
+
+FV_INLINE uint fv_pack_gradient_axis(float g, int e) {
+    const int q = clamp((int)rint(ldexp(g, 8 - e)), -255, 255);
+    return (uint)(q + 256);
+}
+
+FV_INLINE uint fv_pack_gradient(float4 g) {
+    const float m = fmax(fmax(fabs(g.x), fabs(g.y)), fabs(g.z));
+    if (isnan(g.x) || isnan(g.y) || isnan(g.z) || isinf(m) || !(m >= 5.9604645e-8f)) return FV_GRADIENT_ZERO;
+    // m (1 + 2^-9) < 2^e, so no mantissa rounds up to 256
+    const int e = min(ilogb(m * 1.001953125f) + 1, 7);
+    return fv_pack_gradient_axis(g.x, e) | (fv_pack_gradient_axis(g.y, e) << 9) |
+           (fv_pack_gradient_axis(g.z, e) << 18) | ((uint)(e + 24) << 27);
+}
+
+// Unpacks lanes of packed gradients (a single word in the twin); the scalar
+// samplers and the packet ray caster share it.
+FV_INLINE void fv_unpack_gradient_lanes(fv_laneu w, fv_lanef* gx, fv_lanef* gy, fv_lanef* gz) {
+    const fv_lanef scale = FV_AS_LANEF(FV_AS_LANEI((w >> 27) + 95u) << 23);  // 2^(E - 32)
+    *gx = FV_CONVERT_LANEF(FV_AS_LANEI(w & 511u) - 256) * scale;
+    *gy = FV_CONVERT_LANEF(FV_AS_LANEI((w >> 9) & 511u) - 256) * scale;
+    *gz = FV_CONVERT_LANEF(FV_AS_LANEI((w >> 18) & 511u) - 256) * scale;
+}
+
+
+// One packed gradient (the device's lanes are vectors, so it is spelled out).
+FV_INLINE float4 fv_unpack_gradient(uint w) {
+    float x, y, z;
+#if FV_DEVICE
+    const float scale = as_float((int)((w >> 27) + 95u) << 23);
+    x = (float)((int)(w & 511u) - 256) * scale;
+    y = (float)((int)((w >> 9) & 511u) - 256) * scale;
+    z = (float)((int)((w >> 18) & 511u) - 256) * scale;
+#else
+    fv_unpack_gradient_lanes(w, &x, &y, &z);
+#endif
+    return make_float4(x, y, z, 0.0f);
+}
+
+FV_NAMESPACE_END
+
+#endif  // FV_SHARED_GRADIENT_PACK_H
