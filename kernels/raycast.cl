@@ -1,5 +1,12 @@
-// Ray casting: one work-item per pixel.
-#include "shared/raycast.h"
+// Ray casting: one work-item per block of FV_PACKET_W x FV_PACKET_H pixels.
+// Front-to-back compositing marches the block as one packet of FV_LANES rays
+// (kernels/shared/raycast_lanes.h); the other modes march its pixels one by
+// one (kernels/shared/raycast.h).
+#include "shared/raycast_lanes.h"
+
+#if FV_PACKET_W * FV_PACKET_H != FV_LANES
+#error "a ray-casting packet is one block of pixels"
+#endif
 
 __kernel void fv_render(__constant FvRenderParams* P, __global const FvLutEntry* lut,
                         __global const float4* palette, __global const float* pool_values,
@@ -8,10 +15,8 @@ __kernel void fv_render(__constant FvRenderParams* P, __global const FvLutEntry*
                         __global uint* status, __global const uchar* occupancy, __global float4* out_rgba, __global float* out_depth,
                         __global uint* out_counts,
                         int tile_x, int tile_y, int tile_w, int tile_h) {
-    const int lx = get_global_id(0), ly = get_global_id(1);
-    if (lx >= tile_w || ly >= tile_h) return;
-    const int px = tile_x + lx, py = tile_y + ly;
-    if (px >= P->width || py >= P->height) return;
+    const int bx = get_global_id(0) * FV_PACKET_W, by = get_global_id(1) * FV_PACKET_H;
+    if (bx >= tile_w || by >= tile_h) return;
 
     FvVolumeView V;
     V.values = pool_values;
@@ -33,13 +38,45 @@ __kernel void fv_render(__constant FvRenderParams* P, __global const FvLutEntry*
     V.coarse_cells_x = fv_macro_cells(P->dims_x, P->macro_shift + FV_MACRO_COARSE_SHIFT);
     V.coarse_cells_y = fv_macro_cells(P->dims_y, P->macro_shift + FV_MACRO_COARSE_SHIFT);
     V.coarse_offset = V.cells_x * V.cells_y * fv_macro_cells(P->dims_z, P->macro_shift);
-    FvPixel pix = fv_render_pixel(P, lut, palette, &V, px, py);
-
-    const int i = px + P->width * py;
-    out_rgba[i] = pix.rgba;
-    out_depth[i] = pix.depth;
-    // taken, skipped, macro cells looked up
-    out_counts[3 * i + 0] = pix.samples;
-    out_counts[3 * i + 1] = pix.skipped;
-    out_counts[3 * i + 2] = pix.cells;
+    const int w = min(FV_PACKET_W, min(tile_w - bx, P->width - tile_x - bx));
+    const int h = min(FV_PACKET_H, min(tile_h - by, P->height - tile_y - by));
+    if (P->mode == FV_MODE_COMPOSITE && P->order == FV_ORDER_FRONT_TO_BACK) {
+        const fv_lanei lane = convert_int16(FV_LANE_INDEX);
+        const fv_lanei lx = lane % FV_PACKET_W, ly = lane / FV_PACKET_W;
+        const fv_lanei valid = (lx < w) & (ly < h);
+        FvPixelLanes L = fv_march_front_to_back_lanes(P, lut, palette, &V, tile_x + bx + lx, tile_y + by + ly, valid);
+        float r[FV_LANES], g[FV_LANES], b[FV_LANES], a[FV_LANES], d[FV_LANES];
+        int n[FV_LANES], s[FV_LANES], c[FV_LANES];
+        FV_LANE_STORE(L.r, r);
+        FV_LANE_STORE(L.g, g);
+        FV_LANE_STORE(L.b, b);
+        FV_LANE_STORE(L.a, a);
+        FV_LANE_STORE(L.depth, d);
+        FV_LANE_STORE(L.samples, n);
+        FV_LANE_STORE(L.skipped, s);
+        FV_LANE_STORE(L.cells, c);
+        for (int j = 0; j < FV_LANES; ++j) {
+            if (j % FV_PACKET_W >= w || j / FV_PACKET_W >= h) continue;
+            const int i = tile_x + bx + j % FV_PACKET_W + P->width * (tile_y + by + j / FV_PACKET_W);
+            out_rgba[i] = (float4)(r[j], g[j], b[j], a[j]);
+            out_depth[i] = d[j];
+            out_counts[3 * i + 0] = (uint)n[j];
+            out_counts[3 * i + 1] = (uint)s[j];
+            out_counts[3 * i + 2] = (uint)c[j];
+        }
+        return;
+    }
+    for (int j = 0; j < FV_PACKET_W * FV_PACKET_H; ++j) {
+        const int ox = j % FV_PACKET_W, oy = j / FV_PACKET_W;
+        if (ox >= w || oy >= h) continue;
+        const int px = tile_x + bx + ox, py = tile_y + by + oy;
+        FvPixel pix = fv_render_pixel(P, lut, palette, &V, px, py);
+        const int i = px + P->width * py;
+        out_rgba[i] = pix.rgba;
+        out_depth[i] = pix.depth;
+        // taken, skipped, macro cells looked up
+        out_counts[3 * i + 0] = pix.samples;
+        out_counts[3 * i + 1] = pix.skipped;
+        out_counts[3 * i + 2] = pix.cells;
+    }
 }

@@ -12,7 +12,7 @@
 #include "host/render/macro_grid.h"
 #include "host/render/tiles.h"
 #include "kernels/shared/fractal.h"
-#include "kernels/shared/raycast.h"
+#include "kernels/shared/raycast_lanes.h"
 
 namespace fracvol {
 namespace {
@@ -31,6 +31,24 @@ void parallelFor(int threads, int n, Body&& body) {
     for (int t = 1; t < threads; ++t) pool.emplace_back(worker);
     worker();
     for (auto& th : pool) th.join();
+}
+
+// One pixel, as the kernel computes it: front-to-back compositing runs the
+// packet code with a packet of one ray (the twin's lanes are scalars), the
+// other modes the per-pixel code.
+shared::FvPixel renderPixel(const FvRenderParams& p, const std::vector<FvLutEntry>& lut,
+                            const std::vector<float4>& palette, const shared::FvVolumeView& view, int px, int py) {
+    if (p.mode != FV_MODE_COMPOSITE || p.order != FV_ORDER_FRONT_TO_BACK)
+        return shared::fv_render_pixel(&p, lut.data(), palette.data(), &view, px, py);
+    const shared::FvPixelLanes l =
+        shared::fv_march_front_to_back_lanes(&p, lut.data(), palette.data(), &view, px, py, FV_MASK_TRUE);
+    shared::FvPixel pix;
+    pix.rgba = float4{l.r, l.g, l.b, l.a};
+    pix.depth = l.depth;
+    pix.samples = static_cast<unsigned>(l.samples);
+    pix.skipped = static_cast<unsigned>(l.skipped);
+    pix.cells = static_cast<unsigned>(l.cells);
+    return pix;
 }
 
 }  // namespace
@@ -167,7 +185,7 @@ FrameStats ReferenceBackend::render(const FvRenderParams& p, const std::vector<F
         std::uint64_t local = 0, local_skipped = 0, local_cells = 0;
         for (int py = tile.y; py < tile.y + tile.height; ++py)
             for (int px = tile.x; px < tile.x + tile.width; ++px) {
-                const auto pix = shared::fv_render_pixel(&p, lut.data(), palette.data(), &view, px, py);
+                const auto pix = renderPixel(p, lut, palette, view, px, py);
                 const std::size_t i = std::size_t(px) + std::size_t(p.width) * py;
                 out.rgba[4 * i + 0] = pix.rgba.x;
                 out.rgba[4 * i + 1] = pix.rgba.y;

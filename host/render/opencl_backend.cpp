@@ -352,8 +352,11 @@ FrameStats OpenClBackend::render(const FvRenderParams& p, const std::vector<FvLu
             k.setArg(a + 1, tile.y);
             k.setArg(a + 2, tile.width);
             k.setArg(a + 3, tile.height);
-            // work-group shape left to PoCL: 1x1, 8x8 and 64x1 measured the same
-            s_->queue.enqueueNDRangeKernel(k, cl::NullRange, cl::NDRange(tile.width, tile.height));
+            // one work-item per block of pixels (a packet of rays)
+            s_->queue.enqueueNDRangeKernel(k, cl::NullRange,
+                                           cl::NDRange((tile.width + FV_PACKET_W - 1) / FV_PACKET_W,
+                                                       (tile.height + FV_PACKET_H - 1) / FV_PACKET_H),
+                                           cl::NDRange(1, 1));
             if (progress) {
                 s_->queue.finish();
                 progress(double(t + 1) / tiles.size());

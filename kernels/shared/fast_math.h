@@ -25,6 +25,29 @@ FV_INLINE fv_lanef fv_lanes_log(fv_lanef x) {
     return series + FV_CONVERT_LANEF(e) * 0.693147181f;
 }
 
+// 2^x for lanes: 2^n (n = x rounded) from the exponent bits times a degree-6
+// Taylor polynomial of 2^f, f = x - n in [-1/2, 1/2] (coefficients ln2^k / k!;
+// truncation below 1.3e-7, relative). Arguments below -126 give 0,
+// above 127 are clamped.
+FV_INLINE fv_lanef fv_lanes_exp2(fv_lanef x) {
+    fv_lanef xc = fmin(fmax(x, FV_LANEF(-126.0f)), FV_LANEF(127.0f));
+    fv_lanef fl = floor(xc + 0.5f);
+    fv_lanef f = xc - fl;
+    fv_lanef poly =
+        1.0f + f * (0.693147181f + f * (0.240226507f + f * (0.0555041087f + f * (0.00961812911f +
+                                                                               f * (0.00133335581f + f * 0.000154035304f)))));
+    fv_lanef scale = FV_AS_LANEF((FV_CONVERT_LANEI(fl) + 127) << 23);
+    return select(poly * scale, FV_LANEF(0.0f), x < -126.0f);
+}
+
+FV_INLINE fv_lanef fv_lanes_exp(fv_lanef x) { return fv_lanes_exp2(x * 1.44269504f); }
+
+// x^y for x >= 0 (0 for x <= 0): the ray caster's specular term.
+FV_INLINE fv_lanef fv_lanes_pow(fv_lanef x, float y) {
+    fv_lanef r = fv_lanes_exp2(fv_lanes_log(fmax(x, FV_LANEF(1e-30f))) * (1.44269504f * y));
+    return select(FV_LANEF(0.0f), r, x > 0.0f);
+}
+
 FV_NAMESPACE_END
 
 #endif  // FV_SHARED_FAST_MATH_H

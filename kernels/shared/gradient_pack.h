@@ -42,18 +42,11 @@ FV_INLINE void fv_unpack_gradient_lanes(fv_laneu w, fv_lanef* gx, fv_lanef* gy, 
 }
 
 
-// One packed gradient (the device's lanes are vectors, so it is spelled out).
+// One packed gradient.
 FV_INLINE float4 fv_unpack_gradient(uint w) {
-    float x, y, z;
-#if FV_DEVICE
-    const float scale = as_float((int)((w >> 27) + 95u) << 23);
-    x = (float)((int)(w & 511u) - 256) * scale;
-    y = (float)((int)((w >> 9) & 511u) - 256) * scale;
-    z = (float)((int)((w >> 18) & 511u) - 256) * scale;
-#else
-    fv_unpack_gradient_lanes(w, &x, &y, &z);
-#endif
-    return make_float4(x, y, z, 0.0f);
+    const float scale = fv_as_float((int)((w >> 27) + 95u) << 23);
+    return make_float4((float)((int)(w & 511u) - 256) * scale, (float)((int)((w >> 9) & 511u) - 256) * scale,
+                       (float)((int)((w >> 18) & 511u) - 256) * scale, 0.0f);
 }
 
 FV_NAMESPACE_END

@@ -106,6 +106,8 @@ FV_INLINE int fv_hmax_lanes(int8 v) {
 #define FV_GATHERU(p, i) FV_GATHER_LANES(fv_laneu, p, i)
 #define FV_GATHER4(p, i, m) FV_GATHER_MEMBER(fv_lanef, p, i, m)
 #define fv_lanes_rsqrt(x) native_rsqrt(x)
+#define fv_as_float(x) as_float(x)
+#define FV_INT_MAX INT_MAX
 #define make_float4(x, y, z, w) ((float4)((x), (y), (z), (w)))
 // Per-sample transcendental functions of the ray caster: the native_ forms,
 // whose few-ulp error is far below the twin tolerance (1e-4) and which PoCL
@@ -229,6 +231,8 @@ inline int FV_AS_LANEI(uint x) { return static_cast<int>(x); }
 inline int fv_hmin_lanes(int v) { return v; }
 inline int fv_hmax_lanes(int v) { return v; }
 inline float fv_lanes_rsqrt(float x) { return 1.0f / std::sqrt(x); }
+inline float fv_as_float(int x) { return std::bit_cast<float>(x); }
+#define FV_INT_MAX (std::numeric_limits<int>::max())
 // The same flags from the twin's host threads: relaxed atomics, so the
 // concurrent stores are defined behaviour.
 inline void fv_flag_byte(uchar* p) {

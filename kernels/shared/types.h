@@ -57,6 +57,11 @@ FV_STATIC_ASSERT(sizeof(FvFractalParams) == 160, "FvFractalParams layout");
 #define FV_SHADING_PHONG 1
 #define FV_SHADING_BLINN_PHONG 2
 
+// The ray caster's work-item covers a block of FV_PACKET_W x FV_PACKET_H
+// pixels (one packet of rays, kernels/shared/raycast_lanes.h).
+#define FV_PACKET_W 4
+#define FV_PACKET_H 4
+
 // Everything a ray needs, in one constant buffer.
 //
 // World space is the lattice's slice space. Voxel space has voxel (i, j, k) at

@@ -1,0 +1,407 @@
+// Front-to-back compositing in packets: FV_LANES rays at once (a 4x4 pixel
+// block per work-item on the device, one ray per call in the twin).
+//
+// Why: PoCL vectorises across work-items only in loops without
+// data-dependent exits, and ray marching has them (entry, exit, early
+// termination, skipping), so one ray per work-item ran scalar. Here every
+// step is written in lane types (float16 on the device), each lane's
+// memory reads are gathers, and masks say which lanes take the sample. The
+// math is that of kernels/shared/raycast.h step for step: the same anchored
+// sample grid, segment clipping, trilinear reconstruction, classification,
+// period colouring, shading and compositing, and the same sample-exact
+// skipping of empty macro cells (fine level; cells are looked up per
+// sample, runs are verified like fv_macro_run). The packet's sample index k
+// is shared: each lane takes k only within its own [k0, k1], past its own
+// skipped run, and while it is not yet opaque; when no lane wants k the
+// packet leaps to the next k some lane does.
+#ifndef FV_SHARED_RAYCAST_LANES_H
+#define FV_SHARED_RAYCAST_LANES_H
+
+#include "fast_math.h"
+#include "raycast.h"
+
+FV_NAMESPACE_BEGIN
+
+typedef struct {
+    fv_lanef ox, oy, oz;  // origin, voxel space
+    fv_lanef dx, dy, dz;  // unit direction, voxel space
+    fv_lanef ex, ey, ez;  // towards the eye (minus the world-space direction)
+    fv_lanef ix, iy, iz;  // 1 / d per axis, 0 where d is 0
+    fv_lanef world_per_t;
+    fv_lanef t_in, t_out;  // 0 for lanes that miss the box
+    fv_lanef jitter;
+    fv_lanef u_in, u_out;  // entry and exit in units of the sample grid
+    fv_lanei hit;          // mask: a valid pixel whose ray meets the box
+    fv_lanei k0, k1;       // sample range; k0 > k1 for lanes that miss
+} FvRayLanes;
+
+typedef struct {
+    fv_lanef r, g, b, a;  // premultiplied
+    fv_lanef depth;
+    fv_lanei samples, skipped, cells;
+} FvPixelLanes;
+
+FV_INLINE fv_lanef fv_lerp_lanes(fv_lanef a, fv_lanef b, fv_lanef t) { return a + (b - a) * t; }
+
+// fv_pixel_jitter, lane-wise
+FV_INLINE fv_lanef fv_pixel_jitter_lanes(fv_lanei px, fv_lanei py) {
+    fv_laneu h = FV_AS_LANEU(px) * 0x8da6b343u ^ FV_AS_LANEU(py) * 0xd8163841u;
+    h ^= h >> 15;
+    h *= 0x2c1b3c6du;
+    h ^= h >> 12;
+    h *= 0x297a2d39u;
+    h ^= h >> 15;
+    return FV_CONVERT_LANEF(h >> 8) * (1.0f / 16777216.0f);
+}
+
+// Slab clipping of one axis against [0, h] (fv_camera_ray's loop body).
+FV_INLINE void fv_clip_axis_lanes(fv_lanef o, fv_lanef d, float h, fv_lanef* t0, fv_lanef* t1, fv_lanei* miss) {
+    const fv_lanei parallel = d == 0.0f;
+    *miss = *miss | (parallel & ((o < 0.0f) | (o > h)));
+    const fv_lanef inv = 1.0f / select(d, FV_LANEF(1.0f), parallel);
+    const fv_lanef ta = (0.0f - o) * inv, tb = (h - o) * inv;
+    *t0 = select(fmax(*t0, fmin(ta, tb)), *t0, parallel);
+    *t1 = select(fmin(*t1, fmax(ta, tb)), *t1, parallel);
+}
+
+// fv_camera_ray, lane-wise; lanes outside `valid` miss.
+FV_INLINE FvRayLanes fv_camera_ray_lanes(FV_CONSTANT const FvRenderParams* P, fv_lanei px, fv_lanei py,
+                                         fv_lanei valid) {
+    FvRayLanes r;
+    const fv_lanef sx = (FV_CONVERT_LANEF(px) + 0.5f) / (float)P->width * 2.0f - 1.0f;
+    const fv_lanef sy = 1.0f - (FV_CONVERT_LANEF(py) + 0.5f) / (float)P->height * 2.0f;
+    fv_lanef wx, wy, wz, ox, oy, oz;
+    if (P->projection == FV_PROJECTION_PERSPECTIVE) {
+        wx = P->forward.x + P->right.x * sx + P->up.x * sy;
+        wy = P->forward.y + P->right.y * sx + P->up.y * sy;
+        wz = P->forward.z + P->right.z * sx + P->up.z * sy;
+        const fv_lanef len = sqrt(wx * wx + wy * wy + wz * wz);
+        wx = wx / len;
+        wy = wy / len;
+        wz = wz / len;
+        ox = FV_LANEF(P->eye.x);
+        oy = FV_LANEF(P->eye.y);
+        oz = FV_LANEF(P->eye.z);
+    } else {
+        ox = P->eye.x + P->right.x * sx + P->up.x * sy;
+        oy = P->eye.y + P->right.y * sx + P->up.y * sy;
+        oz = P->eye.z + P->right.z * sx + P->up.z * sy;
+        wx = FV_LANEF(P->forward.x);
+        wy = FV_LANEF(P->forward.y);
+        wz = FV_LANEF(P->forward.z);
+    }
+    r.ex = -wx;
+    r.ey = -wy;
+    r.ez = -wz;
+    r.ox = (ox - P->world_min.x) * P->voxel_per_world.x;
+    r.oy = (oy - P->world_min.y) * P->voxel_per_world.y;
+    r.oz = (oz - P->world_min.z) * P->voxel_per_world.z;
+    const fv_lanef vx = wx * P->voxel_per_world.x, vy = wy * P->voxel_per_world.y, vz = wz * P->voxel_per_world.z;
+    const fv_lanef len = sqrt(vx * vx + vy * vy + vz * vz);
+    r.dx = vx / len;
+    r.dy = vy / len;
+    r.dz = vz / len;
+    r.world_per_t = 1.0f / len;
+    r.ix = select(FV_LANEF(0.0f), 1.0f / r.dx, r.dx != 0.0f);
+    r.iy = select(FV_LANEF(0.0f), 1.0f / r.dy, r.dy != 0.0f);
+    r.iz = select(FV_LANEF(0.0f), 1.0f / r.dz, r.dz != 0.0f);
+
+    fv_lanef t0 = FV_LANEF(0.0f), t1 = FV_LANEF(FV_INFINITY);
+    fv_lanei miss = FV_LANEI(0);
+    fv_clip_axis_lanes(r.ox, r.dx, (float)(P->dims_x - 1), &t0, &t1, &miss);
+    fv_clip_axis_lanes(r.oy, r.dy, (float)(P->dims_y - 1), &t0, &t1, &miss);
+    fv_clip_axis_lanes(r.oz, r.dz, (float)(P->dims_z - 1), &t0, &t1, &miss);
+    r.hit = valid & !miss & (t0 <= t1);
+    r.t_in = select(FV_LANEF(0.0f), t0, r.hit);
+    r.t_out = select(FV_LANEF(0.0f), t1, r.hit);
+    r.jitter = P->jitter ? fv_pixel_jitter_lanes(px, py) : FV_LANEF(0.0f);
+    r.u_in = r.t_in / P->step - r.jitter;
+    r.u_out = r.t_out / P->step - r.jitter;
+    r.k0 = select(FV_LANEI(1), FV_CONVERT_LANEI(floor(r.u_in + 0.5f)), r.hit);
+    r.k1 = select(FV_LANEI(0), FV_CONVERT_LANEI(floor(r.u_out + 0.5f)), r.hit);
+    return r;
+}
+
+// fv_macro_axis, lane-wise
+FV_INLINE fv_lanei fv_macro_axis_lanes(fv_lanef p, int n, int shift) {
+    const fv_lanef f = clamp(p, 0.0f, (float)(n - 1));
+    return min(FV_CONVERT_LANEI(f), n - 2) >> shift;
+}
+
+FV_INLINE fv_lanei fv_macro_index_lanes(const FvVolumeView* V, fv_lanef x, fv_lanef y, fv_lanef z) {
+    const int s = V->macro_shift;
+    return fv_macro_axis_lanes(x, V->dims_x, s) +
+           V->cells_x * (fv_macro_axis_lanes(y, V->dims_y, s) + V->cells_y * fv_macro_axis_lanes(z, V->dims_z, s));
+}
+
+// The furthest t of cell c's interior (shrunk by FV_MACRO_MARGIN) along one axis.
+FV_INLINE fv_lanef fv_cell_exit_lanes(fv_lanef t_lim, fv_lanei c, int m, fv_lanef o, fv_lanef inv) {
+    const fv_lanef lo = FV_CONVERT_LANEF(c * m) + FV_MACRO_MARGIN, hi = FV_CONVERT_LANEF((c + 1) * m) - FV_MACRO_MARGIN;
+    const fv_lanef t_lo = (lo - o) * inv, t_hi = (hi - o) * inv;
+    return select(fmin(t_lim, fmax(t_lo, t_hi)), t_lim, inv == 0.0f);
+}
+
+// fv_macro_run (growing t) for fine cell `cell` of each lane's sample k: the
+// last sample of the run inside it, verified; k where that fails.
+FV_INLINE fv_lanei fv_macro_run_lanes(const FvVolumeView* V, const FvRayLanes* r, float step, int k,
+                                      fv_lanef px, fv_lanef py, fv_lanef pz, fv_lanei cell) {
+    const int s = V->macro_shift, m = 1 << s;
+    fv_lanef t_lim = FV_LANEF(FV_INFINITY);
+    t_lim = fv_cell_exit_lanes(t_lim, fv_macro_axis_lanes(px, V->dims_x, s), m, r->ox, r->ix);
+    t_lim = fv_cell_exit_lanes(t_lim, fv_macro_axis_lanes(py, V->dims_y, s), m, r->oy, r->iy);
+    t_lim = fv_cell_exit_lanes(t_lim, fv_macro_axis_lanes(pz, V->dims_z, s), m, r->oz, r->iz);
+    const fv_lanef u = clamp(t_lim / step - r->jitter, FV_LANEF((float)k), FV_CONVERT_LANEF(r->k1));
+    const fv_lanei k_end = FV_CONVERT_LANEI(floor(u));
+    const fv_lanef t_end = clamp((FV_CONVERT_LANEF(k_end) + r->jitter) * step, r->t_in, r->t_out);
+    const fv_lanei same = fv_macro_index_lanes(V, r->ox + r->dx * t_end, r->oy + r->dy * t_end,
+                                               r->oz + r->dz * t_end) == cell;
+    return select(FV_LANEI(k), k_end, same);
+}
+
+// fv_cell_axis, lane-wise
+FV_INLINE fv_lanei fv_cell_axis_lanes(fv_lanef p, int n, fv_lanef* t) {
+    const fv_lanef f = clamp(p, 0.0f, (float)(n - 1));
+    const fv_lanei i = min(FV_CONVERT_LANEI(f), n - 2);
+    *t = f - FV_CONVERT_LANEF(i);
+    return i;
+}
+
+// The 2x2x2 corners of each lane's cell: pool index of the low corner and
+// the strides to the others.
+typedef struct {
+    fv_lanei base;
+    fv_lanei brick;
+    fv_lanef tx, ty, tz;
+} FvCellLanes;
+
+// fv_locate, lane-wise; lanes outside `take` read slot 0's first cell.
+FV_INLINE FvCellLanes fv_locate_lanes(const FvVolumeView* V, fv_lanef x, fv_lanef y, fv_lanef z, fv_lanei take) {
+    FvCellLanes c;
+    const fv_lanei ix = fv_cell_axis_lanes(x, V->dims_x, &c.tx);
+    const fv_lanei iy = fv_cell_axis_lanes(y, V->dims_y, &c.ty);
+    const fv_lanei iz = fv_cell_axis_lanes(z, V->dims_z, &c.tz);
+    const int s = V->brick_shift, m = (1 << s) - 1, e = fv_slot_edge(s);
+    c.brick = select(FV_LANEI(0), (ix >> s) + V->bricks_x * ((iy >> s) + V->bricks_y * (iz >> s)), take);
+    fv_lanei slot = FV_GATHERI(V->page_table, c.brick);
+    const fv_lanei missing = take & (slot < 0);
+    if (FV_ANY(missing) && V->status) fv_status_or(V->status, FV_STATUS_BRICK_MISSING);
+    slot = select(slot, FV_LANEI(0), slot < 0);
+    c.base = select(FV_LANEI(0), slot * (e * e * e) + (ix & m) + e * ((iy & m) + e * (iz & m)), take);
+    return c;
+}
+
+// fv_cell_value, lane-wise
+FV_INLINE fv_lanef fv_cell_value_lanes(const FvVolumeView* V, const FvCellLanes* c) {
+    const int e = fv_slot_edge(V->brick_shift);
+    FV_GLOBAL const float* v = V->values;
+    const fv_lanei b0 = c->base, b1 = c->base + e * e;
+    const fv_lanef x00 = fv_lerp_lanes(FV_GATHERF(v, b0), FV_GATHERF(v, b0 + 1), c->tx);
+    const fv_lanef x10 = fv_lerp_lanes(FV_GATHERF(v, b0 + e), FV_GATHERF(v, b0 + e + 1), c->tx);
+    const fv_lanef x01 = fv_lerp_lanes(FV_GATHERF(v, b1), FV_GATHERF(v, b1 + 1), c->tx);
+    const fv_lanef x11 = fv_lerp_lanes(FV_GATHERF(v, b1 + e), FV_GATHERF(v, b1 + e + 1), c->tx);
+    return fv_lerp_lanes(fv_lerp_lanes(x00, x10, c->ty), fv_lerp_lanes(x01, x11, c->ty), c->tz);
+}
+
+// fv_cell_gradient, lane-wise: the eight packed corners, unpacked and blended.
+FV_INLINE void fv_gradient_corners_lanes(FV_GLOBAL const uint* g, fv_lanei i, fv_lanef t, fv_lanef* gx, fv_lanef* gy,
+                                         fv_lanef* gz) {
+    fv_lanef ax, ay, az, bx, by, bz;
+    fv_unpack_gradient_lanes(FV_GATHERU(g, i), &ax, &ay, &az);
+    fv_unpack_gradient_lanes(FV_GATHERU(g, i + 1), &bx, &by, &bz);
+    *gx = fv_lerp_lanes(ax, bx, t);
+    *gy = fv_lerp_lanes(ay, by, t);
+    *gz = fv_lerp_lanes(az, bz, t);
+}
+
+FV_INLINE void fv_cell_gradient_lanes(const FvVolumeView* V, const FvCellLanes* c, fv_lanef* gx, fv_lanef* gy,
+                                      fv_lanef* gz) {
+    const int e = fv_slot_edge(V->brick_shift);
+    const fv_lanei b0 = c->base, b1 = c->base + e * e;
+    fv_lanef x00[3], x10[3], x01[3], x11[3];
+    fv_gradient_corners_lanes(V->gradients, b0, c->tx, &x00[0], &x00[1], &x00[2]);
+    fv_gradient_corners_lanes(V->gradients, b0 + e, c->tx, &x10[0], &x10[1], &x10[2]);
+    fv_gradient_corners_lanes(V->gradients, b1, c->tx, &x01[0], &x01[1], &x01[2]);
+    fv_gradient_corners_lanes(V->gradients, b1 + e, c->tx, &x11[0], &x11[1], &x11[2]);
+    *gx = fv_lerp_lanes(fv_lerp_lanes(x00[0], x10[0], c->ty), fv_lerp_lanes(x01[0], x11[0], c->ty), c->tz);
+    *gy = fv_lerp_lanes(fv_lerp_lanes(x00[1], x10[1], c->ty), fv_lerp_lanes(x01[1], x11[1], c->ty), c->tz);
+    *gz = fv_lerp_lanes(fv_lerp_lanes(x00[2], x10[2], c->ty), fv_lerp_lanes(x01[2], x11[2], c->ty), c->tz);
+}
+
+// fv_cell_period, lane-wise: 1 where corner i has a period, for the blend.
+FV_INLINE fv_lanef fv_has_period_lanes(fv_lanei p) { return select(FV_LANEF(0.0f), FV_LANEF(1.0f), p > 0); }
+
+FV_INLINE fv_lanei fv_cell_period_lanes(const FvVolumeView* V, const FvCellLanes* c, fv_lanef* inside) {
+    const int e = fv_slot_edge(V->brick_shift);
+    FV_GLOBAL const uchar* q = V->periods;
+    const fv_lanei b0 = c->base, b1 = c->base + e * e;
+    const fv_lanei p000 = FV_GATHERI(q, b0), p100 = FV_GATHERI(q, b0 + 1), p010 = FV_GATHERI(q, b0 + e),
+                   p110 = FV_GATHERI(q, b0 + e + 1);
+    const fv_lanei p001 = FV_GATHERI(q, b1), p101 = FV_GATHERI(q, b1 + 1), p011 = FV_GATHERI(q, b1 + e),
+                   p111 = FV_GATHERI(q, b1 + e + 1);
+    const fv_lanef x00 = fv_lerp_lanes(fv_has_period_lanes(p000), fv_has_period_lanes(p100), c->tx);
+    const fv_lanef x10 = fv_lerp_lanes(fv_has_period_lanes(p010), fv_has_period_lanes(p110), c->tx);
+    const fv_lanef x01 = fv_lerp_lanes(fv_has_period_lanes(p001), fv_has_period_lanes(p101), c->tx);
+    const fv_lanef x11 = fv_lerp_lanes(fv_has_period_lanes(p011), fv_has_period_lanes(p111), c->tx);
+    *inside = fv_lerp_lanes(fv_lerp_lanes(x00, x10, c->ty), fv_lerp_lanes(x01, x11, c->ty), c->tz);
+    return max(max(max(p000, p100), max(p010, p110)), max(max(p001, p101), max(p011, p111)));
+}
+
+// fv_shade, lane-wise, on the lanes in `take`; rgb in and out.
+FV_INLINE void fv_shade_lanes(FV_CONSTANT const FvRenderParams* P, const FvRayLanes* r, fv_lanef gx, fv_lanef gy,
+                              fv_lanef gz, fv_lanei take, fv_lanef* cr, fv_lanef* cg, fv_lanef* cb) {
+    const fv_lanef g_len = sqrt(gx * gx + gy * gy + gz * gz);
+    const fv_lanef weight = clamp(g_len / P->gradient_reference, 0.0f, 1.0f);
+    const fv_lanei lit_lanes = take & (weight > 0.0f) & (g_len > 0.0f);
+    if (!FV_ANY(lit_lanes)) return;
+    const fv_lanef wx = gx * P->voxel_per_world.x, wy = gy * P->voxel_per_world.y, wz = gz * P->voxel_per_world.z;
+    const fv_lanef inv = fv_lanes_rsqrt(wx * wx + wy * wy + wz * wz);
+    fv_lanef nx = -(wx * inv), ny = -(wy * inv), nz = -(wz * inv);
+    const fv_lanei away = (nx * r->ex + ny * r->ey + nz * r->ez) < 0.0f;
+    nx = select(nx, -nx, away);
+    ny = select(ny, -ny, away);
+    nz = select(nz, -nz, away);
+    fv_lanef lr = *cr * P->ambient, lg = *cg * P->ambient, lb = *cb * P->ambient;
+    const int count = P->num_lights + (P->headlight ? 1 : 0);
+    for (int i = 0; i < count; ++i) {
+        const float4 l = i < P->num_lights ? P->light_dir[i] : -P->forward;
+        const float4 lc = i < P->num_lights ? P->light_color[i] : make_float4(1.0f, 1.0f, 1.0f, 0.0f);
+        const fv_lanef n_l = nx * l.x + ny * l.y + nz * l.z;
+        const fv_lanef ndl = fmax(n_l, FV_LANEF(0.0f));
+        fv_lanef base;
+        if (P->shading == FV_SHADING_BLINN_PHONG) {
+            const fv_lanef hx = l.x + r->ex, hy = l.y + r->ey, hz = l.z + r->ez;
+            const fv_lanef h_inv = fv_lanes_rsqrt(hx * hx + hy * hy + hz * hz);
+            base = (nx * (hx * h_inv) + ny * (hy * h_inv)) + nz * (hz * h_inv);
+        } else {
+            const fv_lanef two = 2.0f * n_l;
+            base = ((nx * two - l.x) * r->ex + (ny * two - l.y) * r->ey) + (nz * two - l.z) * r->ez;
+        }
+        const fv_lanef s = select(FV_LANEF(0.0f), fv_lanes_pow(fmax(base, FV_LANEF(0.0f)), P->shininess), ndl > 0.0f);
+        const fv_lanef spec = P->specular * s;
+        lr += (*cr * (P->diffuse * ndl) + spec) * lc.x;
+        lg += (*cg * (P->diffuse * ndl) + spec) * lc.y;
+        lb += (*cb * (P->diffuse * ndl) + spec) * lc.z;
+    }
+    lr = fmin(fmax(lr, FV_LANEF(0.0f)), FV_LANEF(1.0f));
+    lg = fmin(fmax(lg, FV_LANEF(0.0f)), FV_LANEF(1.0f));
+    lb = fmin(fmax(lb, FV_LANEF(0.0f)), FV_LANEF(1.0f));
+    *cr = select(*cr, fv_lerp_lanes(*cr, lr, weight), lit_lanes);
+    *cg = select(*cg, fv_lerp_lanes(*cg, lg, weight), lit_lanes);
+    *cb = select(*cb, fv_lerp_lanes(*cb, lb, weight), lit_lanes);
+}
+
+// Bricks touched (fv_touch) by the lanes in `take` whose brick changed.
+FV_INLINE void fv_touch_lanes(const FvVolumeView* V, fv_lanei brick, fv_lanei take, fv_lanei* last) {
+    if (!V->touched) return;
+    const fv_lanei changed = take & (brick != *last);
+    if (!FV_ANY(changed)) return;
+    *last = select(*last, brick, changed);
+    int b[FV_LANES], ch[FV_LANES];
+    FV_LANE_STORE(brick, b);
+    FV_LANE_STORE(changed, ch);
+    for (int i = 0; i < FV_LANES; ++i)
+        if (ch[i]) fv_flag_byte(V->touched + b[i]);
+}
+
+FV_INLINE FvPixelLanes fv_march_front_to_back_lanes(FV_CONSTANT const FvRenderParams* P,
+                                                     FV_GLOBAL const FvLutEntry* lut, FV_GLOBAL const float4* palette,
+                                                     const FvVolumeView* V, fv_lanei px, fv_lanei py, fv_lanei valid) {
+    const FvRayLanes r = fv_camera_ray_lanes(P, px, py, valid);
+    FvPixelLanes out;
+    out.r = out.g = out.b = out.a = FV_LANEF(0.0f);
+    out.depth = FV_LANEF(FV_INFINITY);
+    out.samples = out.skipped = out.cells = FV_LANEI(0);
+    const float step = P->step;
+    const int stop_early = P->ert_threshold < 1.0f;
+    const int skip = P->skip_empty && V->occupancy != 0;
+    const int lut_last = P->lut_size - 2;
+    fv_lanei alive = r.hit;
+    fv_lanei skip_to = r.k0 - 1;  // samples up to here lie in an empty cell
+    fv_lanei last_brick = FV_LANEI(-1);
+    const int k_max = fv_hmax_lanes(select(FV_LANEI(-FV_INT_MAX), r.k1, r.hit));
+    int k = fv_hmin_lanes(select(FV_LANEI(FV_INT_MAX), r.k0, r.hit));
+    while (k <= k_max) {
+        const fv_lanei K = FV_LANEI(k);
+        fv_lanei take = alive & (K >= r.k0) & (K <= r.k1) & (K > skip_to);
+        if (!FV_ANY(take)) {
+            // leap to the next sample some lane still needs
+            const fv_lanei next = max(max(K + 1, r.k0), skip_to + 1);
+            k = fv_hmin_lanes(select(FV_LANEI(FV_INT_MAX), next, alive & (next <= r.k1)));
+            continue;
+        }
+        // segment length and position (fv_segment_length_in, fv_sample_t_in)
+        const fv_lanei inner = (K > r.k0) & (K < r.k1);
+        const float kf = (float)k;
+        const fv_lanef lo = fmax(FV_LANEF(kf - 0.5f), r.u_in), hi = fmin(FV_LANEF(kf + 0.5f), r.u_out);
+        const fv_lanef len = select(fmax(hi - lo, FV_LANEF(0.0f)) * step, FV_LANEF(step), inner);
+        take = take & (len > 0.0f);
+        const fv_lanef t_grid = (kf + r.jitter) * step;
+        const fv_lanef t = select(clamp(t_grid, r.t_in, r.t_out), t_grid, inner);
+        const fv_lanef x = r.ox + r.dx * t, y = r.oy + r.dy * t, z = r.oz + r.dz * t;
+        if (skip && FV_ANY(take)) {
+            // an empty cell's samples all classify to alpha 0
+            const fv_lanei cell = select(FV_LANEI(0), fv_macro_index_lanes(V, x, y, z), take);
+            out.cells += select(FV_LANEI(0), FV_LANEI(1), take);
+            const fv_lanei empty = take & (FV_GATHERI(V->occupancy, cell) == 0);
+            if (FV_ANY(empty)) {
+                const fv_lanei k_end = fv_macro_run_lanes(V, &r, step, k, x, y, z, cell);
+                out.skipped += select(FV_LANEI(0), k_end - K + 1, empty);
+                skip_to = select(skip_to, k_end, empty);
+                take = take & !empty;
+            }
+        }
+        if (!FV_ANY(take)) {
+            ++k;
+            continue;
+        }
+        out.samples += select(FV_LANEI(0), FV_LANEI(1), take);
+        const FvCellLanes c = fv_locate_lanes(V, x, y, z, take);
+        fv_touch_lanes(V, c.brick, take, &last_brick);
+        // classify (fv_classify)
+        const fv_lanef f = clamp((fv_cell_value_lanes(V, &c) - P->lut_min) * P->lut_scale, 0.0f,
+                                 (float)(P->lut_size - 1));
+        const fv_lanei li = select(FV_LANEI(0), max(min(FV_CONVERT_LANEI(f), lut_last), 0), take);
+        const fv_lanef lt = f - FV_CONVERT_LANEF(li);
+        const fv_lanef sigma = fv_lerp_lanes(FV_GATHER4(lut, li, w), FV_GATHER4(lut, li + 1, w), lt);
+        const fv_lanei vis = take & (sigma > 0.0f);
+        if (!FV_ANY(vis)) {
+            ++k;
+            continue;
+        }
+        fv_lanef cr = fv_lerp_lanes(FV_GATHER4(lut, li, x), FV_GATHER4(lut, li + 1, x), lt);
+        fv_lanef cg = fv_lerp_lanes(FV_GATHER4(lut, li, y), FV_GATHER4(lut, li + 1, y), lt);
+        fv_lanef cb = fv_lerp_lanes(FV_GATHER4(lut, li, z), FV_GATHER4(lut, li + 1, z), lt);
+        if (P->palette_size > 0) {
+            fv_lanef inside;
+            const fv_lanei period = fv_cell_period_lanes(V, &c, &inside);
+            const fv_lanei coloured = vis & (period > 0);
+            const fv_lanei pi = select(FV_LANEI(0), (period - 1) % P->palette_size, coloured);
+            cr = select(cr, fv_lerp_lanes(cr, FV_GATHER4(palette, pi, x), inside), coloured);
+            cg = select(cg, fv_lerp_lanes(cg, FV_GATHER4(palette, pi, y), inside), coloured);
+            cb = select(cb, fv_lerp_lanes(cb, FV_GATHER4(palette, pi, z), inside), coloured);
+        }
+        if (P->shading != FV_SHADING_NONE) {
+            fv_lanef gx, gy, gz;
+            fv_cell_gradient_lanes(V, &c, &gx, &gy, &gz);
+            fv_shade_lanes(P, &r, gx, gy, gz, vis, &cr, &cg, &cb);
+        }
+        // composite, front to back
+        const fv_lanef alpha = 1.0f - fv_lanes_exp(-sigma * len);
+        const fv_lanef w = (1.0f - out.a) * alpha;
+        out.r = select(out.r, out.r + w * cr, vis);
+        out.g = select(out.g, out.g + w * cg, vis);
+        out.b = select(out.b, out.b + w * cb, vis);
+        out.a = select(out.a, out.a + w, vis);
+        out.depth = select(out.depth, t * r.world_per_t, vis & (out.a >= 0.5f) & (out.depth == FV_INFINITY));
+        if (stop_early) {
+            alive = alive & !(out.a >= P->ert_threshold);
+            if (!FV_ANY(alive)) break;
+        }
+        ++k;
+    }
+    return out;
+}
+
+FV_NAMESPACE_END
+
+#endif  // FV_SHARED_RAYCAST_LANES_H
