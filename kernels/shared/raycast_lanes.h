@@ -9,8 +9,8 @@
 // math is that of kernels/shared/raycast.h step for step: the same anchored
 // sample grid, segment clipping, trilinear reconstruction, classification,
 // period colouring, shading and compositing, and the same sample-exact
-// skipping of empty macro cells (fine level; cells are looked up per
-// sample, runs are verified like fv_macro_run). The packet's sample index k
+// skipping of empty macro cells (coarse level first, runs verified like
+// fv_macro_run). The packet's sample index k
 // is shared: each lane takes k only within its own [k0, k1], past its own
 // skipped run, and while it is not yet opaque; when no lane wants k the
 // packet leaps to the next k some lane does.
@@ -128,10 +128,12 @@ FV_INLINE fv_lanei fv_macro_axis_lanes(fv_lanef p, int n, int shift) {
     return min(FV_CONVERT_LANEI(f), n - 2) >> shift;
 }
 
-FV_INLINE fv_lanei fv_macro_index_lanes(const FvVolumeView* V, fv_lanef x, fv_lanef y, fv_lanef z) {
-    const int s = V->macro_shift;
-    return fv_macro_axis_lanes(x, V->dims_x, s) +
-           V->cells_x * (fv_macro_axis_lanes(y, V->dims_y, s) + V->cells_y * fv_macro_axis_lanes(z, V->dims_z, s));
+// The cell of each lane's position at a level of cells of 1 << shift voxels
+// (fv_macro_cell_at's index).
+FV_INLINE fv_lanei fv_macro_index_lanes(const FvVolumeView* V, fv_lanef x, fv_lanef y, fv_lanef z, int shift,
+                                        int cells_x, int cells_y) {
+    return fv_macro_axis_lanes(x, V->dims_x, shift) +
+           cells_x * (fv_macro_axis_lanes(y, V->dims_y, shift) + cells_y * fv_macro_axis_lanes(z, V->dims_z, shift));
 }
 
 // The furthest t of cell c's interior (shrunk by FV_MACRO_MARGIN) along one axis.
@@ -141,21 +143,63 @@ FV_INLINE fv_lanef fv_cell_exit_lanes(fv_lanef t_lim, fv_lanei c, int m, fv_lane
     return select(fmin(t_lim, fmax(t_lo, t_hi)), t_lim, inv == 0.0f);
 }
 
-// fv_macro_run (growing t) for fine cell `cell` of each lane's sample k: the
-// last sample of the run inside it, verified; k where that fails.
+// fv_macro_run (growing t) for cell `cell` (level `shift`) of each lane's
+// sample k: the last sample of the run inside it, verified; k where that fails.
 FV_INLINE fv_lanei fv_macro_run_lanes(const FvVolumeView* V, const FvRayLanes* r, float step, int k,
-                                      fv_lanef px, fv_lanef py, fv_lanef pz, fv_lanei cell) {
-    const int s = V->macro_shift, m = 1 << s;
+                                      fv_lanef px, fv_lanef py, fv_lanef pz, fv_lanei cell, int shift, int cells_x,
+                                      int cells_y) {
+    const int m = 1 << shift;
     fv_lanef t_lim = FV_LANEF(FV_INFINITY);
-    t_lim = fv_cell_exit_lanes(t_lim, fv_macro_axis_lanes(px, V->dims_x, s), m, r->ox, r->ix);
-    t_lim = fv_cell_exit_lanes(t_lim, fv_macro_axis_lanes(py, V->dims_y, s), m, r->oy, r->iy);
-    t_lim = fv_cell_exit_lanes(t_lim, fv_macro_axis_lanes(pz, V->dims_z, s), m, r->oz, r->iz);
+    t_lim = fv_cell_exit_lanes(t_lim, fv_macro_axis_lanes(px, V->dims_x, shift), m, r->ox, r->ix);
+    t_lim = fv_cell_exit_lanes(t_lim, fv_macro_axis_lanes(py, V->dims_y, shift), m, r->oy, r->iy);
+    t_lim = fv_cell_exit_lanes(t_lim, fv_macro_axis_lanes(pz, V->dims_z, shift), m, r->oz, r->iz);
     const fv_lanef u = clamp(t_lim / step - r->jitter, FV_LANEF((float)k), FV_CONVERT_LANEF(r->k1));
     const fv_lanei k_end = FV_CONVERT_LANEI(floor(u));
     const fv_lanef t_end = clamp((FV_CONVERT_LANEF(k_end) + r->jitter) * step, r->t_in, r->t_out);
-    const fv_lanei same = fv_macro_index_lanes(V, r->ox + r->dx * t_end, r->oy + r->dy * t_end,
-                                               r->oz + r->dz * t_end) == cell;
+    const fv_lanei same = fv_macro_index_lanes(V, r->ox + r->dx * t_end, r->oy + r->dy * t_end, r->oz + r->dz * t_end,
+                                               shift, cells_x, cells_y) == cell;
     return select(FV_LANEI(k), k_end, same);
+}
+
+// Skipping state of a packet (FvSkip per lane): samples up to known_* lie in
+// a non-empty cell of that level, samples up to skip_to in an empty one.
+typedef struct {
+    fv_lanei known_fine, known_coarse, skip_to;
+} FvSkipLanes;
+
+// fv_skip_empty, lane-wise, for the lanes in *take at sample k (position x,
+// y, z): lanes whose sample lies in an empty cell leave *take, with skip_to
+// set to the end of their run.
+FV_INLINE void fv_skip_empty_lanes(const FvVolumeView* V, const FvRayLanes* r, float step, int k, fv_lanef x,
+                                   fv_lanef y, fv_lanef z, FvSkipLanes* s, fv_lanei* take, FvPixelLanes* out) {
+    const fv_lanei K = FV_LANEI(k);
+    const fv_lanei coarse = *take & (K > s->known_coarse);
+    if (FV_ANY(coarse)) {
+        const int shift = V->macro_shift + FV_MACRO_COARSE_SHIFT;
+        const fv_lanei cell =
+            select(FV_LANEI(0), fv_macro_index_lanes(V, x, y, z, shift, V->coarse_cells_x, V->coarse_cells_y), coarse);
+        out->cells += select(FV_LANEI(0), FV_LANEI(1), coarse);
+        const fv_lanei e = fv_macro_run_lanes(V, r, step, k, x, y, z, cell, shift, V->coarse_cells_x, V->coarse_cells_y);
+        const fv_lanei occupied = FV_GATHERI(V->occupancy + V->coarse_offset, cell);
+        const fv_lanei empty = coarse & (occupied == 0);
+        out->skipped += select(FV_LANEI(0), e - K + 1, empty);
+        s->skip_to = select(s->skip_to, e, empty);
+        *take = *take & !empty;
+        s->known_coarse = select(s->known_coarse, e, coarse & !empty);
+        // every fine cell of this coarse cell is non-empty: the whole run is
+        s->known_fine = select(s->known_fine, e, coarse & (occupied == 2));
+    }
+    const fv_lanei fine = *take & (K > s->known_fine);
+    if (FV_ANY(fine)) {
+        const fv_lanei cell = select(FV_LANEI(0), fv_macro_index_lanes(V, x, y, z, V->macro_shift, V->cells_x, V->cells_y), fine);
+        out->cells += select(FV_LANEI(0), FV_LANEI(1), fine);
+        const fv_lanei e = fv_macro_run_lanes(V, r, step, k, x, y, z, cell, V->macro_shift, V->cells_x, V->cells_y);
+        const fv_lanei empty = fine & (FV_GATHERI(V->occupancy, cell) == 0);
+        out->skipped += select(FV_LANEI(0), e - K + 1, empty);
+        s->skip_to = select(s->skip_to, e, empty);
+        *take = *take & !empty;
+        s->known_fine = select(s->known_fine, e, fine & !empty);
+    }
 }
 
 // fv_cell_axis, lane-wise
@@ -316,16 +360,17 @@ FV_INLINE FvPixelLanes fv_march_front_to_back_lanes(FV_CONSTANT const FvRenderPa
     const int skip = P->skip_empty && V->occupancy != 0;
     const int lut_last = P->lut_size - 2;
     fv_lanei alive = r.hit;
-    fv_lanei skip_to = r.k0 - 1;  // samples up to here lie in an empty cell
+    FvSkipLanes sk;
+    sk.known_fine = sk.known_coarse = sk.skip_to = r.k0 - 1;
     fv_lanei last_brick = FV_LANEI(-1);
     const int k_max = fv_hmax_lanes(select(FV_LANEI(-FV_INT_MAX), r.k1, r.hit));
     int k = fv_hmin_lanes(select(FV_LANEI(FV_INT_MAX), r.k0, r.hit));
     while (k <= k_max) {
         const fv_lanei K = FV_LANEI(k);
-        fv_lanei take = alive & (K >= r.k0) & (K <= r.k1) & (K > skip_to);
+        fv_lanei take = alive & (K >= r.k0) & (K <= r.k1) & (K > sk.skip_to);
         if (!FV_ANY(take)) {
             // leap to the next sample some lane still needs
-            const fv_lanei next = max(max(K + 1, r.k0), skip_to + 1);
+            const fv_lanei next = max(max(K + 1, r.k0), sk.skip_to + 1);
             k = fv_hmin_lanes(select(FV_LANEI(FV_INT_MAX), next, alive & (next <= r.k1)));
             continue;
         }
@@ -338,18 +383,8 @@ FV_INLINE FvPixelLanes fv_march_front_to_back_lanes(FV_CONSTANT const FvRenderPa
         const fv_lanef t_grid = (kf + r.jitter) * step;
         const fv_lanef t = select(clamp(t_grid, r.t_in, r.t_out), t_grid, inner);
         const fv_lanef x = r.ox + r.dx * t, y = r.oy + r.dy * t, z = r.oz + r.dz * t;
-        if (skip && FV_ANY(take)) {
-            // an empty cell's samples all classify to alpha 0
-            const fv_lanei cell = select(FV_LANEI(0), fv_macro_index_lanes(V, x, y, z), take);
-            out.cells += select(FV_LANEI(0), FV_LANEI(1), take);
-            const fv_lanei empty = take & (FV_GATHERI(V->occupancy, cell) == 0);
-            if (FV_ANY(empty)) {
-                const fv_lanei k_end = fv_macro_run_lanes(V, &r, step, k, x, y, z, cell);
-                out.skipped += select(FV_LANEI(0), k_end - K + 1, empty);
-                skip_to = select(skip_to, k_end, empty);
-                take = take & !empty;
-            }
-        }
+        // an empty cell's samples all classify to alpha 0
+        if (skip && FV_ANY(take)) fv_skip_empty_lanes(V, &r, step, k, x, y, z, &sk, &take, &out);
         if (!FV_ANY(take)) {
             ++k;
             continue;
