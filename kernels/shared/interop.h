@@ -36,7 +36,24 @@ typedef int8 fv_lanei;
 #endif
 // Vector comparisons yield -1 (all bits) for true; select() tests the MSB.
 #define FV_MASK_TRUE ((fv_lanei)(-1))
-#define FV_ANY(m) any(m)
+// any() of PoCL 3.1 tests the lanes one by one with a branch each (up to 16
+// data-dependent branches per call in the escape loop); an or-tree of halves
+// is branch-free and LLVM turns it into a vector test.
+#if FV_LANES == 16
+inline int fv_any(int16 m) {
+    int8 h8 = m.lo | m.hi;
+    int4 h4 = h8.lo | h8.hi;
+    int2 h2 = h4.lo | h4.hi;
+    return (h2.x | h2.y) < 0;
+}
+#else
+inline int fv_any(int8 m) {
+    int4 h4 = m.lo | m.hi;
+    int2 h2 = h4.lo | h4.hi;
+    return (h2.x | h2.y) < 0;
+}
+#endif
+#define FV_ANY(m) fv_any(m)
 #define FV_LANEF(x) ((fv_lanef)(x))
 #define FV_LANEI(x) ((fv_lanei)(x))
 #if FV_LANES == 16
