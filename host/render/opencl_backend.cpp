@@ -20,6 +20,13 @@ using Clock = std::chrono::steady_clock;
 double secondsSince(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
 
 constexpr int kFractalLanes = 16;  // FV_LANES of kernels/fractal.cl
+// FV_LATTICE_PAIRS of kernels/fractal.cl: pairs of packets per work-item;
+// 4 pairs (a work-item per 128 voxels) took 46 ms against 42 for 1 pair.
+constexpr int kFractalPairs = 1;
+constexpr int kFractalVoxelsPerItem = 2 * kFractalPairs * kFractalLanes;
+// one program serves both fractal kernels, whichever is launched first
+const std::string kFractalOptions =
+    "-DFV_LANES=" + std::to_string(kFractalLanes) + " -DFV_LATTICE_PAIRS=" + std::to_string(kFractalPairs);
 constexpr int kTileSize = 128;
 // One work-item per group: the kernel is already vectorised by hand (float16
 // lanes), and larger groups make PoCL wrap it in work-item loops that ran
@@ -191,13 +198,13 @@ const cl_util::DeviceInfo& OpenClBackend::device() const { return s_->info; }
 
 LatticeStats OpenClBackend::generateFractal(const FvFractalParams& p, const ProgressFn& progress) {
     s_->allocate({p.dims_x, p.dims_y, p.dims_z});
-    const int packets = (p.dims_x + kFractalLanes - 1) / kFractalLanes;
+    const int packets = (p.dims_x + kFractalVoxelsPerItem - 1) / kFractalVoxelsPerItem;  // work-items along x
     const std::size_t items = std::size_t(packets) * p.dims_y * p.dims_z;
     LatticeStats stats;
     stats.voxels = std::uint64_t(p.dims_x) * p.dims_y * p.dims_z;
     try {
         cl::Kernel k(s_->program(s_->fractal, kernels::kfractalSource, "fractal.cl",
-                                 "-DFV_LANES=" + std::to_string(kFractalLanes)),
+                                 kFractalOptions),
                      "fv_fractal_lattice");
         cl::Buffer params(s_->context, CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR, sizeof p,
                           const_cast<FvFractalParams*>(&p));
@@ -243,7 +250,7 @@ RenderBackend::PointResults OpenClBackend::evaluateFractal(const FvFractalParams
     r.iterations.resize(count);
     try {
         cl::Kernel k(s_->program(s_->fractal, kernels::kfractalSource, "fractal.cl",
-                                 "-DFV_LANES=" + std::to_string(kFractalLanes)),
+                                 kFractalOptions),
                      "fv_fractal_points");
         auto& ctx = s_->context;
         cl::Buffer params(ctx, CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR, sizeof p, const_cast<FvFractalParams*>(&p));

@@ -34,78 +34,130 @@ FV_INLINE void fv_quat_square_add(fv_lanef* a, fv_lanef* b, fv_lanef* c, fv_lane
     *d2 = *d * *d;
 }
 
-FV_INLINE FvFractalLanes fv_fractal_lanes(FV_CONSTANT const FvFractalParams* P, fv_lanef px,
-                                          fv_lanef py, fv_lanef pz) {
+// The orbit of one packet of lanes: q, its squared components, c, and what
+// each lane latched when it escaped. A work-item may iterate several orbits
+// side by side (kernels/fractal.cl), so that their dependency chains overlap.
+typedef struct {
+    fv_lanef a, b, c, d;      // q
+    fv_lanef a2, b2, c2, d2;  // its components squared
+    fv_lanef ca, cb, cc, cd;  // c
+    fv_lanef dr;              // running |q'|: Julia q'_0 = 1, q' <- 2 q q'; Mandelbrot q'_0 = 0, q' <- 2 q q' + 1
+    fv_lanef dr_escape, r2_escape;
+    fv_lanei alive;     // mask: not escaped yet
+    fv_lanei n_escape;  // iteration of escape, max_iterations while alive
+} FvFractalOrbit;
+
+FV_INLINE FvFractalOrbit fv_fractal_start(FV_CONSTANT const FvFractalParams* P, fv_lanef px, fv_lanef py,
+                                          fv_lanef pz) {
     // 4D point of each lane
     fv_lanef x0 = P->origin.x + px * P->axis_u.x + (py * P->axis_v.x + pz * P->axis_w.x);
     fv_lanef x1 = P->origin.y + px * P->axis_u.y + (py * P->axis_v.y + pz * P->axis_w.y);
     fv_lanef x2 = P->origin.z + px * P->axis_u.z + (py * P->axis_v.z + pz * P->axis_w.z);
     fv_lanef x3 = P->origin.w + px * P->axis_u.w + (py * P->axis_v.w + pz * P->axis_w.w);
 
-    fv_lanef a, b, c, d, ca, cb, cc, cd;
+    FvFractalOrbit o;
     if (P->formula == FV_FORMULA_JULIA) {
-        a = x0; b = x1; c = x2; d = x3;
-        ca = FV_LANEF(P->c.x); cb = FV_LANEF(P->c.y); cc = FV_LANEF(P->c.z); cd = FV_LANEF(P->c.w);
+        o.a = x0; o.b = x1; o.c = x2; o.d = x3;
+        o.ca = FV_LANEF(P->c.x); o.cb = FV_LANEF(P->c.y); o.cc = FV_LANEF(P->c.z); o.cd = FV_LANEF(P->c.w);
     } else {
-        a = FV_LANEF(0.0f); b = FV_LANEF(0.0f); c = FV_LANEF(0.0f); d = FV_LANEF(0.0f);
-        ca = x0; cb = x1; cc = x2; cd = x3;
+        o.a = FV_LANEF(0.0f); o.b = FV_LANEF(0.0f); o.c = FV_LANEF(0.0f); o.d = FV_LANEF(0.0f);
+        o.ca = x0; o.cb = x1; o.cc = x2; o.cd = x3;
     }
+    o.a2 = o.a * o.a; o.b2 = o.b * o.b; o.c2 = o.c * o.c; o.d2 = o.d * o.d;
+    o.alive = FV_MASK_TRUE;
+    o.n_escape = FV_LANEI(P->max_iterations);
+    o.r2_escape = FV_LANEF(0.0f);
+    o.dr = FV_LANEF(P->formula == FV_FORMULA_JULIA ? 1.0f : 0.0f);
+    o.dr_escape = FV_LANEF(1.0f);
+    return o;
+}
+
+// Iteration n of the escape loop; lanes escaping now latch n, |q|^2 and |q'|.
+FV_INLINE void fv_fractal_step(FvFractalOrbit* o, int n, float r2_bail, int want_de, float dr_add) {
+    if (want_de) o->dr = 2.0f * sqrt(o->a2 + o->b2 + o->c2 + o->d2) * o->dr + dr_add;
+    fv_quat_square_add(&o->a, &o->b, &o->c, &o->d, &o->a2, &o->b2, &o->c2, &o->d2, o->ca, o->cb, o->cc, o->cd);
+    fv_lanef r2 = (o->a2 + o->b2) + (o->c2 + o->d2);
+    fv_lanei escaped_now = o->alive & (r2 > r2_bail);
+    o->n_escape = select(o->n_escape, FV_LANEI(n), escaped_now);
+    o->r2_escape = select(o->r2_escape, r2, escaped_now);
+    if (want_de) o->dr_escape = select(o->dr_escape, o->dr, escaped_now);
+    o->alive = select(o->alive, FV_LANEI(0), escaped_now);
+}
+
+// Iterations first..max_iterations, until every lane has escaped.
+FV_INLINE void fv_fractal_iterate(FV_CONSTANT const FvFractalParams* P, FvFractalOrbit* o, int first) {
     const float r2_bail = P->bailout * P->bailout;
-    const int max_it = P->max_iterations;
     const int want_de = P->field == FV_FIELD_DISTANCE;
-
-    fv_lanei alive = FV_MASK_TRUE;
-    fv_lanei n_escape = FV_LANEI(max_it);
-    fv_lanef r2_escape = FV_LANEF(0.0f);
-    // running |q'|: Julia q'_0 = 1, q' <- 2 q q'; Mandelbrot q'_0 = 0, q' <- 2 q q' + 1
-    fv_lanef dr = FV_LANEF(P->formula == FV_FORMULA_JULIA ? 1.0f : 0.0f);
-    fv_lanef dr_escape = FV_LANEF(1.0f);
     const float dr_add = P->formula == FV_FORMULA_JULIA ? 0.0f : 1.0f;
+    for (int n = first; n <= P->max_iterations && FV_ANY(o->alive); ++n) fv_fractal_step(o, n, r2_bail, want_de, dr_add);
+}
 
-    fv_lanef a2 = a * a, b2 = b * b, c2 = c * c, d2 = d * d;
-    for (int n = 1; n <= max_it; ++n) {
-        if (want_de) dr = 2.0f * sqrt(a2 + b2 + c2 + d2) * dr + dr_add;
-        fv_quat_square_add(&a, &b, &c, &d, &a2, &b2, &c2, &d2, ca, cb, cc, cd);
-        fv_lanef r2 = (a2 + b2) + (c2 + d2);
-        fv_lanei escaped_now = alive & (r2 > r2_bail);
-        n_escape = select(n_escape, FV_LANEI(n), escaped_now);
-        r2_escape = select(r2_escape, r2, escaped_now);
-        if (want_de) dr_escape = select(dr_escape, dr, escaped_now);
-        alive = select(alive, FV_LANEI(0), escaped_now);
-        if (!FV_ANY(alive)) break;
-    }
-
-    FvFractalLanes out;
-    out.iterations = n_escape;
+// Field value of an orbit whose escape loop has ended.
+FV_INLINE fv_lanef fv_fractal_value(FV_CONSTANT const FvFractalParams* P, const FvFractalOrbit* o) {
+    const float r2_bail = P->bailout * P->bailout;
+    const fv_lanei alive = o->alive;
     // smooth (continuous) count: nu = n + 1 - log2(log|q_n| / log R), in (n, n + 1]
-    fv_lanef log_r = 0.5f * fv_lanes_log(select(FV_LANEF(r2_bail * 4.0f), r2_escape, alive == 0));
-    if (want_de) {
-        fv_lanef r = sqrt(r2_escape);
-        out.value = select(r * log_r / dr_escape, FV_LANEF(0.0f), alive);
-    } else {
-        fv_lanef nu = FV_CONVERT_LANEF(n_escape) + 1.0f - fv_lanes_log(log_r / log(P->bailout)) * 1.44269504f;
-        fv_lanef v = nu / (float)(max_it + 1);
-        out.value = select(fmin(fmax(v, FV_LANEF(0.0f)), FV_LANEF(0.99999994f)), FV_LANEF(1.0f), alive);
+    fv_lanef log_r = 0.5f * fv_lanes_log(select(FV_LANEF(r2_bail * 4.0f), o->r2_escape, alive == 0));
+    if (P->field == FV_FIELD_DISTANCE) {
+        fv_lanef r = sqrt(o->r2_escape);
+        return select(r * log_r / o->dr_escape, FV_LANEF(0.0f), alive);
     }
+    // scalar reciprocals: a vector division per lane costs more than the rest of the line
+    const float inv_log_bail = 1.0f / log(P->bailout);
+    const float inv_levels = 1.0f / (float)(P->max_iterations + 1);
+    fv_lanef nu = FV_CONVERT_LANEF(o->n_escape) + 1.0f - fv_lanes_log(log_r * inv_log_bail) * 1.44269504f;
+    fv_lanef v = nu * inv_levels;
+    return select(fmin(fmax(v, FV_LANEF(0.0f)), FV_LANEF(0.99999994f)), FV_LANEF(1.0f), alive);
+}
 
-    // period of the attracting cycle, for lanes that never escaped
-    fv_lanei period = FV_LANEI(0);
-    fv_lanei pending = alive;
-    if (P->max_period > 0 && FV_ANY(pending)) {
-        const float tol2 = P->period_tolerance * P->period_tolerance;
-        fv_lanef ra = a, rb = b, rc = c, rd = d;
-        for (int k = 1; k <= P->max_period; ++k) {
-            fv_quat_square_add(&a, &b, &c, &d, &a2, &b2, &c2, &d2, ca, cb, cc, cd);
-            fv_lanef da = a - ra, db = b - rb, dc = c - rc, dd = d - rd;
-            fv_lanef dist2 = (da * da + db * db) + (dc * dc + dd * dd);
-            fv_lanei closed = pending & (dist2 < tol2);
-            period = select(period, FV_LANEI(k), closed);
-            pending = select(pending, FV_LANEI(0), closed);
-            if (!FV_ANY(pending)) break;
-        }
-    }
-    out.period = period;
+// Period search: from where the escape loop left q, iterate on until q comes
+// back within the tolerance of where it started; only lanes that never escaped.
+typedef struct {
+    fv_lanef ra, rb, rc, rd;  // q at the start of the search
+    fv_lanei period;          // 0 unknown
+    fv_lanei pending;         // mask: still searching
+} FvPeriodSearch;
+
+FV_INLINE FvPeriodSearch fv_period_start(const FvFractalOrbit* o) {
+    FvPeriodSearch s;
+    s.ra = o->a; s.rb = o->b; s.rc = o->c; s.rd = o->d;
+    s.period = FV_LANEI(0);
+    s.pending = o->alive;
+    return s;
+}
+
+FV_INLINE void fv_period_step(FvFractalOrbit* o, FvPeriodSearch* s, int k, float tol2) {
+    fv_quat_square_add(&o->a, &o->b, &o->c, &o->d, &o->a2, &o->b2, &o->c2, &o->d2, o->ca, o->cb, o->cc, o->cd);
+    fv_lanef da = o->a - s->ra, db = o->b - s->rb, dc = o->c - s->rc, dd = o->d - s->rd;
+    fv_lanef dist2 = (da * da + db * db) + (dc * dc + dd * dd);
+    fv_lanei closed = s->pending & (dist2 < tol2);
+    s->period = select(s->period, FV_LANEI(k), closed);
+    s->pending = select(s->pending, FV_LANEI(0), closed);
+}
+
+// Search steps first..max_period, until every lane has closed its cycle.
+FV_INLINE void fv_period_search(FV_CONSTANT const FvFractalParams* P, FvFractalOrbit* o, FvPeriodSearch* s,
+                                int first) {
+    const float tol2 = P->period_tolerance * P->period_tolerance;
+    for (int k = first; k <= P->max_period && FV_ANY(s->pending); ++k) fv_period_step(o, s, k, tol2);
+}
+
+// Value and period of an orbit whose escape loop has ended.
+FV_INLINE FvFractalLanes fv_fractal_finish(FV_CONSTANT const FvFractalParams* P, FvFractalOrbit* o) {
+    FvFractalLanes out;
+    out.iterations = o->n_escape;
+    out.value = fv_fractal_value(P, o);
+    FvPeriodSearch s = fv_period_start(o);
+    fv_period_search(P, o, &s, 1);
+    out.period = s.period;
     return out;
+}
+
+FV_INLINE FvFractalLanes fv_fractal_lanes(FV_CONSTANT const FvFractalParams* P, fv_lanef px,
+                                          fv_lanef py, fv_lanef pz) {
+    FvFractalOrbit o = fv_fractal_start(P, px, py, pz);
+    fv_fractal_iterate(P, &o, 1);
+    return fv_fractal_finish(P, &o);
 }
 
 FV_NAMESPACE_END
