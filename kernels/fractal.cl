@@ -62,6 +62,7 @@ __kernel void fv_fractal_lattice(__constant FvFractalParams* P, __global float* 
     const int want_de = P->field == FV_FIELD_DISTANCE;
     const float dr_add = P->formula == FV_FORMULA_JULIA ? 0.0f : 1.0f;
     const float tol2 = P->period_tolerance * P->period_tolerance;
+    const float inv_log_bail = 1.0f / log(P->bailout);
     uint useful = 0;
     const int x_end = min(P->dims_x, (gx + 1) * per_item);
     for (int x0 = gx * per_item; x0 < x_end; x0 += 2 * FV_LANES) {
@@ -79,8 +80,8 @@ __kernel void fv_fractal_lattice(__constant FvFractalParams* P, __global float* 
         FvFractalLanes f0, f1;
         f0.iterations = o0.n_escape;
         f1.iterations = o1.n_escape;
-        f0.value = fv_fractal_value(P, &o0);
-        f1.value = fv_fractal_value(P, &o1);
+        f0.value = fv_fractal_value(P, &o0, inv_log_bail);
+        f1.value = fv_fractal_value(P, &o1, inv_log_bail);
         // period search, side by side too
         FvPeriodSearch s0 = fv_period_start(&o0), s1 = fv_period_start(&o1);
         int k = 1;

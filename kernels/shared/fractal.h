@@ -92,8 +92,11 @@ FV_INLINE void fv_fractal_iterate(FV_CONSTANT const FvFractalParams* P, FvFracta
     for (int n = first; n <= P->max_iterations && FV_ANY(o->alive); ++n) fv_fractal_step(o, n, r2_bail, want_de, dr_add);
 }
 
-// Field value of an orbit whose escape loop has ended.
-FV_INLINE fv_lanef fv_fractal_value(FV_CONSTANT const FvFractalParams* P, const FvFractalOrbit* o) {
+// Field value of an orbit whose escape loop has ended. inv_log_bail =
+// 1 / log(bailout), computed once by the caller: on the device log() is a
+// library call, across which every vector register is spilled.
+FV_INLINE fv_lanef fv_fractal_value(FV_CONSTANT const FvFractalParams* P, const FvFractalOrbit* o,
+                                    float inv_log_bail) {
     const float r2_bail = P->bailout * P->bailout;
     const fv_lanei alive = o->alive;
     // smooth (continuous) count: nu = n + 1 - log2(log|q_n| / log R), in (n, n + 1]
@@ -102,8 +105,7 @@ FV_INLINE fv_lanef fv_fractal_value(FV_CONSTANT const FvFractalParams* P, const 
         fv_lanef r = sqrt(o->r2_escape);
         return select(r * log_r / o->dr_escape, FV_LANEF(0.0f), alive);
     }
-    // scalar reciprocals: a vector division per lane costs more than the rest of the line
-    const float inv_log_bail = 1.0f / log(P->bailout);
+    // scalar reciprocals: a vector division costs more than the rest of the line
     const float inv_levels = 1.0f / (float)(P->max_iterations + 1);
     fv_lanef nu = FV_CONVERT_LANEF(o->n_escape) + 1.0f - fv_lanes_log(log_r * inv_log_bail) * 1.44269504f;
     fv_lanef v = nu * inv_levels;
@@ -146,7 +148,7 @@ FV_INLINE void fv_period_search(FV_CONSTANT const FvFractalParams* P, FvFractalO
 FV_INLINE FvFractalLanes fv_fractal_finish(FV_CONSTANT const FvFractalParams* P, FvFractalOrbit* o) {
     FvFractalLanes out;
     out.iterations = o->n_escape;
-    out.value = fv_fractal_value(P, o);
+    out.value = fv_fractal_value(P, o, 1.0f / log(P->bailout));
     FvPeriodSearch s = fv_period_start(o);
     fv_period_search(P, o, &s, 1);
     out.period = s.period;
