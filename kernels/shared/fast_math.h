@@ -11,7 +11,8 @@ FV_NAMESPACE_BEGIN
 // vectorises: PoCL evaluates log() of a float16 lane by lane, which made the
 // two logs of the smooth count 35% of the lattice kernel. x = m 2^e with m in
 // [sqrt(1/2), sqrt(2)); log m = 2 atanh(t), t = (m - 1)/(m + 1), |t| < 0.172,
-// by its series to t^9 (truncation < 2e-9).
+// by its series to t^9 (truncation < 2e-9), in Horner form with explicit
+// fma() (correctly rounded on both sides, so the twin agrees bit for bit).
 FV_INLINE fv_lanef fv_lanes_log(fv_lanef x) {
     fv_lanei bits = FV_AS_LANEI(x);
     fv_lanei e = ((bits >> 23) & 0xff) - 127;
@@ -21,8 +22,11 @@ FV_INLINE fv_lanef fv_lanes_log(fv_lanef x) {
     e = e + select(FV_LANEI(0), FV_LANEI(1), high);
     fv_lanef t = (m - 1.0f) / (m + 1.0f);
     fv_lanef t2 = t * t;
-    fv_lanef series = t * (2.0f + t2 * (0.666666667f + t2 * (0.4f + t2 * (0.285714286f + t2 * 0.222222222f))));
-    return series + FV_CONVERT_LANEF(e) * 0.693147181f;
+    fv_lanef series = fma(t2, FV_LANEF(0.222222222f), FV_LANEF(0.285714286f));
+    series = fma(t2, series, FV_LANEF(0.4f));
+    series = fma(t2, series, FV_LANEF(0.666666667f));
+    series = t * fma(t2, series, FV_LANEF(2.0f));
+    return fma(FV_CONVERT_LANEF(e), FV_LANEF(0.693147181f), series);
 }
 
 FV_NAMESPACE_END

@@ -20,13 +20,15 @@ typedef struct {
 
 // q <- q^2 + c, with the squares of the new q left in a2..d2: they serve both
 // the next q^2 and |q|^2. (a, b, c, d)^2 = (a^2 - b^2 - c^2 - d^2, 2ab, 2ac, 2ad).
+// Explicit fma(): contraction stays off on both sides, and fma is correctly
+// rounded in OpenCL and in std::fma alike, so the twin still agrees bit for bit.
 FV_INLINE void fv_quat_square_add(fv_lanef* a, fv_lanef* b, fv_lanef* c, fv_lanef* d, fv_lanef* a2, fv_lanef* b2,
                                   fv_lanef* c2, fv_lanef* d2, fv_lanef ca, fv_lanef cb, fv_lanef cc, fv_lanef cd) {
     fv_lanef two_a = *a + *a;
     fv_lanef na = ((*a2 - *b2) - (*c2 + *d2)) + ca;
-    *b = two_a * *b + cb;
-    *c = two_a * *c + cc;
-    *d = two_a * *d + cd;
+    *b = fma(two_a, *b, cb);
+    *c = fma(two_a, *c, cc);
+    *d = fma(two_a, *d, cd);
     *a = na;
     *a2 = *a * *a;
     *b2 = *b * *b;

@@ -150,6 +150,7 @@ using std::ceil;
 using std::exp;
 using std::fabs;
 using std::floor;
+using std::fma;
 using std::isnan;
 using std::log;
 using std::log2;
