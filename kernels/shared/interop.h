@@ -97,6 +97,48 @@ FV_INLINE int fv_hmax_lanes(int16 v) {
     int2 c = max(b.lo, b.hi);
     return max(c.x, c.y);
 }
+// Gathers of the two neighbours p[i] and p[i + 1] of each lane with one
+// 8-byte load per lane (the x-neighbours of a trilinear cell are adjacent).
+FV_INLINE void fv_gather_pair_f(__global const float* p, int16 i, float16* lo, float16* hi) {
+    const float2 q0 = vload2(0, p + i.s0);
+    const float2 q1 = vload2(0, p + i.s1);
+    const float2 q2 = vload2(0, p + i.s2);
+    const float2 q3 = vload2(0, p + i.s3);
+    const float2 q4 = vload2(0, p + i.s4);
+    const float2 q5 = vload2(0, p + i.s5);
+    const float2 q6 = vload2(0, p + i.s6);
+    const float2 q7 = vload2(0, p + i.s7);
+    const float2 q8 = vload2(0, p + i.s8);
+    const float2 q9 = vload2(0, p + i.s9);
+    const float2 q10 = vload2(0, p + i.sa);
+    const float2 q11 = vload2(0, p + i.sb);
+    const float2 q12 = vload2(0, p + i.sc);
+    const float2 q13 = vload2(0, p + i.sd);
+    const float2 q14 = vload2(0, p + i.se);
+    const float2 q15 = vload2(0, p + i.sf);
+    *lo = (float16)(q0.x, q1.x, q2.x, q3.x, q4.x, q5.x, q6.x, q7.x, q8.x, q9.x, q10.x, q11.x, q12.x, q13.x, q14.x, q15.x);
+    *hi = (float16)(q0.y, q1.y, q2.y, q3.y, q4.y, q5.y, q6.y, q7.y, q8.y, q9.y, q10.y, q11.y, q12.y, q13.y, q14.y, q15.y);
+}
+FV_INLINE void fv_gather_pair_u(__global const uint* p, int16 i, uint16* lo, uint16* hi) {
+    const uint2 q0 = vload2(0, p + i.s0);
+    const uint2 q1 = vload2(0, p + i.s1);
+    const uint2 q2 = vload2(0, p + i.s2);
+    const uint2 q3 = vload2(0, p + i.s3);
+    const uint2 q4 = vload2(0, p + i.s4);
+    const uint2 q5 = vload2(0, p + i.s5);
+    const uint2 q6 = vload2(0, p + i.s6);
+    const uint2 q7 = vload2(0, p + i.s7);
+    const uint2 q8 = vload2(0, p + i.s8);
+    const uint2 q9 = vload2(0, p + i.s9);
+    const uint2 q10 = vload2(0, p + i.sa);
+    const uint2 q11 = vload2(0, p + i.sb);
+    const uint2 q12 = vload2(0, p + i.sc);
+    const uint2 q13 = vload2(0, p + i.sd);
+    const uint2 q14 = vload2(0, p + i.se);
+    const uint2 q15 = vload2(0, p + i.sf);
+    *lo = (uint16)(q0.x, q1.x, q2.x, q3.x, q4.x, q5.x, q6.x, q7.x, q8.x, q9.x, q10.x, q11.x, q12.x, q13.x, q14.x, q15.x);
+    *hi = (uint16)(q0.y, q1.y, q2.y, q3.y, q4.y, q5.y, q6.y, q7.y, q8.y, q9.y, q10.y, q11.y, q12.y, q13.y, q14.y, q15.y);
+}
 #else
 typedef uint8 fv_laneu;
 #define FV_CONVERT_LANEI(x) convert_int8(x)
@@ -246,6 +288,14 @@ inline int FV_AS_LANEI(uint x) { return static_cast<int>(x); }
 #define FV_GATHERI(p, i) (static_cast<int>((p)[i]))
 #define FV_GATHERU(p, i) (static_cast<uint>((p)[i]))
 #define FV_GATHER4(p, i, m) ((p)[i].m)
+inline void fv_gather_pair_f(const float* p, int i, float* lo, float* hi) {
+    *lo = p[i];
+    *hi = p[i + 1];
+}
+inline void fv_gather_pair_u(const uint* p, int i, uint* lo, uint* hi) {
+    *lo = p[i];
+    *hi = p[i + 1];
+}
 inline int fv_hmin_lanes(int v) { return v; }
 inline int fv_hmax_lanes(int v) { return v; }
 inline float fv_lanes_rsqrt(float x) { return 1.0f / std::sqrt(x); }

@@ -235,14 +235,20 @@ FV_INLINE FvCellLanes fv_locate_lanes(const FvVolumeView* V, fv_lanef x, fv_lane
 }
 
 // fv_cell_value, lane-wise
+FV_INLINE fv_lanef fv_lerp_pair_lanes(FV_GLOBAL const float* v, fv_lanei i, fv_lanef t) {
+    fv_lanef a, b;
+    fv_gather_pair_f(v, i, &a, &b);
+    return fv_lerp_lanes(a, b, t);
+}
+
 FV_INLINE fv_lanef fv_cell_value_lanes(const FvVolumeView* V, const FvCellLanes* c) {
     const int e = fv_slot_edge(V->brick_shift);
     FV_GLOBAL const float* v = V->values;
     const fv_lanei b0 = c->base, b1 = c->base + e * e;
-    const fv_lanef x00 = fv_lerp_lanes(FV_GATHERF(v, b0), FV_GATHERF(v, b0 + 1), c->tx);
-    const fv_lanef x10 = fv_lerp_lanes(FV_GATHERF(v, b0 + e), FV_GATHERF(v, b0 + e + 1), c->tx);
-    const fv_lanef x01 = fv_lerp_lanes(FV_GATHERF(v, b1), FV_GATHERF(v, b1 + 1), c->tx);
-    const fv_lanef x11 = fv_lerp_lanes(FV_GATHERF(v, b1 + e), FV_GATHERF(v, b1 + e + 1), c->tx);
+    const fv_lanef x00 = fv_lerp_pair_lanes(v, b0, c->tx);
+    const fv_lanef x10 = fv_lerp_pair_lanes(v, b0 + e, c->tx);
+    const fv_lanef x01 = fv_lerp_pair_lanes(v, b1, c->tx);
+    const fv_lanef x11 = fv_lerp_pair_lanes(v, b1 + e, c->tx);
     return fv_lerp_lanes(fv_lerp_lanes(x00, x10, c->ty), fv_lerp_lanes(x01, x11, c->ty), c->tz);
 }
 
@@ -250,8 +256,10 @@ FV_INLINE fv_lanef fv_cell_value_lanes(const FvVolumeView* V, const FvCellLanes*
 FV_INLINE void fv_gradient_corners_lanes(FV_GLOBAL const uint* g, fv_lanei i, fv_lanef t, fv_lanef* gx, fv_lanef* gy,
                                          fv_lanef* gz) {
     fv_lanef ax, ay, az, bx, by, bz;
-    fv_unpack_gradient_lanes(FV_GATHERU(g, i), &ax, &ay, &az);
-    fv_unpack_gradient_lanes(FV_GATHERU(g, i + 1), &bx, &by, &bz);
+    fv_laneu wa, wb;
+    fv_gather_pair_u(g, i, &wa, &wb);
+    fv_unpack_gradient_lanes(wa, &ax, &ay, &az);
+    fv_unpack_gradient_lanes(wb, &bx, &by, &bz);
     *gx = fv_lerp_lanes(ax, bx, t);
     *gy = fv_lerp_lanes(ay, by, t);
     *gz = fv_lerp_lanes(az, bz, t);
