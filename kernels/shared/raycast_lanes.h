@@ -286,10 +286,11 @@ FV_INLINE fv_lanei fv_cell_period_lanes(const FvVolumeView* V, const FvCellLanes
     const int e = fv_slot_edge(V->brick_shift);
     FV_GLOBAL const uchar* q = V->periods;
     const fv_lanei b0 = c->base, b1 = c->base + e * e;
-    const fv_lanei p000 = FV_GATHERI(q, b0), p100 = FV_GATHERI(q, b0 + 1), p010 = FV_GATHERI(q, b0 + e),
-                   p110 = FV_GATHERI(q, b0 + e + 1);
-    const fv_lanei p001 = FV_GATHERI(q, b1), p101 = FV_GATHERI(q, b1 + 1), p011 = FV_GATHERI(q, b1 + e),
-                   p111 = FV_GATHERI(q, b1 + e + 1);
+    fv_lanei p000, p100, p010, p110, p001, p101, p011, p111;
+    fv_gather_pair_uc(q, b0, &p000, &p100);
+    fv_gather_pair_uc(q, b0 + e, &p010, &p110);
+    fv_gather_pair_uc(q, b1, &p001, &p101);
+    fv_gather_pair_uc(q, b1 + e, &p011, &p111);
     const fv_lanef x00 = fv_lerp_lanes(fv_has_period_lanes(p000), fv_has_period_lanes(p100), c->tx);
     const fv_lanef x10 = fv_lerp_lanes(fv_has_period_lanes(p010), fv_has_period_lanes(p110), c->tx);
     const fv_lanef x01 = fv_lerp_lanes(fv_has_period_lanes(p001), fv_has_period_lanes(p101), c->tx);
@@ -405,23 +406,27 @@ FV_INLINE FvPixelLanes fv_march_front_to_back_lanes(FV_CONSTANT const FvRenderPa
                                  (float)(P->lut_size - 1));
         const fv_lanei li = select(FV_LANEI(0), max(min(FV_CONVERT_LANEI(f), lut_last), 0), take);
         const fv_lanef lt = f - FV_CONVERT_LANEF(li);
-        const fv_lanef sigma = fv_lerp_lanes(FV_GATHER4(lut, li, w), FV_GATHER4(lut, li + 1, w), lt);
+        fv_lanef entry[8];  // entries li and li + 1
+        fv_gather_float4_pair(lut, li, entry);
+        const fv_lanef sigma = fv_lerp_lanes(entry[3], entry[7], lt);
         const fv_lanei vis = take & (sigma > 0.0f);
         if (!FV_ANY(vis)) {
             ++k;
             continue;
         }
-        fv_lanef cr = fv_lerp_lanes(FV_GATHER4(lut, li, x), FV_GATHER4(lut, li + 1, x), lt);
-        fv_lanef cg = fv_lerp_lanes(FV_GATHER4(lut, li, y), FV_GATHER4(lut, li + 1, y), lt);
-        fv_lanef cb = fv_lerp_lanes(FV_GATHER4(lut, li, z), FV_GATHER4(lut, li + 1, z), lt);
+        fv_lanef cr = fv_lerp_lanes(entry[0], entry[4], lt);
+        fv_lanef cg = fv_lerp_lanes(entry[1], entry[5], lt);
+        fv_lanef cb = fv_lerp_lanes(entry[2], entry[6], lt);
         if (P->palette_size > 0) {
             fv_lanef inside;
             const fv_lanei period = fv_cell_period_lanes(V, &c, &inside);
             const fv_lanei coloured = vis & (period > 0);
-            const fv_lanei pi = select(FV_LANEI(0), (period - 1) % P->palette_size, coloured);
-            cr = select(cr, fv_lerp_lanes(cr, FV_GATHER4(palette, pi, x), inside), coloured);
-            cg = select(cg, fv_lerp_lanes(cg, FV_GATHER4(palette, pi, y), inside), coloured);
-            cb = select(cb, fv_lerp_lanes(cb, FV_GATHER4(palette, pi, z), inside), coloured);
+            if (FV_ANY(coloured)) {
+                const fv_lanei pi = select(FV_LANEI(0), (period - 1) % P->palette_size, coloured);
+                cr = select(cr, fv_lerp_lanes(cr, FV_GATHER4(palette, pi, x), inside), coloured);
+                cg = select(cg, fv_lerp_lanes(cg, FV_GATHER4(palette, pi, y), inside), coloured);
+                cb = select(cb, fv_lerp_lanes(cb, FV_GATHER4(palette, pi, z), inside), coloured);
+            }
         }
         if (P->shading != FV_SHADING_NONE) {
             fv_lanef gx, gy, gz;
