@@ -38,8 +38,9 @@ FV_INLINE fv_lanef fv_lanes_exp2(fv_lanef x) {
     fv_lanef fl = floor(xc + 0.5f);
     fv_lanef f = xc - fl;
     fv_lanef poly =
-        1.0f + f * (0.693147181f + f * (0.240226507f + f * (0.0555041087f + f * (0.00961812911f +
-                                                                               f * (0.00133335581f + f * 0.000154035304f)))));
+        1.0f + f * (0.693147181f +
+                    f * (0.240226507f +
+                         f * (0.0555041087f + f * (0.00961812911f + f * (0.00133335581f + f * 0.000154035304f)))));
     fv_lanef scale = FV_AS_LANEF((FV_CONVERT_LANEI(fl) + 127) << 23);
     return select(poly * scale, FV_LANEF(0.0f), x < -126.0f);
 }

@@ -41,7 +41,6 @@ FV_INLINE void fv_unpack_gradient_lanes(fv_laneu w, fv_lanef* gx, fv_lanef* gy, 
     *gz = FV_CONVERT_LANEF(FV_AS_LANEI((w >> 18) & 511u) - 256) * scale;
 }
 
-
 // One packed gradient.
 FV_INLINE float4 fv_unpack_gradient(uint w) {
     const float scale = fv_as_float((int)((w >> 27) + 95u) << 23);

@@ -277,100 +277,66 @@ FV_INLINE float4 fv_sample_rgba(FV_CONSTANT const FvRenderParams* P, FV_GLOBAL c
     return rgb;
 }
 
-FV_INLINE FvPixel fv_march_composite(FV_CONSTANT const FvRenderParams* P, FV_GLOBAL const FvLutEntry* lut,
-                                     FV_GLOBAL const float4* palette, const FvVolumeView* V, const FvRay* r) {
+// Back-to-front compositing of one ray (front to back runs in packets,
+// kernels/shared/raycast_lanes.h).
+FV_INLINE FvPixel fv_march_back_to_front(FV_CONSTANT const FvRenderParams* P, FV_GLOBAL const FvLutEntry* lut,
+                                         FV_GLOBAL const float4* palette, const FvVolumeView* V, const FvRay* r) {
     FvPixel px = fv_empty_pixel();
     if (!(r->t_in <= r->t_out)) return px;
     const float step = P->step;
     const int k0 = fv_first_sample(r, step), k1 = fv_last_sample(r, step);
-    const int stop_early = P->ert_threshold < 1.0f;
     const int skip = P->skip_empty && V->occupancy != 0;
-    // the depth pass of back to front samples a subset of what the main pass does
+    // the depth pass samples a subset of what the main pass does
     int last_brick = -1;
-    if (P->order == FV_ORDER_FRONT_TO_BACK) {
-        float4 acc = make_float4(0.0f, 0.0f, 0.0f, 0.0f);
-        FvSkip sk = fv_skip_start(k0, 1);
-        for (int k = k0; k <= k1; ++k) {
-            float len = fv_segment_length_in(r, step, k, k0, k1);
-            if (len <= 0.0f) continue;
-            float t = fv_sample_t_in(r, step, k, k0, k1);
-            float4 p = fv_ray_at(r, t);
-            // skip: an empty cell's samples all classify to alpha 0
-            if (skip) {
-                int k_end = fv_skip_empty(V, r, step, k, k0, k1, 1, p, &sk, &px.cells);
-                if (k_end >= k) {
-                    px.skipped += (uint)(k_end - k + 1);
-                    k = k_end;
-                    continue;
-                }
+    // depth needs opacity from the front: one classification-only pass
+    float a_front = 0.0f;
+    FvSkip sk_front = fv_skip_start(k0, 1);
+    uint cells_front = 0;
+    for (int k = k0; k <= k1 && px.depth == FV_INFINITY; ++k) {
+        float len = fv_segment_length_in(r, step, k, k0, k1);
+        if (len <= 0.0f) continue;
+        float t = fv_sample_t_in(r, step, k, k0, k1);
+        float4 p = fv_ray_at(r, t);
+        if (skip) {
+            int k_end = fv_skip_empty(V, r, step, k, k0, k1, 1, p, &sk_front, &cells_front);
+            if (k_end >= k) {
+                k = k_end;
+                continue;
             }
-            px.samples++;
-            FvCell c = fv_locate(V, p);
-            fv_touch(V, &c, &last_brick);
-            FvLutEntry e = fv_classify(P, lut, fv_cell_value(V, &c));
-            if (e.w <= 0.0f) continue;
-            float4 s = fv_sample_rgba(P, lut, palette, V, r, p, &c, e, len);
-            // composite, front to back
-            float w = (1.0f - acc.w) * s.w;
-            acc.x += w * s.x;
-            acc.y += w * s.y;
-            acc.z += w * s.z;
-            acc.w += w;
-            if (acc.w >= 0.5f && px.depth == FV_INFINITY) px.depth = t * r->world_per_t;
-            if (stop_early && acc.w >= P->ert_threshold) break;
         }
-        px.rgba = acc;
-    } else {
-        // depth needs opacity from the front: one classification-only pass
-        float a_front = 0.0f;
-        FvSkip sk_front = fv_skip_start(k0, 1);
-        uint cells_front = 0;
-        for (int k = k0; k <= k1 && px.depth == FV_INFINITY; ++k) {
-            float len = fv_segment_length_in(r, step, k, k0, k1);
-            if (len <= 0.0f) continue;
-            float t = fv_sample_t_in(r, step, k, k0, k1);
-            float4 p = fv_ray_at(r, t);
-            if (skip) {
-                int k_end = fv_skip_empty(V, r, step, k, k0, k1, 1, p, &sk_front, &cells_front);
-                if (k_end >= k) {
-                    k = k_end;
-                    continue;
-                }
-            }
-            FvLutEntry e = fv_classify(P, lut, fv_sample_value(V, p));
-            a_front += (1.0f - a_front) * (1.0f - fv_exp(-e.w * len));
-            if (a_front >= 0.5f) px.depth = t * r->world_per_t;
-        }
-        float4 acc = make_float4(0.0f, 0.0f, 0.0f, 0.0f);
-        FvSkip sk = fv_skip_start(k1, -1);
-        for (int k = k1; k >= k0; --k) {
-            float len = fv_segment_length_in(r, step, k, k0, k1);
-            if (len <= 0.0f) continue;
-            float t = fv_sample_t_in(r, step, k, k0, k1);
-            float4 p = fv_ray_at(r, t);
-            if (skip) {
-                int k_end = fv_skip_empty(V, r, step, k, k0, k1, -1, p, &sk, &px.cells);
-                if (k_end <= k) {
-                    px.skipped += (uint)(k - k_end + 1);
-                    k = k_end;
-                    continue;
-                }
-            }
-            px.samples++;
-            FvCell c = fv_locate(V, p);
-            fv_touch(V, &c, &last_brick);
-            FvLutEntry e = fv_classify(P, lut, fv_cell_value(V, &c));
-            if (e.w <= 0.0f) continue;
-            float4 s = fv_sample_rgba(P, lut, palette, V, r, p, &c, e, len);
-            // composite, back to front ("over")
-            float keep = 1.0f - s.w;
-            acc.x = s.w * s.x + keep * acc.x;
-            acc.y = s.w * s.y + keep * acc.y;
-            acc.z = s.w * s.z + keep * acc.z;
-            acc.w = s.w + keep * acc.w;
-        }
-        px.rgba = acc;
+        FvLutEntry e = fv_classify(P, lut, fv_sample_value(V, p));
+        a_front += (1.0f - a_front) * (1.0f - fv_exp(-e.w * len));
+        if (a_front >= 0.5f) px.depth = t * r->world_per_t;
     }
+    float4 acc = make_float4(0.0f, 0.0f, 0.0f, 0.0f);
+    FvSkip sk = fv_skip_start(k1, -1);
+    for (int k = k1; k >= k0; --k) {
+        float len = fv_segment_length_in(r, step, k, k0, k1);
+        if (len <= 0.0f) continue;
+        float t = fv_sample_t_in(r, step, k, k0, k1);
+        float4 p = fv_ray_at(r, t);
+        if (skip) {
+            int k_end = fv_skip_empty(V, r, step, k, k0, k1, -1, p, &sk, &px.cells);
+            if (k_end <= k) {
+                px.skipped += (uint)(k - k_end + 1);
+                k = k_end;
+                continue;
+            }
+        }
+        px.samples++;
+        FvCell c = fv_locate(V, p);
+        fv_touch(V, &c, &last_brick);
+        FvLutEntry e = fv_classify(P, lut, fv_cell_value(V, &c));
+        if (e.w <= 0.0f) continue;
+        float4 s = fv_sample_rgba(P, lut, palette, V, r, p, &c, e, len);
+        // composite, back to front ("over")
+        float keep = 1.0f - s.w;
+        acc.x = s.w * s.x + keep * acc.x;
+        acc.y = s.w * s.y + keep * acc.y;
+        acc.z = s.w * s.z + keep * acc.z;
+        acc.w = s.w + keep * acc.w;
+    }
+    px.rgba = acc;
     return px;
 }
 
@@ -466,12 +432,15 @@ FV_INLINE FvPixel fv_march_iso(FV_CONSTANT const FvRenderParams* P, FV_GLOBAL co
     return px;
 }
 
+// One pixel in MIP, isosurface or back-to-front composite mode; the caller
+// runs front-to-back compositing in packets (kernels/raycast.cl, the twin).
 FV_INLINE FvPixel fv_render_pixel(FV_CONSTANT const FvRenderParams* P, FV_GLOBAL const FvLutEntry* lut,
                                   FV_GLOBAL const float4* palette, const FvVolumeView* V, int px, int py) {
     FvRay r = fv_camera_ray(P, px, py);
     if (P->mode == FV_MODE_MIP) return fv_march_mip(P, lut, V, &r);
     if (P->mode == FV_MODE_ISOSURFACE) return fv_march_iso(P, lut, palette, V, &r);
-    return fv_march_composite(P, lut, palette, V, &r);
+    if (P->order == FV_ORDER_BACK_TO_FRONT) return fv_march_back_to_front(P, lut, palette, V, &r);
+    return fv_empty_pixel();  // front to back: fv_march_front_to_back_lanes
 }
 
 FV_NAMESPACE_END

@@ -145,9 +145,8 @@ FV_INLINE fv_lanef fv_cell_exit_lanes(fv_lanef t_lim, fv_lanei c, int m, fv_lane
 
 // fv_macro_run (growing t) for cell `cell` (level `shift`) of each lane's
 // sample k: the last sample of the run inside it, verified; k where that fails.
-FV_INLINE fv_lanei fv_macro_run_lanes(const FvVolumeView* V, const FvRayLanes* r, float step, int k,
-                                      fv_lanef px, fv_lanef py, fv_lanef pz, fv_lanei cell, int shift, int cells_x,
-                                      int cells_y) {
+FV_INLINE fv_lanei fv_macro_run_lanes(const FvVolumeView* V, const FvRayLanes* r, float step, int k, fv_lanef px,
+                                      fv_lanef py, fv_lanef pz, fv_lanei cell, int shift, int cells_x, int cells_y) {
     const int m = 1 << shift;
     fv_lanef t_lim = FV_LANEF(FV_INFINITY);
     t_lim = fv_cell_exit_lanes(t_lim, fv_macro_axis_lanes(px, V->dims_x, shift), m, r->ox, r->ix);
@@ -179,7 +178,8 @@ FV_INLINE void fv_skip_empty_lanes(const FvVolumeView* V, const FvRayLanes* r, f
         const fv_lanei cell =
             select(FV_LANEI(0), fv_macro_index_lanes(V, x, y, z, shift, V->coarse_cells_x, V->coarse_cells_y), coarse);
         out->cells += select(FV_LANEI(0), FV_LANEI(1), coarse);
-        const fv_lanei e = fv_macro_run_lanes(V, r, step, k, x, y, z, cell, shift, V->coarse_cells_x, V->coarse_cells_y);
+        const fv_lanei e =
+            fv_macro_run_lanes(V, r, step, k, x, y, z, cell, shift, V->coarse_cells_x, V->coarse_cells_y);
         const fv_lanei occupied = FV_GATHERI(V->occupancy + V->coarse_offset, cell);
         const fv_lanei empty = coarse & (occupied == 0);
         out->skipped += select(FV_LANEI(0), e - K + 1, empty);
@@ -191,7 +191,8 @@ FV_INLINE void fv_skip_empty_lanes(const FvVolumeView* V, const FvRayLanes* r, f
     }
     const fv_lanei fine = *take & (K > s->known_fine);
     if (FV_ANY(fine)) {
-        const fv_lanei cell = select(FV_LANEI(0), fv_macro_index_lanes(V, x, y, z, V->macro_shift, V->cells_x, V->cells_y), fine);
+        const fv_lanei cell =
+            select(FV_LANEI(0), fv_macro_index_lanes(V, x, y, z, V->macro_shift, V->cells_x, V->cells_y), fine);
         out->cells += select(FV_LANEI(0), FV_LANEI(1), fine);
         const fv_lanei e = fv_macro_run_lanes(V, r, step, k, x, y, z, cell, V->macro_shift, V->cells_x, V->cells_y);
         const fv_lanei empty = fine & (FV_GATHERI(V->occupancy, cell) == 0);
@@ -357,8 +358,8 @@ FV_INLINE void fv_touch_lanes(const FvVolumeView* V, fv_lanei brick, fv_lanei ta
 }
 
 FV_INLINE FvPixelLanes fv_march_front_to_back_lanes(FV_CONSTANT const FvRenderParams* P,
-                                                     FV_GLOBAL const FvLutEntry* lut, FV_GLOBAL const float4* palette,
-                                                     const FvVolumeView* V, fv_lanei px, fv_lanei py, fv_lanei valid) {
+                                                    FV_GLOBAL const FvLutEntry* lut, FV_GLOBAL const float4* palette,
+                                                    const FvVolumeView* V, fv_lanei px, fv_lanei py, fv_lanei valid) {
     const FvRayLanes r = fv_camera_ray_lanes(P, px, py, valid);
     FvPixelLanes out;
     out.r = out.g = out.b = out.a = FV_LANEF(0.0f);
@@ -402,8 +403,8 @@ FV_INLINE FvPixelLanes fv_march_front_to_back_lanes(FV_CONSTANT const FvRenderPa
         const FvCellLanes c = fv_locate_lanes(V, x, y, z, take);
         fv_touch_lanes(V, c.brick, take, &last_brick);
         // classify (fv_classify)
-        const fv_lanef f = clamp((fv_cell_value_lanes(V, &c) - P->lut_min) * P->lut_scale, 0.0f,
-                                 (float)(P->lut_size - 1));
+        const fv_lanef f =
+            clamp((fv_cell_value_lanes(V, &c) - P->lut_min) * P->lut_scale, 0.0f, (float)(P->lut_size - 1));
         const fv_lanei li = select(FV_LANEI(0), max(min(FV_CONVERT_LANEI(f), lut_last), 0), take);
         const fv_lanef lt = f - FV_CONVERT_LANEF(li);
         fv_lanef entry[8];  // entries li and li + 1
