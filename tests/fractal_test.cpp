@@ -170,6 +170,33 @@ TEST(LanesLogTest, MatchesTheNaturalLogarithm) {
     EXPECT_LT(worst, 1e-6);
 }
 
+// Truth: std::exp2, std::exp, std::pow in double. The ray caster's packets
+// evaluate opacity (1 - e^(-sigma L)) and the specular power with these.
+TEST(LanesExpTest, MatchExp2ExpAndPow) {
+    double worst2 = 0, worst_e = 0, worst_pow = 0;
+    for (double x = -125.9; x < 126.9; x += 0.00731) {
+        const double got = shared::fv_lanes_exp2(float(x)), want = std::exp2(double(float(x)));
+        worst2 = std::max(worst2, std::fabs(got - want) / want);
+    }
+    for (double x = -80; x < 80; x += 0.00377) {
+        const double got = shared::fv_lanes_exp(float(x)), want = std::exp(double(float(x)));
+        worst_e = std::max(worst_e, std::fabs(got - want) / want);
+    }
+    for (double b = 1e-4; b <= 1.0; b *= 1.013)
+        for (float y : {1.0f, 7.5f, 24.0f, 128.0f}) {
+            const double got = shared::fv_lanes_pow(float(b), y), want = std::pow(double(float(b)), double(y));
+            // absolute: the term is added to colours in [0, 1]
+            worst_pow = std::max(worst_pow, std::fabs(got - want));
+        }
+    EXPECT_LT(worst2, 4e-7);
+    EXPECT_LT(worst_e, 5e-6);  // rounding x log2(e) to float: about 3e-8 |x| relative
+    EXPECT_LT(worst_pow, 2e-6);
+    EXPECT_EQ(shared::fv_lanes_exp2(-130.0f), 0.0f);
+    EXPECT_EQ(shared::fv_lanes_pow(0.0f, 24.0f), 0.0f);
+    EXPECT_EQ(shared::fv_lanes_pow(-0.5f, 24.0f), 0.0f);
+    EXPECT_EQ(shared::fv_lanes_pow(1.0f, 24.0f), 1.0f);
+}
+
 // Twin and kernel agree voxel by voxel on a lattice of the default scene.
 TEST(FractalTwinTest, KernelMatchesTwin) {
     auto cl = test::openclBackend();

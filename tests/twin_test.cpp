@@ -63,6 +63,14 @@ INSTANTIATE_TEST_SUITE_P(
                                    s.lattice.box_min = {-2.0, -1.3, -1.3};
                                    s.lattice.box_max = {0.6, 1.3, 1.3};
                                    s.camera.target = {-0.7, 0, 0};
+                               }},
+                      // partial pixel blocks at the right and bottom edges, a Phong light loop
+                      TwinCase{"odd_size_two_lights", [](Scene& s) {
+                                   s.render.width = 45;
+                                   s.render.height = 38;
+                                   s.shading.model = ShadingModel::Phong;
+                                   s.shading.lights = {Light{{0.3, -0.5, 0.8}, {1.0, 0.9, 0.8}, 0.8},
+                                                       Light{{-0.6, 0.2, 0.4}, {0.5, 0.6, 1.0}, 0.5}};
                                }}),
     [](const auto& info) { return info.param.name; });
 
