@@ -9,8 +9,8 @@
 // math is that of kernels/shared/raycast.h step for step: the same anchored
 // sample grid, segment clipping, trilinear reconstruction, classification,
 // period colouring, shading and compositing, and the same sample-exact
-// skipping of empty macro cells (coarse level first, runs verified like
-// fv_macro_run). The packet's sample index k
+// skipping of empty macro cells (coarse level first, skipped runs verified
+// like fv_macro_run). The packet's sample index k
 // is shared: each lane takes k only within its own [k0, k1], past its own
 // skipped run, and while it is not yet opaque; when no lane wants k the
 // packet leaps to the next k some lane does.
@@ -144,16 +144,26 @@ FV_INLINE fv_lanef fv_cell_exit_lanes(fv_lanef t_lim, fv_lanei c, int m, fv_lane
 }
 
 // fv_macro_run (growing t) for cell `cell` (level `shift`) of each lane's
-// sample k: the last sample of the run inside it, verified; k where that fails.
-FV_INLINE fv_lanei fv_macro_run_lanes(const FvVolumeView* V, const FvRayLanes* r, float step, int k, fv_lanef px,
-                                      fv_lanef py, fv_lanef pz, fv_lanei cell, int shift, int cells_x, int cells_y) {
+// sample k, unverified: the last sample predicted inside the cell shrunk by
+// FV_MACRO_MARGIN. Good enough for a non-empty cell: a sample taken past its
+// end lies in a neighbour, and if that is empty it classifies to alpha 0, so
+// the image cannot change. A run that is skipped must be verified
+// (fv_verify_run_lanes).
+FV_INLINE fv_lanei fv_predict_run_lanes(const FvVolumeView* V, const FvRayLanes* r, float step, int k, fv_lanef px,
+                                        fv_lanef py, fv_lanef pz, int shift) {
     const int m = 1 << shift;
     fv_lanef t_lim = FV_LANEF(FV_INFINITY);
     t_lim = fv_cell_exit_lanes(t_lim, fv_macro_axis_lanes(px, V->dims_x, shift), m, r->ox, r->ix);
     t_lim = fv_cell_exit_lanes(t_lim, fv_macro_axis_lanes(py, V->dims_y, shift), m, r->oy, r->iy);
     t_lim = fv_cell_exit_lanes(t_lim, fv_macro_axis_lanes(pz, V->dims_z, shift), m, r->oz, r->iz);
     const fv_lanef u = clamp(t_lim / step - r->jitter, FV_LANEF((float)k), FV_CONVERT_LANEF(r->k1));
-    const fv_lanei k_end = FV_CONVERT_LANEI(floor(u));
+    return FV_CONVERT_LANEI(floor(u));
+}
+
+// The predicted end k_end if sample k_end lies in `cell` (then every sample
+// between does, as fv_macro_run explains), else k.
+FV_INLINE fv_lanei fv_verify_run_lanes(const FvVolumeView* V, const FvRayLanes* r, float step, int k, fv_lanei k_end,
+                                       fv_lanei cell, int shift, int cells_x, int cells_y) {
     const fv_lanef t_end = clamp((FV_CONVERT_LANEF(k_end) + r->jitter) * step, r->t_in, r->t_out);
     const fv_lanei same = fv_macro_index_lanes(V, r->ox + r->dx * t_end, r->oy + r->dy * t_end, r->oz + r->dz * t_end,
                                                shift, cells_x, cells_y) == cell;
@@ -174,31 +184,35 @@ FV_INLINE void fv_skip_empty_lanes(const FvVolumeView* V, const FvRayLanes* r, f
     const fv_lanei K = FV_LANEI(k);
     const fv_lanei coarse = *take & (K > s->known_coarse);
     if (FV_ANY(coarse)) {
-        const int shift = V->macro_shift + FV_MACRO_COARSE_SHIFT;
-        const fv_lanei cell =
-            select(FV_LANEI(0), fv_macro_index_lanes(V, x, y, z, shift, V->coarse_cells_x, V->coarse_cells_y), coarse);
+        const int shift = V->macro_shift + FV_MACRO_COARSE_SHIFT, cx = V->coarse_cells_x, cy = V->coarse_cells_y;
+        const fv_lanei cell = select(FV_LANEI(0), fv_macro_index_lanes(V, x, y, z, shift, cx, cy), coarse);
         out->cells += select(FV_LANEI(0), FV_LANEI(1), coarse);
-        const fv_lanei e =
-            fv_macro_run_lanes(V, r, step, k, x, y, z, cell, shift, V->coarse_cells_x, V->coarse_cells_y);
+        const fv_lanei e = fv_predict_run_lanes(V, r, step, k, x, y, z, shift);
         const fv_lanei occupied = FV_GATHERI(V->occupancy + V->coarse_offset, cell);
         const fv_lanei empty = coarse & (occupied == 0);
-        out->skipped += select(FV_LANEI(0), e - K + 1, empty);
-        s->skip_to = select(s->skip_to, e, empty);
-        *take = *take & !empty;
+        if (FV_ANY(empty)) {
+            const fv_lanei e_skip = fv_verify_run_lanes(V, r, step, k, e, cell, shift, cx, cy);
+            out->skipped += select(FV_LANEI(0), e_skip - K + 1, empty);
+            s->skip_to = select(s->skip_to, e_skip, empty);
+            *take = *take & !empty;
+        }
         s->known_coarse = select(s->known_coarse, e, coarse & !empty);
         // every fine cell of this coarse cell is non-empty: the whole run is
         s->known_fine = select(s->known_fine, e, coarse & (occupied == 2));
     }
     const fv_lanei fine = *take & (K > s->known_fine);
     if (FV_ANY(fine)) {
-        const fv_lanei cell =
-            select(FV_LANEI(0), fv_macro_index_lanes(V, x, y, z, V->macro_shift, V->cells_x, V->cells_y), fine);
+        const int shift = V->macro_shift, cx = V->cells_x, cy = V->cells_y;
+        const fv_lanei cell = select(FV_LANEI(0), fv_macro_index_lanes(V, x, y, z, shift, cx, cy), fine);
         out->cells += select(FV_LANEI(0), FV_LANEI(1), fine);
-        const fv_lanei e = fv_macro_run_lanes(V, r, step, k, x, y, z, cell, V->macro_shift, V->cells_x, V->cells_y);
+        const fv_lanei e = fv_predict_run_lanes(V, r, step, k, x, y, z, shift);
         const fv_lanei empty = fine & (FV_GATHERI(V->occupancy, cell) == 0);
-        out->skipped += select(FV_LANEI(0), e - K + 1, empty);
-        s->skip_to = select(s->skip_to, e, empty);
-        *take = *take & !empty;
+        if (FV_ANY(empty)) {
+            const fv_lanei e_skip = fv_verify_run_lanes(V, r, step, k, e, cell, shift, cx, cy);
+            out->skipped += select(FV_LANEI(0), e_skip - K + 1, empty);
+            s->skip_to = select(s->skip_to, e_skip, empty);
+            *take = *take & !empty;
+        }
         s->known_fine = select(s->known_fine, e, fine & !empty);
     }
 }
