@@ -73,6 +73,14 @@ inline int fv_any(int8 m) {
 // Lanes for the packet ray caster (kernels/shared/raycast_lanes.h): unsigned
 // lanes, conversions, horizontal reductions, one element per lane gathered
 // from global memory, and lanes spilled to a private array.
+// AVX-512 targets: the gather instruction, through clang's target builtin
+// (PoCL compiles for the host CPU, so __AVX512F__ is defined there): one
+// instruction per gather instead of 16 index extracts, loads and inserts.
+#if defined(__AVX512F__)
+#define FV_HW_GATHER_F(p, i) \
+    __builtin_ia32_gathersiv16sf((float16)(0.0f), (const void*)(size_t)(p), (i), (ushort)0xffff, 4)
+#define FV_HW_GATHER_I(p, i) __builtin_ia32_gathersiv16si((int16)(0), (const void*)(size_t)(p), (i), (ushort)0xffff, 4)
+#endif
 #if FV_LANES == 16
 typedef uint16 fv_laneu;
 #define FV_CONVERT_LANEI(x) convert_int16(x)
@@ -100,6 +108,10 @@ FV_INLINE int fv_hmax_lanes(int16 v) {
 // Gathers of the two neighbours p[i] and p[i + 1] of each lane with one
 // 8-byte load per lane (the x-neighbours of a trilinear cell are adjacent).
 FV_INLINE void fv_gather_pair_f(__global const float* p, int16 i, float16* lo, float16* hi) {
+#ifdef FV_HW_GATHER_F
+    *lo = FV_HW_GATHER_F(p, i);
+    *hi = FV_HW_GATHER_F(p + 1, i);
+#else
     const float2 q0 = vload2(0, p + i.s0);
     const float2 q1 = vload2(0, p + i.s1);
     const float2 q2 = vload2(0, p + i.s2);
@@ -118,8 +130,13 @@ FV_INLINE void fv_gather_pair_f(__global const float* p, int16 i, float16* lo, f
     const float2 q15 = vload2(0, p + i.sf);
     *lo = (float16)(q0.x, q1.x, q2.x, q3.x, q4.x, q5.x, q6.x, q7.x, q8.x, q9.x, q10.x, q11.x, q12.x, q13.x, q14.x, q15.x);
     *hi = (float16)(q0.y, q1.y, q2.y, q3.y, q4.y, q5.y, q6.y, q7.y, q8.y, q9.y, q10.y, q11.y, q12.y, q13.y, q14.y, q15.y);
+#endif
 }
 FV_INLINE void fv_gather_pair_u(__global const uint* p, int16 i, uint16* lo, uint16* hi) {
+#ifdef FV_HW_GATHER_I
+    *lo = as_uint16(FV_HW_GATHER_I(p, i));
+    *hi = as_uint16(FV_HW_GATHER_I(p + 1, i));
+#else
     const uint2 q0 = vload2(0, p + i.s0);
     const uint2 q1 = vload2(0, p + i.s1);
     const uint2 q2 = vload2(0, p + i.s2);
@@ -138,6 +155,7 @@ FV_INLINE void fv_gather_pair_u(__global const uint* p, int16 i, uint16* lo, uin
     const uint2 q15 = vload2(0, p + i.sf);
     *lo = (uint16)(q0.x, q1.x, q2.x, q3.x, q4.x, q5.x, q6.x, q7.x, q8.x, q9.x, q10.x, q11.x, q12.x, q13.x, q14.x, q15.x);
     *hi = (uint16)(q0.y, q1.y, q2.y, q3.y, q4.y, q5.y, q6.y, q7.y, q8.y, q9.y, q10.y, q11.y, q12.y, q13.y, q14.y, q15.y);
+#endif
 }
 FV_INLINE void fv_gather_pair_uc(__global const uchar* p, int16 i, int16* lo, int16* hi) {
     const uchar2 q0 = vload2(0, p + i.s0);
@@ -160,7 +178,8 @@ FV_INLINE void fv_gather_pair_uc(__global const uchar* p, int16 i, int16* lo, in
     *hi = convert_int16((uchar16)(q0.y, q1.y, q2.y, q3.y, q4.y, q5.y, q6.y, q7.y, q8.y, q9.y, q10.y, q11.y, q12.y, q13.y, q14.y, q15.y));
 }
 // Gathers the two float4 p[i] and p[i + 1] of each lane with one 32-byte
-// load per lane: out[0..3] the components of p[i], out[4..7] of p[i + 1].
+// load per lane: out[0..3] the components of p[i], out[4..7] of p[i + 1]
+// (eight gather instructions measured slower: 273 against 233 ms a frame).
 FV_INLINE void fv_gather_float4_pair(__global const float4* p, int16 i, float16* out) {
     const float8 q0 = vload8(0, (__global const float*)(p + i.s0));
     const float8 q1 = vload8(0, (__global const float*)(p + i.s1));
@@ -209,7 +228,13 @@ FV_INLINE int fv_hmax_lanes(int8 v) {
 }
 #endif
 #define FV_GATHERF(p, i) FV_GATHER_LANES(fv_lanef, p, i)
+#if defined(FV_HW_GATHER_I) && FV_LANES == 16
+#define FV_GATHERI(p, i) FV_HW_GATHER_I(p, i)
+#else
 #define FV_GATHERI(p, i) FV_GATHER_LANES(fv_lanei, p, i)
+#endif
+// bytes: always element by element (a 4-byte gather could read past the end)
+#define FV_GATHER_BYTES(p, i) FV_GATHER_LANES(fv_lanei, p, i)
 #define FV_GATHERU(p, i) FV_GATHER_LANES(fv_laneu, p, i)
 #define FV_GATHER4(p, i, m) FV_GATHER_MEMBER(fv_lanef, p, i, m)
 #define fv_lanes_rsqrt(x) native_rsqrt(x)
@@ -334,6 +359,7 @@ inline int FV_AS_LANEI(uint x) { return static_cast<int>(x); }
 #define FV_LANE_STORE(v, arr) ((arr)[0] = (v))
 #define FV_GATHERF(p, i) ((p)[i])
 #define FV_GATHERI(p, i) (static_cast<int>((p)[i]))
+#define FV_GATHER_BYTES(p, i) (static_cast<int>((p)[i]))
 #define FV_GATHERU(p, i) (static_cast<uint>((p)[i]))
 #define FV_GATHER4(p, i, m) ((p)[i].m)
 inline void fv_gather_pair_f(const float* p, int i, float* lo, float* hi) {

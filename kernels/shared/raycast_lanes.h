@@ -188,7 +188,7 @@ FV_INLINE void fv_skip_empty_lanes(const FvVolumeView* V, const FvRayLanes* r, f
         const fv_lanei cell = select(FV_LANEI(0), fv_macro_index_lanes(V, x, y, z, shift, cx, cy), coarse);
         out->cells += select(FV_LANEI(0), FV_LANEI(1), coarse);
         const fv_lanei e = fv_predict_run_lanes(V, r, step, k, x, y, z, shift);
-        const fv_lanei occupied = FV_GATHERI(V->occupancy + V->coarse_offset, cell);
+        const fv_lanei occupied = FV_GATHER_BYTES(V->occupancy + V->coarse_offset, cell);
         const fv_lanei empty = coarse & (occupied == 0);
         if (FV_ANY(empty)) {
             const fv_lanei e_skip = fv_verify_run_lanes(V, r, step, k, e, cell, shift, cx, cy);
@@ -206,7 +206,7 @@ FV_INLINE void fv_skip_empty_lanes(const FvVolumeView* V, const FvRayLanes* r, f
         const fv_lanei cell = select(FV_LANEI(0), fv_macro_index_lanes(V, x, y, z, shift, cx, cy), fine);
         out->cells += select(FV_LANEI(0), FV_LANEI(1), fine);
         const fv_lanei e = fv_predict_run_lanes(V, r, step, k, x, y, z, shift);
-        const fv_lanei empty = fine & (FV_GATHERI(V->occupancy, cell) == 0);
+        const fv_lanei empty = fine & (FV_GATHER_BYTES(V->occupancy, cell) == 0);
         if (FV_ANY(empty)) {
             const fv_lanei e_skip = fv_verify_run_lanes(V, r, step, k, e, cell, shift, cx, cy);
             out->skipped += select(FV_LANEI(0), e_skip - K + 1, empty);
