@@ -80,6 +80,17 @@ inline int fv_any(int8 m) {
 #define FV_HW_GATHER_F(p, i) \
     __builtin_ia32_gathersiv16sf((float16)(0.0f), (const void*)(size_t)(p), (i), (ushort)0xffff, 4)
 #define FV_HW_GATHER_I(p, i) __builtin_ia32_gathersiv16si((int16)(0), (const void*)(size_t)(p), (i), (ushort)0xffff, 4)
+// p[i] and p[i + 1] (4-byte elements) of 16 lanes as 16 8-byte elements: two
+// gathers of 8 instead of two of 16 (the cost goes with the element count)
+#define FV_HW_GATHER_PAIRS(p, i, out_lo, out_hi)                                                                              \
+    do {                                                                                                       \
+        const float16 a_ = as_float16(                                                                         \
+            __builtin_ia32_gathersiv8di((long8)(0), (const void*)(size_t)(p), (i).lo, (uchar)0xff, 4));        \
+        const float16 b_ = as_float16(                                                                         \
+            __builtin_ia32_gathersiv8di((long8)(0), (const void*)(size_t)(p), (i).hi, (uchar)0xff, 4));        \
+        *(out_lo) = (float16)(a_.even, b_.even);                                                                   \
+        *(out_hi) = (float16)(a_.odd, b_.odd);                                                                     \
+    } while (0)
 #endif
 #if FV_LANES == 16
 typedef uint16 fv_laneu;
@@ -108,9 +119,8 @@ FV_INLINE int fv_hmax_lanes(int16 v) {
 // Gathers of the two neighbours p[i] and p[i + 1] of each lane with one
 // 8-byte load per lane (the x-neighbours of a trilinear cell are adjacent).
 FV_INLINE void fv_gather_pair_f(__global const float* p, int16 i, float16* lo, float16* hi) {
-#ifdef FV_HW_GATHER_F
-    *lo = FV_HW_GATHER_F(p, i);
-    *hi = FV_HW_GATHER_F(p + 1, i);
+#ifdef FV_HW_GATHER_PAIRS
+    FV_HW_GATHER_PAIRS(p, i, lo, hi);
 #else
     const float2 q0 = vload2(0, p + i.s0);
     const float2 q1 = vload2(0, p + i.s1);
@@ -133,9 +143,11 @@ FV_INLINE void fv_gather_pair_f(__global const float* p, int16 i, float16* lo, f
 #endif
 }
 FV_INLINE void fv_gather_pair_u(__global const uint* p, int16 i, uint16* lo, uint16* hi) {
-#ifdef FV_HW_GATHER_I
-    *lo = as_uint16(FV_HW_GATHER_I(p, i));
-    *hi = as_uint16(FV_HW_GATHER_I(p + 1, i));
+#ifdef FV_HW_GATHER_PAIRS
+    float16 lo_f, hi_f;
+    FV_HW_GATHER_PAIRS(p, i, &lo_f, &hi_f);
+    *lo = as_uint16(lo_f);
+    *hi = as_uint16(hi_f);
 #else
     const uint2 q0 = vload2(0, p + i.s0);
     const uint2 q1 = vload2(0, p + i.s1);
@@ -181,6 +193,11 @@ FV_INLINE void fv_gather_pair_uc(__global const uchar* p, int16 i, int16* lo, in
 // load per lane: out[0..3] the components of p[i], out[4..7] of p[i + 1]
 // (eight gather instructions measured slower: 273 against 233 ms a frame).
 FV_INLINE void fv_gather_float4_pair(__global const float4* p, int16 i, float16* out) {
+#ifdef FV_HW_GATHER_PAIRS
+    __global const float* f = (__global const float*)p;
+    const int16 j = i * 4;
+    for (int c = 0; c < 4; ++c) FV_HW_GATHER_PAIRS(f + 2 * c, j, &out[2 * c], &out[2 * c + 1]);
+#else
     const float8 q0 = vload8(0, (__global const float*)(p + i.s0));
     const float8 q1 = vload8(0, (__global const float*)(p + i.s1));
     const float8 q2 = vload8(0, (__global const float*)(p + i.s2));
@@ -205,6 +222,7 @@ FV_INLINE void fv_gather_float4_pair(__global const float4* p, int16 i, float16*
     out[5] = (float16)(q0.s5, q1.s5, q2.s5, q3.s5, q4.s5, q5.s5, q6.s5, q7.s5, q8.s5, q9.s5, q10.s5, q11.s5, q12.s5, q13.s5, q14.s5, q15.s5);
     out[6] = (float16)(q0.s6, q1.s6, q2.s6, q3.s6, q4.s6, q5.s6, q6.s6, q7.s6, q8.s6, q9.s6, q10.s6, q11.s6, q12.s6, q13.s6, q14.s6, q15.s6);
     out[7] = (float16)(q0.s7, q1.s7, q2.s7, q3.s7, q4.s7, q5.s7, q6.s7, q7.s7, q8.s7, q9.s7, q10.s7, q11.s7, q12.s7, q13.s7, q14.s7, q15.s7);
+#endif
 }
 #else
 typedef uint8 fv_laneu;
