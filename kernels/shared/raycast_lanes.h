@@ -233,18 +233,31 @@ typedef struct {
     fv_lanef tx, ty, tz;
 } FvCellLanes;
 
-// fv_locate, lane-wise; lanes outside `take` read slot 0's first cell.
-FV_INLINE FvCellLanes fv_locate_lanes(const FvVolumeView* V, fv_lanef x, fv_lanef y, fv_lanef z, fv_lanei take) {
+// The page-table entries of the packet's current bricks: rays of a packet
+// stay in one brick for many steps, and a gather costs as much as a dozen
+// vector operations.
+typedef struct {
+    fv_lanei brick;  // -1: none yet
+    fv_lanei slot;
+} FvSlotCacheLanes;
+
+// fv_locate, lane-wise; lanes outside `take` keep the cached brick and read
+// a cell of its slot (or of slot 0 before any).
+FV_INLINE FvCellLanes fv_locate_lanes(const FvVolumeView* V, fv_lanef x, fv_lanef y, fv_lanef z, fv_lanei take,
+                                      FvSlotCacheLanes* cache) {
     FvCellLanes c;
     const fv_lanei ix = fv_cell_axis_lanes(x, V->dims_x, &c.tx);
     const fv_lanei iy = fv_cell_axis_lanes(y, V->dims_y, &c.ty);
     const fv_lanei iz = fv_cell_axis_lanes(z, V->dims_z, &c.tz);
     const int s = V->brick_shift, m = (1 << s) - 1, e = fv_slot_edge(s);
-    c.brick = select(FV_LANEI(0), (ix >> s) + V->bricks_x * ((iy >> s) + V->bricks_y * (iz >> s)), take);
-    fv_lanei slot = FV_GATHERI(V->page_table, c.brick);
-    const fv_lanei missing = take & (slot < 0);
+    c.brick = select(cache->brick, (ix >> s) + V->bricks_x * ((iy >> s) + V->bricks_y * (iz >> s)), take);
+    if (FV_ANY(c.brick != cache->brick)) {
+        cache->slot = FV_GATHERI(V->page_table, max(c.brick, 0));
+        cache->brick = c.brick;
+    }
+    const fv_lanei missing = take & (cache->slot < 0);
     if (FV_ANY(missing) && V->status) fv_status_or(V->status, FV_STATUS_BRICK_MISSING);
-    slot = select(slot, FV_LANEI(0), slot < 0);
+    const fv_lanei slot = select(cache->slot, FV_LANEI(0), cache->slot < 0);
     c.base = select(FV_LANEI(0), slot * (e * e * e) + (ix & m) + e * ((iy & m) + e * (iz & m)), take);
     return c;
 }
@@ -387,6 +400,9 @@ FV_INLINE FvPixelLanes fv_march_front_to_back_lanes(FV_CONSTANT const FvRenderPa
     FvSkipLanes sk;
     sk.known_fine = sk.known_coarse = sk.skip_to = r.k0 - 1;
     fv_lanei last_brick = FV_LANEI(-1);
+    FvSlotCacheLanes slots;
+    slots.brick = FV_LANEI(-1);
+    slots.slot = FV_LANEI(0);
     const int k_max = fv_hmax_lanes(select(FV_LANEI(-FV_INT_MAX), r.k1, r.hit));
     int k = fv_hmin_lanes(select(FV_LANEI(FV_INT_MAX), r.k0, r.hit));
     while (k <= k_max) {
@@ -414,7 +430,7 @@ FV_INLINE FvPixelLanes fv_march_front_to_back_lanes(FV_CONSTANT const FvRenderPa
             continue;
         }
         out.samples += select(FV_LANEI(0), FV_LANEI(1), take);
-        const FvCellLanes c = fv_locate_lanes(V, x, y, z, take);
+        const FvCellLanes c = fv_locate_lanes(V, x, y, z, take, &slots);
         fv_touch_lanes(V, c.brick, take, &last_brick);
         // classify (fv_classify)
         const fv_lanef f =
