@@ -330,8 +330,12 @@ FV_INLINE fv_lanei fv_cell_period_lanes(const FvVolumeView* V, const FvCellLanes
 // fv_shade, lane-wise, on the lanes in `take`; rgb in and out.
 FV_INLINE void fv_shade_lanes(FV_CONSTANT const FvRenderParams* P, const FvRayLanes* r, fv_lanef gx, fv_lanef gy,
                               fv_lanef gz, fv_lanei take, fv_lanef* cr, fv_lanef* cg, fv_lanef* cb) {
-    const fv_lanef g_len = sqrt(gx * gx + gy * gy + gz * gz);
-    const fv_lanef weight = clamp(g_len / P->gradient_reference, 0.0f, 1.0f);
+    // |g| from the reciprocal square root and the weight by a reciprocal: a
+    // square root and a division per sample were a visible share of shading
+    // (g = 0 gives NaN here, which the mask below excludes)
+    const fv_lanef g2 = gx * gx + gy * gy + gz * gz;
+    const fv_lanef g_len = g2 * fv_lanes_rsqrt(g2);
+    const fv_lanef weight = clamp(g_len * (1.0f / P->gradient_reference), 0.0f, 1.0f);
     const fv_lanei lit_lanes = take & (weight > 0.0f) & (g_len > 0.0f);
     if (!FV_ANY(lit_lanes)) return;
     const fv_lanef wx = gx * P->voxel_per_world.x, wy = gy * P->voxel_per_world.y, wz = gz * P->voxel_per_world.z;
