@@ -1,14 +1,13 @@
 #include "tools/render_command.h"
 
 #include <CLI/CLI.hpp>
-#include <unistd.h>
 
 #include <cstdio>
 #include <filesystem>
-#include <fstream>
 #include <memory>
 #include <optional>
 
+#include "host/common/atomic_file.h"
 #include "host/common/error.h"
 #include "host/common/progress_bar.h"
 #include "host/image/image_io.h"
@@ -30,27 +29,6 @@ struct RenderOptions {
     bool quiet = false;
 };
 
-void writeTextAtomically(const std::string& path, const std::string& text) {
-    const std::string tmp = path + ".tmp";
-    {
-        std::ofstream f(tmp);
-        if (!f) throw InputError("--stats-json '" + path + "': cannot write there");
-        f << text;
-        if (!f.flush()) throw RuntimeError("--stats-json '" + path + "': write failed");
-    }
-    if (std::rename(tmp.c_str(), path.c_str()) != 0) {
-        std::remove(tmp.c_str());
-        throw InputError("--stats-json '" + path + "': cannot rename into place");
-    }
-}
-
-void checkDirectoryWritable(const std::string& path) {
-    const auto dir = std::filesystem::path(path).parent_path();
-    const std::string d = dir.empty() ? "." : dir.string();
-    if (!std::filesystem::is_directory(d) || access(d.c_str(), W_OK) != 0)
-        throw InputError("--stats-json '" + path + "': directory '" + d + "' does not exist or is not writable");
-}
-
 int run(const RenderOptions& o) {
     Scene scene = defaultScene();
     if (!o.scene_file.empty()) scene = loadSceneFile(o.scene_file, scene);
@@ -62,7 +40,7 @@ int run(const RenderOptions& o) {
 
     // everything that can be refused is refused before the long work starts
     checkOutputWritable(o.output);
-    if (!o.stats_json.empty()) checkDirectoryWritable(o.stats_json);
+    if (!o.stats_json.empty()) checkCanCreateBeside(o.stats_json, "--stats-json");
     auto backend = makeBackend(o.backend, o.device);
     backend->configureBricks(scene.lattice.brick_size);  // the memory check depends on it
     checkSceneFits(scene, *backend);
@@ -71,7 +49,7 @@ int run(const RenderOptions& o) {
     RenderResult result = renderScene(scene, *backend, progress);
     const auto& bg = scene.render.background;
     writeImage(o.output, result.image, {float(bg[0]), float(bg[1]), float(bg[2])});
-    if (!o.stats_json.empty()) writeTextAtomically(o.stats_json, statsJson(result));
+    if (!o.stats_json.empty()) writeTextFileAtomically(o.stats_json, "--stats-json", statsJson(result));
     if (!o.quiet) std::fprintf(stderr, "fracvol: wrote %s: %s\n", o.output.c_str(), summaryLine(result).c_str());
     return 0;
 }

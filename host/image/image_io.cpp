@@ -7,12 +7,9 @@
 #include <OpenEXR/ImfIO.h>
 #include <OpenEXR/ImfInputFile.h>
 #include <OpenEXR/ImfOutputFile.h>
-#include <fcntl.h>
 #include <png.h>
-#include <unistd.h>
 
 #include <algorithm>
-#include <atomic>
 #include <cctype>
 #include <cerrno>
 #include <cmath>
@@ -20,6 +17,7 @@
 #include <string>
 #include <system_error>
 
+#include "host/common/atomic_file.h"
 #include "host/common/error.h"
 
 namespace fracvol {
@@ -27,94 +25,10 @@ namespace fs = std::filesystem;
 
 namespace {
 
-// Built by appending: GCC 12's -Wrestrict misfires on `"literal" + std::string&&` when inlined
-// (GCC bug 105651), and we build with -Werror.
-std::string quoted(const fs::path& p) {
-    std::string s(1, '\'');
-    s += p.string();
-    s += '\'';
-    return s;
-}
+const auto& quoted = quotedPath;
 
-// std::strerror is not thread-safe; the generic category gives the same text.
-std::string errnoText(int err) { return std::generic_category().message(err); }
-
-fs::path directoryOf(const fs::path& path) {
-    fs::path dir = path.parent_path();
-    return dir.empty() ? fs::path(".") : dir;
-}
-
-// Same directory, so the final rename never crosses a filesystem and is atomic; a leading dot
-// keeps it out of globs; pid + counter so concurrent writers (processes or threads) never share.
-fs::path tempPathFor(const fs::path& path) {
-    static std::atomic<unsigned> counter{0};
-    std::string name(1, '.');
-    name += path.filename().string();
-    name += ".tmp-" + std::to_string(::getpid()) + "-" + std::to_string(counter++);
-    return directoryOf(path) / name;
-}
-
-// O_EXCL: never write through a file or symlink that someone else put at the temp name.
-int createTempFile(const fs::path& finalPath, const fs::path& tmp) {
-    const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0666);
-    if (fd < 0) {
-        const int err = errno;
-        throw InputError("output " + quoted(finalPath) + ": cannot create a file in directory " +
-                         quoted(directoryOf(finalPath)) + ": " + errnoText(err));
-    }
-    return fd;
-}
-
-void removeQuietly(const fs::path& p) {
-    std::error_code ignored;
-    fs::remove(p, ignored);
-}
-
-// Flush, fsync and close, so the rename that follows publishes complete bytes even across a
-// crash. Always closes the file; throws on the first failure.
-void closeDurably(std::FILE* f, const fs::path& finalPath, const fs::path& tmp) {
-    int err = 0;
-    if (std::fflush(f) != 0) err = errno;
-    if (err == 0 && ::fsync(::fileno(f)) != 0) err = errno;
-    if (std::fclose(f) != 0 && err == 0) err = errno;
-    if (err != 0) {
-        throw RuntimeError("output " + quoted(finalPath) + ": writing " + quoted(tmp) +
-                           " failed: " + errnoText(err));
-    }
-}
-
-// Runs writeBody on a fresh temp file and renames it to the final name only if everything
-// succeeded; on any failure the temp is removed and the final name is left untouched.
-template <class WriteBody>
-void writeViaTemp(const fs::path& path, WriteBody&& writeBody) {
-    const fs::path tmp = tempPathFor(path);
-    const int fd = createTempFile(path, tmp);
-    std::FILE* f = ::fdopen(fd, "wb");
-    if (f == nullptr) {
-        const int err = errno;
-        ::close(fd);
-        removeQuietly(tmp);
-        throw RuntimeError("output " + quoted(path) + ": fdopen of " + quoted(tmp) +
-                           " failed: " + errnoText(err));
-    }
-    try {
-        writeBody(f, tmp);
-        std::FILE* done = f;
-        f = nullptr;  // closeDurably closes it whether or not it throws
-        closeDurably(done, path, tmp);
-    } catch (...) {
-        if (f != nullptr) std::fclose(f);
-        removeQuietly(tmp);
-        throw;
-    }
-    std::error_code ec;
-    fs::rename(tmp, path, ec);
-    if (ec) {
-        removeQuietly(tmp);
-        throw InputError("output " + quoted(path) +
-                         ": cannot replace it with the finished image: " + ec.message());
-    }
-}
+// Image writers run on the open temporary of writeFileAtomically.
+void writeViaTemp(const fs::path& path, const FileWriteBody& body) { writeFileAtomically(path, "output", body); }
 
 // A malformed Image is the caller's bug, not the user's input, hence RuntimeError.
 void checkImageShape(const fs::path& path, const Image& img, ImageFormat format) {
@@ -291,13 +205,7 @@ void checkOutputWritable(const fs::path& path) {
     if (fs::is_directory(path, ec)) {
         throw InputError("output " + quoted(path) + ": is a directory");
     }
-    const fs::path probe = tempPathFor(path);
-    ::close(createTempFile(path, probe));
-    if (::unlink(probe.c_str()) != 0) {
-        const int err = errno;
-        throw InputError("output " + quoted(path) + ": cannot remove probe file " + quoted(probe) +
-                         ": " + errnoText(err));
-    }
+    checkCanCreateBeside(path, "output");
 }
 
 void writeImage(const fs::path& path, const Image& img, const std::array<float, 3>& background) {
