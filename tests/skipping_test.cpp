@@ -107,7 +107,7 @@ TEST(MacroGridTest, RunsNeverLeaveTheirCell) {
             for (int px = 0; px < P.width; ++px) {
                 const shared::FvRay r = shared::fv_camera_ray(&P, px, py);
                 if (!(r.t_in <= r.t_out)) continue;
-                const int k0 = shared::fv_first_sample(&r, P.step), k1 = shared::fv_last_sample(&r, P.step);
+                const int k0 = shared::fv_first_sample(&r), k1 = shared::fv_last_sample(&r);
                 auto cell = [&](int k) {
                     return shared::fv_macro_cell(&v, shared::fv_ray_at(&r, shared::fv_sample_t(&r, P.step, k))).index;
                 };

@@ -106,8 +106,8 @@ FV_INLINE FvRay fv_camera_ray(FV_CONSTANT const FvRenderParams* P, int px, int p
 }
 
 // The sample range [k0, k1] of a ray on the anchored grid.
-FV_INLINE int fv_first_sample(const FvRay* r, float step) { return (int)floor(r->u_in + 0.5f); }
-FV_INLINE int fv_last_sample(const FvRay* r, float step) { return (int)floor(r->u_out + 0.5f); }
+FV_INLINE int fv_first_sample(const FvRay* r) { return (int)floor(r->u_in + 0.5f); }
+FV_INLINE int fv_last_sample(const FvRay* r) { return (int)floor(r->u_out + 0.5f); }
 // Length (voxel units) of sample k's segment inside the box; t of its position.
 FV_INLINE float fv_segment_length(const FvRay* r, float step, int k) {
     float lo = fmax((float)k - 0.5f, r->u_in), hi = fmin((float)k + 0.5f, r->u_out);
@@ -284,7 +284,7 @@ FV_INLINE FvPixel fv_march_back_to_front(FV_CONSTANT const FvRenderParams* P, FV
     FvPixel px = fv_empty_pixel();
     if (!(r->t_in <= r->t_out)) return px;
     const float step = P->step;
-    const int k0 = fv_first_sample(r, step), k1 = fv_last_sample(r, step);
+    const int k0 = fv_first_sample(r), k1 = fv_last_sample(r);
     const int skip = P->skip_empty && V->occupancy != 0;
     // the depth pass samples a subset of what the main pass does
     int last_brick = -1;
@@ -345,7 +345,7 @@ FV_INLINE FvPixel fv_march_mip(FV_CONSTANT const FvRenderParams* P, FV_GLOBAL co
     FvPixel px = fv_empty_pixel();
     if (!(r->t_in <= r->t_out)) return px;
     const float step = P->step;
-    const int k0 = fv_first_sample(r, step), k1 = fv_last_sample(r, step);
+    const int k0 = fv_first_sample(r), k1 = fv_last_sample(r);
     float vmax = -FV_INFINITY, tmax = 0.0f;
     int last_brick = -1;
     for (int k = k0; k <= k1; ++k) {
@@ -383,7 +383,7 @@ FV_INLINE FvIsoHit fv_find_iso(FV_CONSTANT const FvRenderParams* P, const FvVolu
     hit.position = make_float4(0.0f, 0.0f, 0.0f, 0.0f);
     if (!(r->t_in <= r->t_out)) return hit;
     const float step = P->step, iso = P->iso_value;
-    const int k0 = fv_first_sample(r, step), k1 = fv_last_sample(r, step);
+    const int k0 = fv_first_sample(r), k1 = fv_last_sample(r);
     float t_prev = 0.0f, d_prev = 0.0f;
     int have_prev = 0;
     int last_brick = -1;
