@@ -142,32 +142,12 @@ FV_INLINE void fv_gather_pair_f(__global const float* p, int16 i, float16* lo, f
     *hi = (float16)(q0.y, q1.y, q2.y, q3.y, q4.y, q5.y, q6.y, q7.y, q8.y, q9.y, q10.y, q11.y, q12.y, q13.y, q14.y, q15.y);
 #endif
 }
+// The same for 32-bit words: moved as floats, never computed with, so their bits are kept.
 FV_INLINE void fv_gather_pair_u(__global const uint* p, int16 i, uint16* lo, uint16* hi) {
-#ifdef FV_HW_GATHER_PAIRS
     float16 lo_f, hi_f;
-    FV_HW_GATHER_PAIRS(p, i, &lo_f, &hi_f);
+    fv_gather_pair_f((__global const float*)p, i, &lo_f, &hi_f);
     *lo = as_uint16(lo_f);
     *hi = as_uint16(hi_f);
-#else
-    const uint2 q0 = vload2(0, p + i.s0);
-    const uint2 q1 = vload2(0, p + i.s1);
-    const uint2 q2 = vload2(0, p + i.s2);
-    const uint2 q3 = vload2(0, p + i.s3);
-    const uint2 q4 = vload2(0, p + i.s4);
-    const uint2 q5 = vload2(0, p + i.s5);
-    const uint2 q6 = vload2(0, p + i.s6);
-    const uint2 q7 = vload2(0, p + i.s7);
-    const uint2 q8 = vload2(0, p + i.s8);
-    const uint2 q9 = vload2(0, p + i.s9);
-    const uint2 q10 = vload2(0, p + i.sa);
-    const uint2 q11 = vload2(0, p + i.sb);
-    const uint2 q12 = vload2(0, p + i.sc);
-    const uint2 q13 = vload2(0, p + i.sd);
-    const uint2 q14 = vload2(0, p + i.se);
-    const uint2 q15 = vload2(0, p + i.sf);
-    *lo = (uint16)(q0.x, q1.x, q2.x, q3.x, q4.x, q5.x, q6.x, q7.x, q8.x, q9.x, q10.x, q11.x, q12.x, q13.x, q14.x, q15.x);
-    *hi = (uint16)(q0.y, q1.y, q2.y, q3.y, q4.y, q5.y, q6.y, q7.y, q8.y, q9.y, q10.y, q11.y, q12.y, q13.y, q14.y, q15.y);
-#endif
 }
 FV_INLINE void fv_gather_pair_uc(__global const uchar* p, int16 i, int16* lo, int16* hi) {
     const uchar2 q0 = vload2(0, p + i.s0);
