@@ -2,6 +2,7 @@
 #include <gtest/gtest.h>
 
 #include "host/render/frame_params.h"
+#include "host/render/opencl_backend.h"
 #include "tests/test_support.h"
 
 namespace fracvol {
@@ -40,6 +41,32 @@ TEST_P(TwinTest, KernelMatchesTwin) {
     double alpha = 0;
     for (std::size_t i = 3; i < b.rgba.size(); i += 4) alpha += b.rgba[i];
     EXPECT_GT(alpha, 10.0) << "the scene must show something";
+}
+
+// The element-wise gathers that OpenCL devices without AVX-512 run: the same
+// tolerance on the default scene and on Phong with partial blocks.
+TEST(PortableGathersTest, KernelMatchesTwin) {
+    for (bool phong : {false, true}) {
+        Scene s = test::smallDefaultScene(64, 64);
+        if (phong) {
+            s.render.width = 45;
+            s.render.height = 38;
+            s.shading.model = ShadingModel::Phong;
+        }
+        OpenClBackend cl("", "-DFV_NO_HW_GATHER");
+        auto ref = test::referenceBackend();
+        ref->generateFractal(makeFractalParams(s.fractal, s.lattice));
+        cl.setLattice(ref->readLattice());
+        const auto rp = makeRenderParams(s);
+        const auto lut = bakeTransferFunction(s.transfer);
+        const auto pal = periodPalette(s.transfer);
+        Image a, b;
+        cl.render(rp, lut, pal, a, {});
+        ref->render(rp, lut, pal, b, {});
+        const auto d = test::compareImages(a, b, 1e-4);
+        EXPECT_TRUE(d.mean_abs <= 1e-5 && d.fraction_within >= 0.995)
+            << (phong ? "phong" : "default") << ": mean " << d.mean_abs << " within " << d.fraction_within;
+    }
 }
 
 INSTANTIATE_TEST_SUITE_P(

@@ -41,6 +41,7 @@ int roundUp(int n, int m) { return (n + m - 1) / m * m; }
 
 struct OpenClBackend::State {
     cl_util::DeviceInfo info;
+    std::string extra_build_options;
     cl::Context context;
     cl::CommandQueue queue;
     std::optional<cl::Program> fractal, gradient, raycast, macro, brick;
@@ -125,7 +126,11 @@ struct OpenClBackend::State {
 
     cl::Program& program(std::optional<cl::Program>& slot, const char* source, const char* name,
                          const std::string& options = {}) {
-        if (!slot) slot = cl_util::buildProgram(context, info.device, source, name, options);
+        if (!slot) {
+            std::string all = options;
+            if (!extra_build_options.empty()) all += (all.empty() ? "" : " ") + extra_build_options;
+            slot = cl_util::buildProgram(context, info.device, source, name, all);
+        }
         return *slot;
     }
 
@@ -162,8 +167,10 @@ struct OpenClBackend::State {
     }
 };
 
-OpenClBackend::OpenClBackend(const std::string& device_selector) : s_(std::make_unique<State>()) {
+OpenClBackend::OpenClBackend(const std::string& device_selector, const std::string& extra_build_options)
+    : s_(std::make_unique<State>()) {
     s_->info = cl_util::selectDevice(device_selector);
+    s_->extra_build_options = extra_build_options;
     try {
         s_->context = cl::Context(s_->info.device);
         s_->queue = cl::CommandQueue(s_->context, s_->info.device);

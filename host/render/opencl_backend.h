@@ -9,8 +9,9 @@ namespace fracvol {
 
 class OpenClBackend : public RenderBackend {
 public:
-    // `device_selector` as for cl_util::selectDevice.
-    explicit OpenClBackend(const std::string& device_selector);
+    // `device_selector` as for cl_util::selectDevice; `extra_build_options` are appended to every
+    // kernel program's build options (tests pass -DFV_NO_HW_GATHER to run the portable gathers).
+    explicit OpenClBackend(const std::string& device_selector, const std::string& extra_build_options = {});
     ~OpenClBackend() override;
     std::string name() const override { return "opencl"; }
     std::string deviceName() const override;

@@ -76,7 +76,8 @@ inline int fv_any(int8 m) {
 // AVX-512 targets: the gather instruction, through clang's target builtin
 // (PoCL compiles for the host CPU, so __AVX512F__ is defined there): one
 // instruction per gather instead of 16 index extracts, loads and inserts.
-#if defined(__AVX512F__)
+// -DFV_NO_HW_GATHER keeps the portable element-wise gathers (tested so).
+#if defined(__AVX512F__) && !defined(FV_NO_HW_GATHER)
 #define FV_HW_GATHER_F(p, i) \
     __builtin_ia32_gathersiv16sf((float16)(0.0f), (const void*)(size_t)(p), (i), (ushort)0xffff, 4)
 #define FV_HW_GATHER_I(p, i) __builtin_ia32_gathersiv16si((int16)(0), (const void*)(size_t)(p), (i), (ushort)0xffff, 4)
