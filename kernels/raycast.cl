@@ -8,6 +8,16 @@
 #error "a ray-casting packet is one block of pixels"
 #endif
 
+inline void fv_store_pixel(__global float4* out_rgba, __global float* out_depth, __global uint* out_counts, int i,
+                           FvPixel pix) {
+    out_rgba[i] = pix.rgba;
+    out_depth[i] = pix.depth;
+    // taken, skipped, macro cells looked up
+    out_counts[3 * i + 0] = pix.samples;
+    out_counts[3 * i + 1] = pix.skipped;
+    out_counts[3 * i + 2] = pix.cells;
+}
+
 __kernel void fv_render(__constant FvRenderParams* P, __global const FvLutEntry* lut,
                         __global const float4* palette, __global const float* pool_values,
                         __global const uint* pool_gradients, __global const uchar* pool_periods,
@@ -40,7 +50,7 @@ __kernel void fv_render(__constant FvRenderParams* P, __global const FvLutEntry*
     V.coarse_offset = V.cells_x * V.cells_y * fv_macro_cells(P->dims_z, P->macro_shift);
     const int w = min(FV_PACKET_W, min(tile_w - bx, P->width - tile_x - bx));
     const int h = min(FV_PACKET_H, min(tile_h - by, P->height - tile_y - by));
-    if (P->mode == FV_MODE_COMPOSITE && P->order == FV_ORDER_FRONT_TO_BACK) {
+    if (fv_uses_packets(P)) {
         const fv_lanei lane = convert_int16(FV_LANE_INDEX);
         const fv_lanei lx = lane % FV_PACKET_W, ly = lane / FV_PACKET_W;
         const fv_lanei valid = (lx < w) & (ly < h);
@@ -57,12 +67,14 @@ __kernel void fv_render(__constant FvRenderParams* P, __global const FvLutEntry*
         FV_LANE_STORE(L.cells, c);
         for (int j = 0; j < FV_LANES; ++j) {
             if (j % FV_PACKET_W >= w || j / FV_PACKET_W >= h) continue;
+            FvPixel pix;
+            pix.rgba = (float4)(r[j], g[j], b[j], a[j]);
+            pix.depth = d[j];
+            pix.samples = (uint)n[j];
+            pix.skipped = (uint)s[j];
+            pix.cells = (uint)c[j];
             const int i = tile_x + bx + j % FV_PACKET_W + P->width * (tile_y + by + j / FV_PACKET_W);
-            out_rgba[i] = (float4)(r[j], g[j], b[j], a[j]);
-            out_depth[i] = d[j];
-            out_counts[3 * i + 0] = (uint)n[j];
-            out_counts[3 * i + 1] = (uint)s[j];
-            out_counts[3 * i + 2] = (uint)c[j];
+            fv_store_pixel(out_rgba, out_depth, out_counts, i, pix);
         }
         return;
     }
@@ -70,13 +82,7 @@ __kernel void fv_render(__constant FvRenderParams* P, __global const FvLutEntry*
         const int ox = j % FV_PACKET_W, oy = j / FV_PACKET_W;
         if (ox >= w || oy >= h) continue;
         const int px = tile_x + bx + ox, py = tile_y + by + oy;
-        FvPixel pix = fv_render_pixel(P, lut, palette, &V, px, py);
-        const int i = px + P->width * py;
-        out_rgba[i] = pix.rgba;
-        out_depth[i] = pix.depth;
-        // taken, skipped, macro cells looked up
-        out_counts[3 * i + 0] = pix.samples;
-        out_counts[3 * i + 1] = pix.skipped;
-        out_counts[3 * i + 2] = pix.cells;
+        fv_store_pixel(out_rgba, out_depth, out_counts, px + P->width * py,
+                       fv_render_pixel(P, lut, palette, &V, px, py));
     }
 }

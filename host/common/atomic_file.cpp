@@ -75,9 +75,9 @@ void closeDurably(std::FILE* f, const fs::path& finalPath, const fs::path& tmp, 
     }
 }
 
-// Runs writeBody on a fresh temp file and renames it to the final name only if everything
-// succeeded; on any failure the temp is removed and the final name is left untouched.
-void writeViaTemp(const fs::path& path, const std::string& what, const FileWriteBody& writeBody) {
+}  // namespace
+
+void writeFileAtomically(const fs::path& path, const std::string& what, const FileWriteBody& writeBody) {
     const fs::path tmp = tempPathFor(path);
     const int fd = createTempFile(path, tmp, what);
     std::FILE* f = ::fdopen(fd, "wb");
@@ -107,8 +107,6 @@ void writeViaTemp(const fs::path& path, const std::string& what, const FileWrite
     }
 }
 
-}  // namespace
-
 void checkCanCreateBeside(const fs::path& path, const std::string& what) {
     const fs::path probe = tempPathFor(path);
     ::close(createTempFile(path, probe, what));
@@ -119,12 +117,8 @@ void checkCanCreateBeside(const fs::path& path, const std::string& what) {
     }
 }
 
-void writeFileAtomically(const fs::path& path, const std::string& what, const FileWriteBody& body) {
-    writeViaTemp(path, what, body);
-}
-
 void writeTextFileAtomically(const fs::path& path, const std::string& what, const std::string& text) {
-    writeViaTemp(path, what, [&](std::FILE* f, const fs::path& tmp) {
+    writeFileAtomically(path, what, [&](std::FILE* f, const fs::path& tmp) {
         if (!text.empty() && std::fwrite(text.data(), 1, text.size(), f) != text.size()) {
             const int err = errno;
             throw RuntimeError(what + " " + quoted(path) + ": writing " + quoted(tmp) + " failed: " + errnoText(err));

@@ -38,7 +38,7 @@ void parallelFor(int threads, int n, Body&& body) {
 // other modes the per-pixel code.
 shared::FvPixel renderPixel(const FvRenderParams& p, const std::vector<FvLutEntry>& lut,
                             const std::vector<float4>& palette, const shared::FvVolumeView& view, int px, int py) {
-    if (p.mode != FV_MODE_COMPOSITE || p.order != FV_ORDER_FRONT_TO_BACK)
+    if (!shared::fv_uses_packets(&p))
         return shared::fv_render_pixel(&p, lut.data(), palette.data(), &view, px, py);
     const shared::FvPixelLanes l =
         shared::fv_march_front_to_back_lanes(&p, lut.data(), palette.data(), &view, px, py, FV_MASK_TRUE);

@@ -78,8 +78,6 @@ inline int fv_any(int8 m) {
 // instruction per gather instead of 16 index extracts, loads and inserts.
 // -DFV_NO_HW_GATHER keeps the portable element-wise gathers (tested so).
 #if defined(__AVX512F__) && !defined(FV_NO_HW_GATHER)
-#define FV_HW_GATHER_F(p, i) \
-    __builtin_ia32_gathersiv16sf((float16)(0.0f), (const void*)(size_t)(p), (i), (ushort)0xffff, 4)
 #define FV_HW_GATHER_I(p, i) __builtin_ia32_gathersiv16si((int16)(0), (const void*)(size_t)(p), (i), (ushort)0xffff, 4)
 // p[i] and p[i + 1] (4-byte elements) of 16 lanes as 16 8-byte elements: two
 // gathers of 8 instead of two of 16 (the cost goes with the element count)
@@ -93,6 +91,17 @@ inline int fv_any(int8 m) {
         *(out_hi) = (float16)(a_.odd, b_.odd);                                                                     \
     } while (0)
 #endif
+// Horizontal min and max of 8 lanes (the 16-lane forms fold their halves first).
+FV_INLINE int fv_hmin8(int8 v) {
+    int4 b = min(v.lo, v.hi);
+    int2 c = min(b.lo, b.hi);
+    return min(c.x, c.y);
+}
+FV_INLINE int fv_hmax8(int8 v) {
+    int4 b = max(v.lo, v.hi);
+    int2 c = max(b.lo, b.hi);
+    return max(c.x, c.y);
+}
 #if FV_LANES == 16
 typedef uint16 fv_laneu;
 #define FV_CONVERT_LANEI(x) convert_int16(x)
@@ -105,18 +114,8 @@ typedef uint16 fv_laneu;
     ((T)((p)[(i).s0].m, (p)[(i).s1].m, (p)[(i).s2].m, (p)[(i).s3].m, (p)[(i).s4].m, (p)[(i).s5].m,             \
          (p)[(i).s6].m, (p)[(i).s7].m, (p)[(i).s8].m, (p)[(i).s9].m, (p)[(i).sa].m, (p)[(i).sb].m,             \
          (p)[(i).sc].m, (p)[(i).sd].m, (p)[(i).se].m, (p)[(i).sf].m))
-FV_INLINE int fv_hmin_lanes(int16 v) {
-    int8 a = min(v.lo, v.hi);
-    int4 b = min(a.lo, a.hi);
-    int2 c = min(b.lo, b.hi);
-    return min(c.x, c.y);
-}
-FV_INLINE int fv_hmax_lanes(int16 v) {
-    int8 a = max(v.lo, v.hi);
-    int4 b = max(a.lo, a.hi);
-    int2 c = max(b.lo, b.hi);
-    return max(c.x, c.y);
-}
+FV_INLINE int fv_hmin_lanes(int16 v) { return fv_hmin8(min(v.lo, v.hi)); }
+FV_INLINE int fv_hmax_lanes(int16 v) { return fv_hmax8(max(v.lo, v.hi)); }
 // Gathers of the two neighbours p[i] and p[i + 1] of each lane with one
 // 8-byte load per lane (the x-neighbours of a trilinear cell are adjacent).
 FV_INLINE void fv_gather_pair_f(__global const float* p, int16 i, float16* lo, float16* hi) {
@@ -215,18 +214,9 @@ typedef uint8 fv_laneu;
 #define FV_GATHER_MEMBER(T, p, i, m)                                                                   \
     ((T)((p)[(i).s0].m, (p)[(i).s1].m, (p)[(i).s2].m, (p)[(i).s3].m, (p)[(i).s4].m, (p)[(i).s5].m,      \
          (p)[(i).s6].m, (p)[(i).s7].m))
-FV_INLINE int fv_hmin_lanes(int8 v) {
-    int4 b = min(v.lo, v.hi);
-    int2 c = min(b.lo, b.hi);
-    return min(c.x, c.y);
-}
-FV_INLINE int fv_hmax_lanes(int8 v) {
-    int4 b = max(v.lo, v.hi);
-    int2 c = max(b.lo, b.hi);
-    return max(c.x, c.y);
-}
+FV_INLINE int fv_hmin_lanes(int8 v) { return fv_hmin8(v); }
+FV_INLINE int fv_hmax_lanes(int8 v) { return fv_hmax8(v); }
 #endif
-#define FV_GATHERF(p, i) FV_GATHER_LANES(fv_lanef, p, i)
 #if defined(FV_HW_GATHER_I) && FV_LANES == 16
 #define FV_GATHERI(p, i) FV_HW_GATHER_I(p, i)
 #else
@@ -234,7 +224,6 @@ FV_INLINE int fv_hmax_lanes(int8 v) {
 #endif
 // bytes: always element by element (a 4-byte gather could read past the end)
 #define FV_GATHER_BYTES(p, i) FV_GATHER_LANES(fv_lanei, p, i)
-#define FV_GATHERU(p, i) FV_GATHER_LANES(fv_laneu, p, i)
 #define FV_GATHER4(p, i, m) FV_GATHER_MEMBER(fv_lanef, p, i, m)
 #define fv_lanes_rsqrt(x) native_rsqrt(x)
 #define fv_as_float(x) as_float(x)
@@ -356,10 +345,8 @@ using fv_laneu = uint;
 inline uint FV_AS_LANEU(int x) { return static_cast<uint>(x); }
 inline int FV_AS_LANEI(uint x) { return static_cast<int>(x); }
 #define FV_LANE_STORE(v, arr) ((arr)[0] = (v))
-#define FV_GATHERF(p, i) ((p)[i])
 #define FV_GATHERI(p, i) (static_cast<int>((p)[i]))
 #define FV_GATHER_BYTES(p, i) (static_cast<int>((p)[i]))
-#define FV_GATHERU(p, i) (static_cast<uint>((p)[i]))
 #define FV_GATHER4(p, i, m) ((p)[i].m)
 inline void fv_gather_pair_f(const float* p, int i, float* lo, float* hi) {
     *lo = p[i];

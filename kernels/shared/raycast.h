@@ -432,8 +432,8 @@ FV_INLINE FvPixel fv_march_iso(FV_CONSTANT const FvRenderParams* P, FV_GLOBAL co
     return px;
 }
 
-// One pixel in MIP, isosurface or back-to-front composite mode; the caller
-// runs front-to-back compositing in packets (kernels/raycast.cl, the twin).
+// One pixel in MIP, isosurface or back-to-front composite mode; front-to-back
+// compositing runs in packets (fv_uses_packets, kernels/shared/raycast_lanes.h).
 FV_INLINE FvPixel fv_render_pixel(FV_CONSTANT const FvRenderParams* P, FV_GLOBAL const FvLutEntry* lut,
                                   FV_GLOBAL const float4* palette, const FvVolumeView* V, int px, int py) {
     FvRay r = fv_camera_ray(P, px, py);

@@ -176,44 +176,50 @@ typedef struct {
     fv_lanei known_fine, known_coarse, skip_to;
 } FvSkipLanes;
 
+// One level of fv_skip_empty for the lanes in `lookup` (cells of 1 << shift
+// voxels, occupancy bytes from `occupancy`): their predicted run ends are
+// returned and their occupancy bytes left in *occupied; lanes in an empty
+// cell leave *take and skip their verified run.
+FV_INLINE fv_lanei fv_skip_level_lanes(const FvVolumeView* V, const FvRayLanes* r, float step, int k, fv_lanef x,
+                                       fv_lanef y, fv_lanef z, fv_lanei lookup, int shift, int cells_x, int cells_y,
+                                       FV_GLOBAL const uchar* occupancy, FvSkipLanes* s, fv_lanei* take,
+                                       FvPixelLanes* out, fv_lanei* occupied) {
+    const fv_lanei K = FV_LANEI(k);
+    const fv_lanei cell = select(FV_LANEI(0), fv_macro_index_lanes(V, x, y, z, shift, cells_x, cells_y), lookup);
+    out->cells += select(FV_LANEI(0), FV_LANEI(1), lookup);
+    const fv_lanei e = fv_predict_run_lanes(V, r, step, k, x, y, z, shift);
+    *occupied = FV_GATHER_BYTES(occupancy, cell);
+    const fv_lanei empty = lookup & (*occupied == 0);
+    if (FV_ANY(empty)) {
+        const fv_lanei e_skip = fv_verify_run_lanes(V, r, step, k, e, cell, shift, cells_x, cells_y);
+        out->skipped += select(FV_LANEI(0), e_skip - K + 1, empty);
+        s->skip_to = select(s->skip_to, e_skip, empty);
+        *take = *take & !empty;
+    }
+    return e;
+}
+
 // fv_skip_empty, lane-wise, for the lanes in *take at sample k (position x,
 // y, z): lanes whose sample lies in an empty cell leave *take, with skip_to
 // set to the end of their run.
 FV_INLINE void fv_skip_empty_lanes(const FvVolumeView* V, const FvRayLanes* r, float step, int k, fv_lanef x,
                                    fv_lanef y, fv_lanef z, FvSkipLanes* s, fv_lanei* take, FvPixelLanes* out) {
     const fv_lanei K = FV_LANEI(k);
+    fv_lanei occupied;
     const fv_lanei coarse = *take & (K > s->known_coarse);
     if (FV_ANY(coarse)) {
-        const int shift = V->macro_shift + FV_MACRO_COARSE_SHIFT, cx = V->coarse_cells_x, cy = V->coarse_cells_y;
-        const fv_lanei cell = select(FV_LANEI(0), fv_macro_index_lanes(V, x, y, z, shift, cx, cy), coarse);
-        out->cells += select(FV_LANEI(0), FV_LANEI(1), coarse);
-        const fv_lanei e = fv_predict_run_lanes(V, r, step, k, x, y, z, shift);
-        const fv_lanei occupied = FV_GATHER_BYTES(V->occupancy + V->coarse_offset, cell);
-        const fv_lanei empty = coarse & (occupied == 0);
-        if (FV_ANY(empty)) {
-            const fv_lanei e_skip = fv_verify_run_lanes(V, r, step, k, e, cell, shift, cx, cy);
-            out->skipped += select(FV_LANEI(0), e_skip - K + 1, empty);
-            s->skip_to = select(s->skip_to, e_skip, empty);
-            *take = *take & !empty;
-        }
-        s->known_coarse = select(s->known_coarse, e, coarse & !empty);
+        const fv_lanei e = fv_skip_level_lanes(V, r, step, k, x, y, z, coarse, V->macro_shift + FV_MACRO_COARSE_SHIFT,
+                                               V->coarse_cells_x, V->coarse_cells_y, V->occupancy + V->coarse_offset,
+                                               s, take, out, &occupied);
+        s->known_coarse = select(s->known_coarse, e, coarse & (occupied != 0));
         // every fine cell of this coarse cell is non-empty: the whole run is
         s->known_fine = select(s->known_fine, e, coarse & (occupied == 2));
     }
     const fv_lanei fine = *take & (K > s->known_fine);
     if (FV_ANY(fine)) {
-        const int shift = V->macro_shift, cx = V->cells_x, cy = V->cells_y;
-        const fv_lanei cell = select(FV_LANEI(0), fv_macro_index_lanes(V, x, y, z, shift, cx, cy), fine);
-        out->cells += select(FV_LANEI(0), FV_LANEI(1), fine);
-        const fv_lanei e = fv_predict_run_lanes(V, r, step, k, x, y, z, shift);
-        const fv_lanei empty = fine & (FV_GATHER_BYTES(V->occupancy, cell) == 0);
-        if (FV_ANY(empty)) {
-            const fv_lanei e_skip = fv_verify_run_lanes(V, r, step, k, e, cell, shift, cx, cy);
-            out->skipped += select(FV_LANEI(0), e_skip - K + 1, empty);
-            s->skip_to = select(s->skip_to, e_skip, empty);
-            *take = *take & !empty;
-        }
-        s->known_fine = select(s->known_fine, e, fine & !empty);
+        const fv_lanei e = fv_skip_level_lanes(V, r, step, k, x, y, z, fine, V->macro_shift, V->cells_x, V->cells_y,
+                                               V->occupancy, s, take, out, &occupied);
+        s->known_fine = select(s->known_fine, e, fine & (occupied != 0));
     }
 }
 
@@ -225,8 +231,8 @@ FV_INLINE fv_lanei fv_cell_axis_lanes(fv_lanef p, int n, fv_lanef* t) {
     return i;
 }
 
-// The 2x2x2 corners of each lane's cell: pool index of the low corner and
-// the strides to the others.
+// Each lane's trilinear cell: pool index of its low corner (the others are
+// +1, +e, +e*e with e = fv_slot_edge), its brick and the fractional offsets.
 typedef struct {
     fv_lanei base;
     fv_lanei brick;
@@ -386,6 +392,12 @@ FV_INLINE void fv_touch_lanes(const FvVolumeView* V, fv_lanei brick, fv_lanei ta
     FV_LANE_STORE(changed, ch);
     for (int i = 0; i < FV_LANES; ++i)
         if (ch[i]) fv_flag_byte(V->touched + b[i]);
+}
+
+// Whether a frame's pixels go through the packets (front-to-back composite)
+// rather than fv_render_pixel; the kernel and the twin both ask this.
+FV_INLINE int fv_uses_packets(FV_CONSTANT const FvRenderParams* P) {
+    return P->mode == FV_MODE_COMPOSITE && P->order == FV_ORDER_FRONT_TO_BACK;
 }
 
 FV_INLINE FvPixelLanes fv_march_front_to_back_lanes(FV_CONSTANT const FvRenderParams* P,
