@@ -1,12 +1,22 @@
 #pragma once
 // The benchmark scenes of issue 2, shared by the bench programs.
 #include <cmath>
+#include <cstdlib>
 #include <numbers>
+#include <string>
 
 #include "host/render/backend.h"
 #include "host/scene/scene.h"
 
 namespace fracvol::bench {
+
+// Extra OpenCL build options for the kernels, from FRACVOL_BENCH_CL_OPTIONS:
+// A/B runs of a kernel's compile-time knobs (e.g. -DFV_PREFETCH_VOXELS=0.0f)
+// without rebuilding the benchmark.
+inline std::string extraBuildOptions() {
+    const char* o = std::getenv("FRACVOL_BENCH_CL_OPTIONS");
+    return o ? o : "";
+}
 
 // 256^3 Julia lattice, c = (-0.2, 0.6, 0.2, 0.2) (a Cantor dust: fine for
 // timing), 12 iterations, bailout 4, box [-1.5, 1.5]^3 - the lattice that

@@ -19,7 +19,7 @@ constexpr int kN = 256;
 
 OpenClBackend& backend() {
     static std::unique_ptr<OpenClBackend> b = [] {
-        auto p = std::make_unique<OpenClBackend>("");
+        auto p = std::make_unique<OpenClBackend>("", bench::extraBuildOptions());
         p->setLattice(bench::vtkJuliaLattice(kN));
         return p;
     }();

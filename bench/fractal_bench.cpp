@@ -25,11 +25,11 @@ void runLattice(benchmark::State& state, RenderBackend& backend, const Scene& sc
 }
 
 void BM_FractalLattice_BenchC(benchmark::State& state) {
-    OpenClBackend b("");
+    OpenClBackend b("", bench::extraBuildOptions());
     runLattice(state, b, bench::juliaBenchScene(int(state.range(0))));
 }
 void BM_FractalLattice_DefaultC(benchmark::State& state) {
-    OpenClBackend b("");
+    OpenClBackend b("", bench::extraBuildOptions());
     Scene s = defaultScene();
     s.lattice.dims = {int(state.range(0)), int(state.range(0)), int(state.range(0))};
     runLattice(state, b, s);

@@ -14,7 +14,7 @@ namespace {
 void BM_Raycast(benchmark::State& state) {
     const bool shade = state.range(0) != 0;
     const int n = int(state.range(1));
-    OpenClBackend backend("");
+    OpenClBackend backend("", bench::extraBuildOptions());
     Scene scene = bench::vtkComparisonScene(35, shade, n);
     backend.setLattice(bench::vtkJuliaLattice(n));
     const auto lut = bakeTransferFunction(scene.transfer);
@@ -38,6 +38,8 @@ BENCHMARK(BM_Raycast)
     ->ArgNames({"shade", "n"})
     ->Args({1, 256})
     ->Args({0, 256})
+    ->Args({1, 128})
+    ->Args({1, 64})
     ->Args({0, 128})
     ->Args({0, 64})
     ->UseManualTime()

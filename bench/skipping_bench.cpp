@@ -5,6 +5,7 @@
 // reported as the skip_setup_ms counter.
 #include <benchmark/benchmark.h>
 
+#include "bench/bench_scenes.h"
 #include "host/render/frame_params.h"
 #include "host/render/opencl_backend.h"
 #include "tests/test_support.h"
@@ -20,7 +21,7 @@ void BM_Skipping(benchmark::State& state) {
     const int macro_cell = int(state.range(2));
     const int n = 256;
     const int image = kind == kDense ? 256 : 512;  // dense: every sample shaded, 4x the cost
-    OpenClBackend backend("");
+    OpenClBackend backend("", bench::extraBuildOptions());
     Scene scene;
     if (kind == kDefault) {
         scene = defaultScene();
@@ -62,6 +63,7 @@ void BM_Skipping(benchmark::State& state) {
 BENCHMARK(BM_Skipping)
     ->ArgNames({"scene", "skip", "m"})
     ->Args({kDefault, 0, 8})
+    ->Args({kDefault, 1, 4})
     ->Args({kDefault, 1, 8})
     ->Args({kDefault, 1, 16})
     ->Args({kSparse, 0, 8})

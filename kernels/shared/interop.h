@@ -245,6 +245,9 @@ FV_INLINE int fv_hmax_lanes(int8 v) { return fv_hmax8(v); }
         if (!*(p)) *(p) = 1; \
     } while (0)
 #define fv_status_or(p, bit) atomic_or((p), (bit))
+// A hint to load p's cache line; no effect on results (clang's builtin, which
+// PoCL's compiler lowers to prefetcht0).
+#define FV_PREFETCH(p) __builtin_prefetch(p)
 
 #else  // C++ host twin
 
@@ -381,6 +384,7 @@ inline void fv_flag_byte(uchar* p) {
     if (!__atomic_load_n(p, __ATOMIC_RELAXED)) __atomic_store_n(p, uchar{1}, __ATOMIC_RELAXED);
 }
 inline void fv_status_or(uint* p, uint bit) { __atomic_fetch_or(p, bit, __ATOMIC_RELAXED); }
+#define FV_PREFETCH(p) __builtin_prefetch(p)
 
 }  // namespace fracvol::shared
 

@@ -268,6 +268,49 @@ FV_INLINE FvCellLanes fv_locate_lanes(const FvVolumeView* V, fv_lanef x, fv_lane
     return c;
 }
 
+
+// How far ahead along the rays fv_prefetch_ahead_lanes fetches, in voxels
+// (0: off). -D overrides it for benchmarks.
+#ifndef FV_PREFETCH_VOXELS
+#define FV_PREFETCH_VOXELS 2.0f
+#endif
+
+// Software prefetch of the cells FV_PREFETCH_VOXELS ahead on the rays of the
+// lanes on the block's diagonal (0, 5, 10, 15: its rays lie within a few
+// voxels of each other, so these cover most of the packet's cache lines).
+// Why: a 256^3 lattice is far larger than the caches, and a gather waits for
+// its slowest lane, so the first gather of every sample stalled on memory
+// (a quarter of the frame). Only lanes whose cell ahead is in their current
+// brick are fetched (its slot is known); periods only when they are coloured,
+// gradients only when shaded. Called once per voxel travelled: every sample
+// cost the default scene (which mostly fits the cache) 8 %, and once per voxel
+// keeps the gain on the 256^3 lattice (-12 %).
+FV_INLINE void fv_prefetch_ahead_lanes(const FvVolumeView* V, const FvRayLanes* r, fv_lanef t, fv_lanei take,
+                                       const FvSlotCacheLanes* cache, int gradients, int periods) {
+    if (!(FV_PREFETCH_VOXELS > 0.0f)) return;
+    const fv_lanef ta = t + FV_PREFETCH_VOXELS;
+    fv_lanef fx, fy, fz;
+    const fv_lanei ix = fv_cell_axis_lanes(r->ox + r->dx * ta, V->dims_x, &fx);
+    const fv_lanei iy = fv_cell_axis_lanes(r->oy + r->dy * ta, V->dims_y, &fy);
+    const fv_lanei iz = fv_cell_axis_lanes(r->oz + r->dz * ta, V->dims_z, &fz);
+    const int s = V->brick_shift, m = (1 << s) - 1, e = fv_slot_edge(s);
+    const fv_lanei brick = (ix >> s) + V->bricks_x * ((iy >> s) + V->bricks_y * (iz >> s));
+    const fv_lanei ok = take & (brick == cache->brick) & (cache->slot >= 0);
+    if (!FV_ANY(ok)) return;
+    int base[FV_LANES];
+    FV_LANE_STORE(select(FV_LANEI(-1), cache->slot * (e * e * e) + (ix & m) + e * ((iy & m) + e * (iz & m)), ok),
+                  base);
+    for (int j = 0; j < FV_LANES; j += FV_PACKET_W + 1) {
+        if (base[j] < 0) continue;
+        const int row[4] = {base[j], base[j] + e, base[j] + e * e, base[j] + e * e + e};
+        for (int i = 0; i < 4; ++i) {
+            FV_PREFETCH(V->values + row[i]);
+            if (gradients) FV_PREFETCH(V->gradients + row[i]);
+            if (periods) FV_PREFETCH(V->periods + row[i]);
+        }
+    }
+}
+
 // fv_cell_value, lane-wise
 FV_INLINE fv_lanef fv_lerp_pair_lanes(FV_GLOBAL const float* v, fv_lanei i, fv_lanef t) {
     fv_lanef a, b;
@@ -412,6 +455,8 @@ FV_INLINE FvPixelLanes fv_march_front_to_back_lanes(FV_CONSTANT const FvRenderPa
     const int stop_early = P->ert_threshold < 1.0f;
     const int skip = P->skip_empty && V->occupancy != 0;
     const int lut_last = P->lut_size - 2;
+    // once per voxel travelled is enough: a new cache line comes at most that often
+    const int prefetch_every = max(1, (int)(1.0f / step));
     fv_lanei alive = r.hit;
     FvSkipLanes sk;
     sk.known_fine = sk.known_coarse = sk.skip_to = r.k0 - 1;
@@ -448,6 +493,8 @@ FV_INLINE FvPixelLanes fv_march_front_to_back_lanes(FV_CONSTANT const FvRenderPa
         out.samples += select(FV_LANEI(0), FV_LANEI(1), take);
         const FvCellLanes c = fv_locate_lanes(V, x, y, z, take, &slots);
         fv_touch_lanes(V, c.brick, take, &last_brick);
+        if (k % prefetch_every == 0)
+            fv_prefetch_ahead_lanes(V, &r, t, take, &slots, P->shading != FV_SHADING_NONE, P->palette_size > 0);
         // classify (fv_classify)
         const fv_lanef f =
             clamp((fv_cell_value_lanes(V, &c) - P->lut_min) * P->lut_scale, 0.0f, (float)(P->lut_size - 1));
