@@ -11,6 +11,12 @@ fracvol_bench(fractal_bench)
 fracvol_bench(raycast_bench)
 fracvol_bench(brick_bench)
 
+# Two kernel builds side by side, frames interleaved (not a Google Benchmark).
+add_executable(raycast_ab raycast_ab.cpp)
+target_include_directories(raycast_ab PRIVATE ${PROJECT_SOURCE_DIR})
+target_link_libraries(raycast_ab PRIVATE fracvol_render)
+target_compile_options(raycast_ab PRIVATE ${FRACVOL_WARNINGS})
+
 # --- issue 4: empty-space skipping (bench/skipping_bench.cpp) ---------------
 # Uses the synthetic volumes of tests/test_support (sparse spheres, dense).
 if(TARGET fracvol_test_support)

@@ -23,6 +23,6 @@ add_library(fracvol_render STATIC
   reference/reference_backend.cpp)
 target_include_directories(fracvol_render PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(fracvol_render PUBLIC fracvol_cl fracvol_kernels fracvol_image fracvol_scene
-                      nlohmann_json::nlohmann_json Threads::Threads)
+                      Imath::Imath nlohmann_json::nlohmann_json Threads::Threads)
 # The twin compiles kernels/shared/*.h: same evaluation order as the device.
 target_compile_options(fracvol_render PRIVATE ${FRACVOL_WARNINGS} ${FRACVOL_FP})

@@ -18,7 +18,7 @@ inline void fv_store_pixel(__global float4* out_rgba, __global float* out_depth,
     out_counts[3 * i + 2] = pix.cells;
 }
 
-__kernel void fv_render(__constant FvRenderParams* P, __global const FvLutEntry* lut,
+__kernel void fv_render(__constant FvRenderParams* P, __global const uint* lut,
                         __global const float4* palette, __global const float* pool_values,
                         __global const uint* pool_gradients, __global const uchar* pool_periods,
                         __global const int* page_table, int brick_shift, __global uchar* touched,

@@ -1,6 +1,9 @@
 // Ray casting against analytic truths, on synthetic lattices, on both backends.
 #include <gtest/gtest.h>
 
+#include <Imath/half.h>
+
+#include <bit>
 #include <cmath>
 #include <random>
 
@@ -233,6 +236,51 @@ TEST_P(RaycastTest, InteriorColouredByPeriod) {
                 EXPECT_NEAR(c[0], c[3], 1e-5) << "column " << x << " is outside: transfer-function white";
             }
         }
+}
+
+// Truth: IEEE binary16 as Imath converts it. Every non-negative finite half
+// (normal, subnormal, zero) decodes exactly, scalar and lane-wise.
+TEST(LutTest, HalfDecodeIsExact) {
+    for (std::uint32_t h = 0; h < 0x7c00u; ++h) {
+        Imath::half ref;
+        ref.setBits(static_cast<unsigned short>(h));
+        ASSERT_EQ(std::bit_cast<std::uint32_t>(shared::fv_half_to_float(h)), std::bit_cast<std::uint32_t>(float(ref)))
+            << std::hex << h;
+        ASSERT_EQ(shared::fv_half_to_float_lanes(h), float(ref)) << std::hex << h;
+        // the upper half of a word is ignored (the kernels shift the other value out)
+        ASSERT_EQ(shared::fv_half_to_float(h | 0x3c000000u), float(ref)) << std::hex << h;
+    }
+}
+
+// Truth: the baked table is the transfer function's piecewise-linear rgba
+// (opacity as extinction -ln(1 - a)) within binary16 rounding (relative
+// 2^-11, or 2^-25 absolute near zero), and the packed table the kernels read
+// decodes to exactly the baked numbers.
+TEST(LutTest, BakedTableIsHalfExactAndPackedLosslessly) {
+    Scene s = defaultScene();
+    s.transfer.lut_size = 4097;  // domain [0, 1]: entry i at value i / 4096
+    const auto lut = bakeTransferFunction(s.transfer);
+    const auto words = packLut(lut);
+    ASSERT_EQ(words.size(), 2 * lut.size());
+    const auto& pts = s.transfer.points;
+    for (std::size_t i = 0; i < lut.size(); ++i) {
+        const shared::float4 e = shared::fv_lut_entry(words.data(), static_cast<int>(i));
+        ASSERT_EQ(e.x, lut[i].x) << i;
+        ASSERT_EQ(e.y, lut[i].y) << i;
+        ASSERT_EQ(e.z, lut[i].z) << i;
+        ASSERT_EQ(e.w, lut[i].w) << i;
+        const double v = double(i) / 4096;
+        std::size_t k = 1;
+        while (k + 1 < pts.size() && pts[k].value < v) ++k;
+        const double t = std::clamp((v - pts[k - 1].value) / (pts[k].value - pts[k - 1].value), 0.0, 1.0);
+        for (int c = 0; c < 4; ++c) {
+            double want = pts[k - 1].rgba[c] + (pts[k].rgba[c] - pts[k - 1].rgba[c]) * t;
+            if (c == 3) want = -std::log1p(-std::min(want, 1 - 1e-6));
+            const double got = c == 0 ? lut[i].x : c == 1 ? lut[i].y : c == 2 ? lut[i].z : lut[i].w;
+            ASSERT_NEAR(got, want, std::max(std::ldexp(std::fabs(want), -11), std::ldexp(1.0, -25)))
+                << "entry " << i << " component " << c;
+        }
+    }
 }
 
 INSTANTIATE_TEST_SUITE_P(Backends, RaycastTest, ::testing::Values("reference", "opencl"));

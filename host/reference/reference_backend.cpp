@@ -9,6 +9,7 @@
 
 #include "host/common/error.h"
 #include "host/render/brick_pool.h"
+#include "host/render/frame_params.h"
 #include "host/render/macro_grid.h"
 #include "host/render/tiles.h"
 #include "kernels/shared/fractal.h"
@@ -36,7 +37,7 @@ void parallelFor(int threads, int n, Body&& body) {
 // One pixel, as the kernel computes it: front-to-back compositing runs the
 // packet code with a packet of one ray (the twin's lanes are scalars), the
 // other modes the per-pixel code.
-shared::FvPixel renderPixel(const FvRenderParams& p, const std::vector<FvLutEntry>& lut,
+shared::FvPixel renderPixel(const FvRenderParams& p, const std::vector<std::uint32_t>& lut,
                             const std::vector<float4>& palette, const shared::FvVolumeView& view, int px, int py) {
     if (!shared::fv_uses_packets(&p))
         return shared::fv_render_pixel(&p, lut.data(), palette.data(), &view, px, py);
@@ -172,6 +173,7 @@ FrameStats ReferenceBackend::render(const FvRenderParams& p, const std::vector<F
         occupancy = macroOccupancy(grid_, lut, p);
         skip_setup = secondsSince(ts);
     }
+    const std::vector<std::uint32_t> lut_words = packLut(lut);
     std::vector<std::uint8_t> touched(std::size_t(pool_.layout.count()), 0);
     unsigned status = 0;
     shared::FvVolumeView view = brickedView(pool_, touched.data(), &status);
@@ -185,7 +187,7 @@ FrameStats ReferenceBackend::render(const FvRenderParams& p, const std::vector<F
         std::uint64_t local = 0, local_skipped = 0, local_cells = 0;
         for (int py = tile.y; py < tile.y + tile.height; ++py)
             for (int px = tile.x; px < tile.x + tile.width; ++px) {
-                const auto pix = renderPixel(p, lut, palette, view, px, py);
+                const auto pix = renderPixel(p, lut_words, palette, view, px, py);
                 const std::size_t i = std::size_t(px) + std::size_t(p.width) * py;
                 out.rgba[4 * i + 0] = pix.rgba.x;
                 out.rgba[4 * i + 1] = pix.rgba.y;

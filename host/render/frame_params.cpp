@@ -2,6 +2,8 @@
 
 #include "host/render/macro_grid.h"
 
+#include <Imath/half.h>
+
 #include <algorithm>
 #include <cmath>
 #include <numbers>
@@ -15,6 +17,9 @@ float4 toFloat4(const Vec3& v, double w = 0.0) {
 float4 toFloat4(const Vec4& v) {
     return float4{static_cast<float>(v[0]), static_cast<float>(v[1]), static_cast<float>(v[2]), static_cast<float>(v[3])};
 }
+
+float roundToHalf(double x) { return float(Imath::half(static_cast<float>(x))); }
+std::uint32_t halfBits(float x) { return Imath::half(x).bits(); }
 
 Vec3 sub(const Vec3& a, const Vec3& b) { return {a[0] - b[0], a[1] - b[1], a[2] - b[2]}; }
 Vec3 scale(const Vec3& a, double s) { return {a[0] * s, a[1] * s, a[2] * s}; }
@@ -155,10 +160,19 @@ std::vector<FvLutEntry> bakeTransferFunction(const TransferSettings& tf) {
         }
         // opacity per voxel of path -> extinction, so any segment length composites exactly
         const double opacity = std::clamp(c[3], 0.0, 1.0 - 1e-6);
-        lut[i] = float4{static_cast<float>(c[0]), static_cast<float>(c[1]), static_cast<float>(c[2]),
-                        static_cast<float>(-std::log1p(-opacity))};
+        lut[i] = float4{roundToHalf(c[0]), roundToHalf(c[1]), roundToHalf(c[2]), roundToHalf(-std::log1p(-opacity))};
     }
     return lut;
+}
+
+std::vector<std::uint32_t> packLut(const std::vector<FvLutEntry>& lut) {
+    std::vector<std::uint32_t> words;
+    words.reserve(2 * lut.size());
+    for (const FvLutEntry& e : lut) {
+        words.push_back(halfBits(e.x) | halfBits(e.y) << 16);
+        words.push_back(halfBits(e.z) | halfBits(e.w) << 16);
+    }
+    return words;
 }
 
 std::vector<float4> periodPalette(const TransferSettings& tf) {

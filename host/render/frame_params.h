@@ -1,5 +1,6 @@
 #pragma once
 // Scene -> the plain structs and tables the kernels (and the twin) read.
+#include <cstdint>
 #include <vector>
 
 #include "host/scene/scene.h"
@@ -23,8 +24,15 @@ FvFractalParams makeFractalParams(const FractalSettings& fractal, const LatticeS
 // Camera, lights, shading and sampling for a lattice of `lattice` placement.
 FvRenderParams makeRenderParams(const Scene& scene);
 
-// The transfer function baked into `lut_size` entries of (rgb, extinction).
+// The transfer function baked into `lut_size` entries of (rgb, extinction),
+// each component rounded to the nearest binary16 value, so that the packed
+// table the kernels read (packLut) holds exactly these numbers.
 std::vector<FvLutEntry> bakeTransferFunction(const TransferSettings& transfer);
+
+// The table as the kernels read it (kernels/shared/lut.h): binary16 r, g, b,
+// sigma in two 32-bit words per entry. Exact for a baked table; other
+// values are rounded to nearest.
+std::vector<std::uint32_t> packLut(const std::vector<FvLutEntry>& lut);
 
 // Palette colours for periods 1, 2, ...; empty when colouring by period is off.
 std::vector<float4> periodPalette(const TransferSettings& transfer);

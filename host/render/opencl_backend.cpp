@@ -338,8 +338,9 @@ FrameStats OpenClBackend::render(const FvRenderParams& p, const std::vector<FvLu
         }
         cl::Buffer occ_buf(ctx, CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR, occupancy.size(), occupancy.data());
         cl::Buffer params(ctx, CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR, sizeof p, const_cast<FvRenderParams*>(&p));
-        cl::Buffer lut_buf(ctx, CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR, lut.size() * sizeof(float4),
-                           const_cast<FvLutEntry*>(lut.data()));
+        std::vector<std::uint32_t> lut_words = packLut(lut);
+        cl::Buffer lut_buf(ctx, CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR, lut_words.size() * sizeof(std::uint32_t),
+                           lut_words.data());
         // an empty palette still needs a valid buffer
         std::vector<float4> pal = palette.empty() ? std::vector<float4>(1) : palette;
         cl::Buffer pal_buf(ctx, CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR, pal.size() * sizeof(float4), pal.data());

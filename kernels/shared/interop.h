@@ -169,41 +169,6 @@ FV_INLINE void fv_gather_pair_uc(__global const uchar* p, int16 i, int16* lo, in
     *lo = convert_int16((uchar16)(q0.x, q1.x, q2.x, q3.x, q4.x, q5.x, q6.x, q7.x, q8.x, q9.x, q10.x, q11.x, q12.x, q13.x, q14.x, q15.x));
     *hi = convert_int16((uchar16)(q0.y, q1.y, q2.y, q3.y, q4.y, q5.y, q6.y, q7.y, q8.y, q9.y, q10.y, q11.y, q12.y, q13.y, q14.y, q15.y));
 }
-// Gathers the two float4 p[i] and p[i + 1] of each lane with one 32-byte
-// load per lane: out[0..3] the components of p[i], out[4..7] of p[i + 1]
-// (eight gather instructions measured slower: 273 against 233 ms a frame).
-FV_INLINE void fv_gather_float4_pair(__global const float4* p, int16 i, float16* out) {
-#ifdef FV_HW_GATHER_PAIRS
-    __global const float* f = (__global const float*)p;
-    const int16 j = i * 4;
-    for (int c = 0; c < 4; ++c) FV_HW_GATHER_PAIRS(f + 2 * c, j, &out[2 * c], &out[2 * c + 1]);
-#else
-    const float8 q0 = vload8(0, (__global const float*)(p + i.s0));
-    const float8 q1 = vload8(0, (__global const float*)(p + i.s1));
-    const float8 q2 = vload8(0, (__global const float*)(p + i.s2));
-    const float8 q3 = vload8(0, (__global const float*)(p + i.s3));
-    const float8 q4 = vload8(0, (__global const float*)(p + i.s4));
-    const float8 q5 = vload8(0, (__global const float*)(p + i.s5));
-    const float8 q6 = vload8(0, (__global const float*)(p + i.s6));
-    const float8 q7 = vload8(0, (__global const float*)(p + i.s7));
-    const float8 q8 = vload8(0, (__global const float*)(p + i.s8));
-    const float8 q9 = vload8(0, (__global const float*)(p + i.s9));
-    const float8 q10 = vload8(0, (__global const float*)(p + i.sa));
-    const float8 q11 = vload8(0, (__global const float*)(p + i.sb));
-    const float8 q12 = vload8(0, (__global const float*)(p + i.sc));
-    const float8 q13 = vload8(0, (__global const float*)(p + i.sd));
-    const float8 q14 = vload8(0, (__global const float*)(p + i.se));
-    const float8 q15 = vload8(0, (__global const float*)(p + i.sf));
-    out[0] = (float16)(q0.s0, q1.s0, q2.s0, q3.s0, q4.s0, q5.s0, q6.s0, q7.s0, q8.s0, q9.s0, q10.s0, q11.s0, q12.s0, q13.s0, q14.s0, q15.s0);
-    out[1] = (float16)(q0.s1, q1.s1, q2.s1, q3.s1, q4.s1, q5.s1, q6.s1, q7.s1, q8.s1, q9.s1, q10.s1, q11.s1, q12.s1, q13.s1, q14.s1, q15.s1);
-    out[2] = (float16)(q0.s2, q1.s2, q2.s2, q3.s2, q4.s2, q5.s2, q6.s2, q7.s2, q8.s2, q9.s2, q10.s2, q11.s2, q12.s2, q13.s2, q14.s2, q15.s2);
-    out[3] = (float16)(q0.s3, q1.s3, q2.s3, q3.s3, q4.s3, q5.s3, q6.s3, q7.s3, q8.s3, q9.s3, q10.s3, q11.s3, q12.s3, q13.s3, q14.s3, q15.s3);
-    out[4] = (float16)(q0.s4, q1.s4, q2.s4, q3.s4, q4.s4, q5.s4, q6.s4, q7.s4, q8.s4, q9.s4, q10.s4, q11.s4, q12.s4, q13.s4, q14.s4, q15.s4);
-    out[5] = (float16)(q0.s5, q1.s5, q2.s5, q3.s5, q4.s5, q5.s5, q6.s5, q7.s5, q8.s5, q9.s5, q10.s5, q11.s5, q12.s5, q13.s5, q14.s5, q15.s5);
-    out[6] = (float16)(q0.s6, q1.s6, q2.s6, q3.s6, q4.s6, q5.s6, q6.s6, q7.s6, q8.s6, q9.s6, q10.s6, q11.s6, q12.s6, q13.s6, q14.s6, q15.s6);
-    out[7] = (float16)(q0.s7, q1.s7, q2.s7, q3.s7, q4.s7, q5.s7, q6.s7, q7.s7, q8.s7, q9.s7, q10.s7, q11.s7, q12.s7, q13.s7, q14.s7, q15.s7);
-#endif
-}
 #else
 typedef uint8 fv_laneu;
 #define FV_CONVERT_LANEI(x) convert_int8(x)
@@ -362,16 +327,6 @@ inline void fv_gather_pair_u(const uint* p, int i, uint* lo, uint* hi) {
 inline void fv_gather_pair_uc(const uchar* p, int i, int* lo, int* hi) {
     *lo = p[i];
     *hi = p[i + 1];
-}
-inline void fv_gather_float4_pair(const float4* p, int i, float* out) {
-    out[0] = p[i].x;
-    out[1] = p[i].y;
-    out[2] = p[i].z;
-    out[3] = p[i].w;
-    out[4] = p[i + 1].x;
-    out[5] = p[i + 1].y;
-    out[6] = p[i + 1].z;
-    out[7] = p[i + 1].w;
 }
 inline int fv_hmin_lanes(int v) { return v; }
 inline int fv_hmax_lanes(int v) { return v; }

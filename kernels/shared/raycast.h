@@ -11,6 +11,7 @@
 #define FV_SHARED_RAYCAST_H
 
 #include "types.h"
+#include "lut.h"
 #include "macro_grid.h"
 #include "volume.h"
 
@@ -214,11 +215,11 @@ FV_INLINE int fv_skip_empty(const FvVolumeView* V, const FvRay* r, float step, i
 }
 
 // classify: the transfer-function table, linearly interpolated
-FV_INLINE FvLutEntry fv_classify(FV_CONSTANT const FvRenderParams* P, FV_GLOBAL const FvLutEntry* lut,
+FV_INLINE FvLutEntry fv_classify(FV_CONSTANT const FvRenderParams* P, FV_GLOBAL const uint* lut,
                                  float value) {
     float f = clamp((value - P->lut_min) * P->lut_scale, 0.0f, (float)(P->lut_size - 1));
     int i = min((int)f, P->lut_size - 2);
-    return fv_lerp4(lut[i], lut[i + 1], f - (float)i);
+    return fv_lerp4(fv_lut_entry(lut, i), fv_lut_entry(lut, i + 1), f - (float)i);
 }
 
 FV_INLINE float4 fv_base_colour(FV_CONSTANT const FvRenderParams* P, FV_GLOBAL const float4* palette,
@@ -268,7 +269,7 @@ FV_INLINE float4 fv_shade(FV_CONSTANT const FvRenderParams* P, float4 rgb, float
 }
 
 // Colour and opacity of one sample; opacity for a segment of `length` voxels.
-FV_INLINE float4 fv_sample_rgba(FV_CONSTANT const FvRenderParams* P, FV_GLOBAL const FvLutEntry* lut,
+FV_INLINE float4 fv_sample_rgba(FV_CONSTANT const FvRenderParams* P, FV_GLOBAL const uint* lut,
                                 FV_GLOBAL const float4* palette, const FvVolumeView* V, const FvRay* r,
                                 float4 p, const FvCell* c, FvLutEntry e, float seg_len) {
     float4 rgb = fv_base_colour(P, palette, V, c, e);
@@ -279,7 +280,7 @@ FV_INLINE float4 fv_sample_rgba(FV_CONSTANT const FvRenderParams* P, FV_GLOBAL c
 
 // Back-to-front compositing of one ray (front to back runs in packets,
 // kernels/shared/raycast_lanes.h).
-FV_INLINE FvPixel fv_march_back_to_front(FV_CONSTANT const FvRenderParams* P, FV_GLOBAL const FvLutEntry* lut,
+FV_INLINE FvPixel fv_march_back_to_front(FV_CONSTANT const FvRenderParams* P, FV_GLOBAL const uint* lut,
                                          FV_GLOBAL const float4* palette, const FvVolumeView* V, const FvRay* r) {
     FvPixel px = fv_empty_pixel();
     if (!(r->t_in <= r->t_out)) return px;
@@ -340,7 +341,7 @@ FV_INLINE FvPixel fv_march_back_to_front(FV_CONSTANT const FvRenderParams* P, FV
     return px;
 }
 
-FV_INLINE FvPixel fv_march_mip(FV_CONSTANT const FvRenderParams* P, FV_GLOBAL const FvLutEntry* lut,
+FV_INLINE FvPixel fv_march_mip(FV_CONSTANT const FvRenderParams* P, FV_GLOBAL const uint* lut,
                                const FvVolumeView* V, const FvRay* r) {
     FvPixel px = fv_empty_pixel();
     if (!(r->t_in <= r->t_out)) return px;
@@ -419,7 +420,7 @@ FV_INLINE FvIsoHit fv_find_iso(FV_CONSTANT const FvRenderParams* P, const FvVolu
     return hit;
 }
 
-FV_INLINE FvPixel fv_march_iso(FV_CONSTANT const FvRenderParams* P, FV_GLOBAL const FvLutEntry* lut,
+FV_INLINE FvPixel fv_march_iso(FV_CONSTANT const FvRenderParams* P, FV_GLOBAL const uint* lut,
                                FV_GLOBAL const float4* palette, const FvVolumeView* V, const FvRay* r) {
     FvPixel px = fv_empty_pixel();
     FvIsoHit hit = fv_find_iso(P, V, r, &px.samples);
@@ -434,7 +435,7 @@ FV_INLINE FvPixel fv_march_iso(FV_CONSTANT const FvRenderParams* P, FV_GLOBAL co
 
 // One pixel in MIP, isosurface or back-to-front composite mode; front-to-back
 // compositing runs in packets (fv_uses_packets, kernels/shared/raycast_lanes.h).
-FV_INLINE FvPixel fv_render_pixel(FV_CONSTANT const FvRenderParams* P, FV_GLOBAL const FvLutEntry* lut,
+FV_INLINE FvPixel fv_render_pixel(FV_CONSTANT const FvRenderParams* P, FV_GLOBAL const uint* lut,
                                   FV_GLOBAL const float4* palette, const FvVolumeView* V, int px, int py) {
     FvRay r = fv_camera_ray(P, px, py);
     if (P->mode == FV_MODE_MIP) return fv_march_mip(P, lut, V, &r);

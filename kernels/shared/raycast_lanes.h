@@ -444,7 +444,7 @@ FV_INLINE int fv_uses_packets(FV_CONSTANT const FvRenderParams* P) {
 }
 
 FV_INLINE FvPixelLanes fv_march_front_to_back_lanes(FV_CONSTANT const FvRenderParams* P,
-                                                    FV_GLOBAL const FvLutEntry* lut, FV_GLOBAL const float4* palette,
+                                                    FV_GLOBAL const uint* lut, FV_GLOBAL const float4* palette,
                                                     const FvVolumeView* V, fv_lanei px, fv_lanei py, fv_lanei valid) {
     const FvRayLanes r = fv_camera_ray_lanes(P, px, py, valid);
     FvPixelLanes out;
@@ -501,7 +501,7 @@ FV_INLINE FvPixelLanes fv_march_front_to_back_lanes(FV_CONSTANT const FvRenderPa
         const fv_lanei li = select(FV_LANEI(0), max(min(FV_CONVERT_LANEI(f), lut_last), 0), take);
         const fv_lanef lt = f - FV_CONVERT_LANEF(li);
         fv_lanef entry[8];  // entries li and li + 1
-        fv_gather_float4_pair(lut, li, entry);
+        fv_lut_pair_lanes(lut, li, entry);
         const fv_lanef sigma = fv_lerp_lanes(entry[3], entry[7], lt);
         const fv_lanei vis = take & (sigma > 0.0f);
         if (!FV_ANY(vis)) {

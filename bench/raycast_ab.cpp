@@ -1,0 +1,72 @@
+// Two kernel builds of the ray caster side by side: `raycast_ab OPTIONS_A
+// OPTIONS_B [FRAMES]` renders the VTK comparison frame (raycast_bench's
+// shaded 512^2 / 256^3 case) alternately with OpenCL build options A and B
+// (e.g. "" and "-DFV_PREFETCH_VOXELS=0.0f"), one frame each in turn, and
+// prints the median and minimum kernel time of each and their ratio.
+//
+// Why not two benchmark runs: the shared machine drifts by up to 35 %
+// between phases lasting minutes, so only frames interleaved within seconds
+// compare fairly.
+#include <algorithm>
+#include <cstdio>
+#include <cstdlib>
+#include <string>
+#include <vector>
+
+#include "bench/bench_scenes.h"
+#include "host/render/frame_params.h"
+#include "host/render/opencl_backend.h"
+
+namespace fracvol {
+namespace {
+
+double median(std::vector<double> v) {
+    std::sort(v.begin(), v.end());
+    return v[v.size() / 2];
+}
+
+int run(const std::string& a, const std::string& b, int frames) {
+    const HostLattice lattice = bench::vtkJuliaLattice(256);
+    OpenClBackend backend_a("", a), backend_b("", b);
+    backend_a.setLattice(lattice);
+    backend_b.setLattice(lattice);
+    const Scene scene = bench::vtkComparisonScene(35, true, 256);
+    const auto params = makeRenderParams(scene);
+    const auto lut = bakeTransferFunction(scene.transfer);
+    const auto palette = periodPalette(scene.transfer);
+    Image img;
+    backend_a.render(params, lut, palette, img, {});  // warm-up: kernel compile
+    backend_b.render(params, lut, palette, img, {});
+    std::vector<double> ta, tb;
+    for (int f = 0; f < frames; ++f) {
+        ta.push_back(backend_a.render(params, lut, palette, img, {}).seconds * 1e3);
+        tb.push_back(backend_b.render(params, lut, palette, img, {}).seconds * 1e3);
+    }
+    const double ma = median(ta), mb = median(tb);
+    std::printf("A [%s]: median %.1f ms, min %.1f ms\n", a.c_str(), ma, *std::min_element(ta.begin(), ta.end()));
+    std::printf("B [%s]: median %.1f ms, min %.1f ms\n", b.c_str(), mb, *std::min_element(tb.begin(), tb.end()));
+    std::printf("B / A = %.3f (medians of %d interleaved frames each, %s)\n", mb / ma, frames,
+                backend_a.deviceName().c_str());
+    return 0;
+}
+
+}  // namespace
+}  // namespace fracvol
+
+int main(int argc, char** argv) {
+    if (argc < 3 || argc > 4) {
+        std::fprintf(stderr, "usage: raycast_ab OPTIONS_A OPTIONS_B [FRAMES=20]\n");
+        return 2;
+    }
+    const int frames = argc == 4 ? std::atoi(argv[3]) : 20;
+    if (frames < 1 || frames > 10000) {
+        std::fprintf(stderr, "raycast_ab: FRAMES must be 1..10000, got '%s'\n", argv[3]);
+        return 2;
+    }
+    try {
+        return fracvol::run(argv[1], argv[2], frames);
+    } catch (const std::exception& e) {
+        std::fprintf(stderr, "raycast_ab: %s\n", e.what());
+        return 1;
+    }
+}
