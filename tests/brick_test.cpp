@@ -335,6 +335,16 @@ TEST(PackedGradientTest, ComponentsWithinOnePart255OfTheLargest) {
     EXPECT_EQ(roundTrip(float4{1000, 0, 0, 0}).x, 255.0f / 256.0f * 128.0f);
     EXPECT_EQ(roundTrip(float4{-0.5f, 0.25f, 0, 0}).x, -0.5f);
     EXPECT_EQ(roundTrip(float4{-0.5f, 0.25f, 0, 0}).y, 0.25f);
+    // the packet ray caster's decoding pieces give the same components
+    for (int i = 0; i < 100000; ++i) {
+        const float m = std::exp2(expo(rng));
+        const std::uint32_t w = shared::fv_pack_gradient(float4{unit(rng) * m, unit(rng) * m, unit(rng) * m, 0.0f});
+        const float4 h = shared::fv_unpack_gradient(w);
+        const float scale = shared::fv_gradient_scale_lanes(w);
+        ASSERT_EQ(scale * (shared::fv_gradient_biased_lanes(w, 0) - FV_GRADIENT_BIAS), h.x) << i;
+        ASSERT_EQ(scale * (shared::fv_gradient_biased_lanes(w, 1) - FV_GRADIENT_BIAS), h.y) << i;
+        ASSERT_EQ(scale * (shared::fv_gradient_biased_lanes(w, 2) - FV_GRADIENT_BIAS), h.z) << i;
+    }
 }
 
 }  // namespace

@@ -32,13 +32,13 @@ FV_INLINE uint fv_pack_gradient(float4 g) {
            (fv_pack_gradient_axis(g.z, e) << 18) | ((uint)(e + 24) << 27);
 }
 
-// Unpacks lanes of packed gradients (a single word in the twin); the scalar
-// samplers and the packet ray caster share it.
-FV_INLINE void fv_unpack_gradient_lanes(fv_laneu w, fv_lanef* gx, fv_lanef* gy, fv_lanef* gz) {
-    const fv_lanef scale = FV_AS_LANEF(FV_AS_LANEI((w >> 27) + 95u) << 23);  // 2^(E - 32)
-    *gx = FV_CONVERT_LANEF(FV_AS_LANEI(w & 511u) - 256) * scale;
-    *gy = FV_CONVERT_LANEF(FV_AS_LANEI((w >> 9) & 511u) - 256) * scale;
-    *gz = FV_CONVERT_LANEF(FV_AS_LANEI((w >> 18) & 511u) - 256) * scale;
+// Decoding, lane-wise (a single word in the twin), for the packet ray
+// caster's weighted sum: the scale 2^(E - 32) and the biased mantissa
+// q + 256 of an axis (0, 1, 2) as a float; g = scale * (biased - 256).
+#define FV_GRADIENT_BIAS 256.0f
+FV_INLINE fv_lanef fv_gradient_scale_lanes(fv_laneu w) { return FV_AS_LANEF(FV_AS_LANEI((w >> 27) + 95u) << 23); }
+FV_INLINE fv_lanef fv_gradient_biased_lanes(fv_laneu w, int axis) {
+    return FV_CONVERT_LANEF(FV_AS_LANEI((w >> (9 * axis)) & 511u));
 }
 
 // One packed gradient.

@@ -329,31 +329,41 @@ FV_INLINE fv_lanef fv_cell_value_lanes(const FvVolumeView* V, const FvCellLanes*
     return fv_lerp_lanes(fv_lerp_lanes(x00, x10, c->ty), fv_lerp_lanes(x01, x11, c->ty), c->tz);
 }
 
-// fv_cell_gradient, lane-wise: the eight packed corners, unpacked and blended.
-FV_INLINE void fv_gradient_corners_lanes(FV_GLOBAL const uint* g, fv_lanei i, fv_lanef t, fv_lanef* gx, fv_lanef* gy,
-                                         fv_lanef* gz) {
-    fv_lanef ax, ay, az, bx, by, bz;
-    fv_laneu wa, wb;
-    fv_gather_pair_u(g, i, &wa, &wb);
-    fv_unpack_gradient_lanes(wa, &ax, &ay, &az);
-    fv_unpack_gradient_lanes(wb, &bx, &by, &bz);
-    *gx = fv_lerp_lanes(ax, bx, t);
-    *gy = fv_lerp_lanes(ay, by, t);
-    *gz = fv_lerp_lanes(az, bz, t);
+// fv_cell_gradient, lane-wise: the trilinear blend of the eight packed
+// corners written as a weighted sum, sum_i k_i (q_i + 256) - 256 sum_i k_i
+// per component with k_i = w_i 2^(E_i - 32) (gradient_pack.h), so that each
+// corner's exponent folds into its weight: one multiply per corner instead of
+// one per component, and no integer offset per component. Why: after the
+// prefetch the gradient's arithmetic, not its gathers, was the cost (stubbing
+// the gathers out gained nothing); this is 70 instructions fewer per step.
+// The mantissas are integers and the scales powers of two, so each product is
+// exact; the sum differs from fv_cell_gradient's nested lerps by rounding only.
+FV_INLINE void fv_gradient_row_lanes(FV_GLOBAL const uint* g, fv_lanei i, fv_lanef w_lo, fv_lanef w_hi, fv_lanef* gx,
+                                     fv_lanef* gy, fv_lanef* gz, fv_lanef* wsum) {
+    fv_laneu a, b;
+    fv_gather_pair_u(g, i, &a, &b);
+    const fv_lanef ka = w_lo * fv_gradient_scale_lanes(a), kb = w_hi * fv_gradient_scale_lanes(b);
+    *gx += ka * fv_gradient_biased_lanes(a, 0) + kb * fv_gradient_biased_lanes(b, 0);
+    *gy += ka * fv_gradient_biased_lanes(a, 1) + kb * fv_gradient_biased_lanes(b, 1);
+    *gz += ka * fv_gradient_biased_lanes(a, 2) + kb * fv_gradient_biased_lanes(b, 2);
+    *wsum += ka + kb;
 }
 
 FV_INLINE void fv_cell_gradient_lanes(const FvVolumeView* V, const FvCellLanes* c, fv_lanef* gx, fv_lanef* gy,
                                       fv_lanef* gz) {
     const int e = fv_slot_edge(V->brick_shift);
     const fv_lanei b0 = c->base, b1 = c->base + e * e;
-    fv_lanef x00[3], x10[3], x01[3], x11[3];
-    fv_gradient_corners_lanes(V->gradients, b0, c->tx, &x00[0], &x00[1], &x00[2]);
-    fv_gradient_corners_lanes(V->gradients, b0 + e, c->tx, &x10[0], &x10[1], &x10[2]);
-    fv_gradient_corners_lanes(V->gradients, b1, c->tx, &x01[0], &x01[1], &x01[2]);
-    fv_gradient_corners_lanes(V->gradients, b1 + e, c->tx, &x11[0], &x11[1], &x11[2]);
-    *gx = fv_lerp_lanes(fv_lerp_lanes(x00[0], x10[0], c->ty), fv_lerp_lanes(x01[0], x11[0], c->ty), c->tz);
-    *gy = fv_lerp_lanes(fv_lerp_lanes(x00[1], x10[1], c->ty), fv_lerp_lanes(x01[1], x11[1], c->ty), c->tz);
-    *gz = fv_lerp_lanes(fv_lerp_lanes(x00[2], x10[2], c->ty), fv_lerp_lanes(x01[2], x11[2], c->ty), c->tz);
+    const fv_lanef ux = 1.0f - c->tx, uy = 1.0f - c->ty, uz = 1.0f - c->tz;
+    const fv_lanef w00 = uy * uz, w10 = c->ty * uz, w01 = uy * c->tz, w11 = c->ty * c->tz;
+    fv_lanef x = FV_LANEF(0.0f), y = FV_LANEF(0.0f), z = FV_LANEF(0.0f), wsum = FV_LANEF(0.0f);
+    fv_gradient_row_lanes(V->gradients, b0, w00 * ux, w00 * c->tx, &x, &y, &z, &wsum);
+    fv_gradient_row_lanes(V->gradients, b0 + e, w10 * ux, w10 * c->tx, &x, &y, &z, &wsum);
+    fv_gradient_row_lanes(V->gradients, b1, w01 * ux, w01 * c->tx, &x, &y, &z, &wsum);
+    fv_gradient_row_lanes(V->gradients, b1 + e, w11 * ux, w11 * c->tx, &x, &y, &z, &wsum);
+    const fv_lanef offset = FV_GRADIENT_BIAS * wsum;
+    *gx = x - offset;
+    *gy = y - offset;
+    *gz = z - offset;
 }
 
 // fv_cell_period, lane-wise: 1 where corner i has a period, for the blend.
