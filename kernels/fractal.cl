@@ -8,6 +8,13 @@
 #define FV_LATTICE_PAIRS 1  // pairs of packets per work-item, along x
 #endif
 
+// Unaligned views of a packet's results (a row starts anywhere when dims_x is
+// not a multiple of the lanes): one vector store each, where vstore16 became
+// sixteen byte stores (uchar) and three pieces (float), and the profile had the
+// stores at a fifth of the kernel.
+typedef float16 fv_float16_unaligned __attribute__((aligned(4)));
+typedef uchar16 fv_uchar16_unaligned __attribute__((aligned(1)));
+
 // Stores one packet's results (the last packets of a row may be partial or
 // beyond the row) and returns its useful iterations.
 inline uint fv_store_packet(__constant FvFractalParams* P, FvFractalLanes f, int x0, int y, int z,
@@ -16,8 +23,8 @@ inline uint fv_store_packet(__constant FvFractalParams* P, FvFractalLanes f, int
     fv_lanei its = f.iterations;
     if (x0 + FV_LANES <= P->dims_x) {
 #if FV_LANES == 16
-        vstore16(f.value, 0, values + first);
-        vstore16(convert_uchar16_sat(f.period), 0, periods + first);
+        *(__global fv_float16_unaligned*)(values + first) = f.value;
+        *(__global fv_uchar16_unaligned*)(periods + first) = convert_uchar16_sat(f.period);
         int8 h8 = its.lo + its.hi;
 #else
         vstore8(f.value, 0, values + first);
@@ -62,7 +69,7 @@ __kernel void fv_fractal_lattice(__constant FvFractalParams* P, __global float* 
     const int want_de = P->field == FV_FIELD_DISTANCE;
     const float dr_add = P->formula == FV_FORMULA_JULIA ? 0.0f : 1.0f;
     const float tol2 = P->period_tolerance * P->period_tolerance;
-    const float inv_log_bail = 1.0f / log(P->bailout);
+    const fv_lanef inv_log_bail = fv_inv_log_bailout(P->bailout);
     uint useful = 0;
     const int x_end = min(P->dims_x, (gx + 1) * per_item);
     for (int x0 = gx * per_item; x0 < x_end; x0 += 2 * FV_LANES) {

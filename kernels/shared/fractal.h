@@ -94,11 +94,16 @@ FV_INLINE void fv_fractal_iterate(FV_CONSTANT const FvFractalParams* P, FvFracta
     for (int n = first; n <= P->max_iterations && FV_ANY(o->alive); ++n) fv_fractal_step(o, n, r2_bail, want_de, dr_add);
 }
 
-// Field value of an orbit whose escape loop has ended. inv_log_bail =
-// 1 / log(bailout), computed once by the caller: on the device log() is a
-// library call, across which every vector register is spilled.
+// 1 / log(bailout) in every lane, for fv_fractal_value: computed once by the
+// caller, in plain arithmetic like the smooth count's logs. On the device log()
+// is a library call (about 10% of the lattice kernel once per work-item, and
+// every vector register is spilled across it); both sides share this one.
+FV_INLINE fv_lanef fv_inv_log_bailout(float bailout) { return 1.0f / fv_lanes_log(FV_LANEF(bailout)); }
+
+// Field value of an orbit whose escape loop has ended; inv_log_bail from
+// fv_inv_log_bailout.
 FV_INLINE fv_lanef fv_fractal_value(FV_CONSTANT const FvFractalParams* P, const FvFractalOrbit* o,
-                                    float inv_log_bail) {
+                                    fv_lanef inv_log_bail) {
     const float r2_bail = P->bailout * P->bailout;
     const fv_lanei alive = o->alive;
     // smooth (continuous) count: nu = n + 1 - log2(log|q_n| / log R), in (n, n + 1]
@@ -150,7 +155,7 @@ FV_INLINE void fv_period_search(FV_CONSTANT const FvFractalParams* P, FvFractalO
 FV_INLINE FvFractalLanes fv_fractal_finish(FV_CONSTANT const FvFractalParams* P, FvFractalOrbit* o) {
     FvFractalLanes out;
     out.iterations = o->n_escape;
-    out.value = fv_fractal_value(P, o, 1.0f / log(P->bailout));
+    out.value = fv_fractal_value(P, o, fv_inv_log_bailout(P->bailout));
     FvPeriodSearch s = fv_period_start(o);
     fv_period_search(P, o, &s, 1);
     out.period = s.period;
