@@ -1,6 +1,7 @@
 // Two kernel builds of the ray caster side by side: `raycast_ab OPTIONS_A
-// OPTIONS_B [FRAMES]` renders the VTK comparison frame (raycast_bench's
-// shaded 512^2 / 256^3 case) alternately with OpenCL build options A and B
+// OPTIONS_B [FRAMES [SCENE]]` renders the VTK comparison frame (raycast_bench's
+// shaded 512^2 / 256^3 case; SCENE "default": the default scene at 512^2, as
+// skipping_bench) alternately with OpenCL build options A and B
 // (e.g. "" and "-DFV_PREFETCH_VOXELS=0.0f"), one frame each in turn, and
 // prints the median and minimum kernel time of each and their ratio.
 //
@@ -25,12 +26,21 @@ double median(std::vector<double> v) {
     return v[v.size() / 2];
 }
 
-int run(const std::string& a, const std::string& b, int frames) {
-    const HostLattice lattice = bench::vtkJuliaLattice(256);
+int run(const std::string& a, const std::string& b, int frames, bool default_scene) {
     OpenClBackend backend_a("", a), backend_b("", b);
-    backend_a.setLattice(lattice);
-    backend_b.setLattice(lattice);
-    const Scene scene = bench::vtkComparisonScene(35, true, 256);
+    Scene scene;
+    if (default_scene) {
+        scene = defaultScene();
+        scene.render.width = scene.render.height = 512;
+        const auto fractal = makeFractalParams(scene.fractal, scene.lattice);
+        backend_a.generateFractal(fractal);
+        backend_b.generateFractal(fractal);
+    } else {
+        const HostLattice lattice = bench::vtkJuliaLattice(256);
+        backend_a.setLattice(lattice);
+        backend_b.setLattice(lattice);
+        scene = bench::vtkComparisonScene(35, true, 256);
+    }
     const auto params = makeRenderParams(scene);
     const auto lut = bakeTransferFunction(scene.transfer);
     const auto palette = periodPalette(scene.transfer);
@@ -54,17 +64,22 @@ int run(const std::string& a, const std::string& b, int frames) {
 }  // namespace fracvol
 
 int main(int argc, char** argv) {
-    if (argc < 3 || argc > 4) {
-        std::fprintf(stderr, "usage: raycast_ab OPTIONS_A OPTIONS_B [FRAMES=20]\n");
+    if (argc < 3 || argc > 5) {
+        std::fprintf(stderr, "usage: raycast_ab OPTIONS_A OPTIONS_B [FRAMES=20 [vtk|default]]\n");
         return 2;
     }
-    const int frames = argc == 4 ? std::atoi(argv[3]) : 20;
+    const int frames = argc >= 4 ? std::atoi(argv[3]) : 20;
+    const std::string scene = argc == 5 ? argv[4] : "vtk";
+    if (scene != "vtk" && scene != "default") {
+        std::fprintf(stderr, "raycast_ab: SCENE must be vtk or default, got '%s'\n", scene.c_str());
+        return 2;
+    }
     if (frames < 1 || frames > 10000) {
         std::fprintf(stderr, "raycast_ab: FRAMES must be 1..10000, got '%s'\n", argv[3]);
         return 2;
     }
     try {
-        return fracvol::run(argv[1], argv[2], frames);
+        return fracvol::run(argv[1], argv[2], frames, scene == "default");
     } catch (const std::exception& e) {
         std::fprintf(stderr, "raycast_ab: %s\n", e.what());
         return 1;

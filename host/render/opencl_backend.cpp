@@ -89,7 +89,7 @@ struct OpenClBackend::State {
         try {
             pool_values = cl::Buffer(context, CL_MEM_READ_WRITE, n * sizeof(float));
             pool_gradients = cl::Buffer(context, CL_MEM_READ_WRITE, n * sizeof(std::uint32_t));
-            pool_periods = cl::Buffer(context, CL_MEM_READ_WRITE, n);
+            pool_periods = cl::Buffer(context, CL_MEM_READ_WRITE, n + FV_BYTE_GATHER_PAD);
         } catch (const cl::Error& e) {
             cl_util::rethrow(e, "allocating the brick pool (" + std::to_string(slots) + " slots, " +
                                     formatGiB(poolBytes(layout, slots)) + ")");
@@ -336,6 +336,7 @@ FrameStats OpenClBackend::render(const FvRenderParams& p, const std::vector<FvLu
             occupancy = macroOccupancy(s_->grid, lut, p);
             stats.skip_setup_seconds = secondsSince(ts);
         }
+        occupancy.resize(occupancy.size() + FV_BYTE_GATHER_PAD, 0);
         cl::Buffer occ_buf(ctx, CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR, occupancy.size(), occupancy.data());
         cl::Buffer params(ctx, CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR, sizeof p, const_cast<FvRenderParams*>(&p));
         std::vector<std::uint32_t> lut_words = packLut(lut);

@@ -79,6 +79,10 @@ inline int fv_any(int8 m) {
 // -DFV_NO_HW_GATHER keeps the portable element-wise gathers (tested so).
 #if defined(__AVX512F__) && !defined(FV_NO_HW_GATHER)
 #define FV_HW_GATHER_I(p, i) __builtin_ia32_gathersiv16si((int16)(0), (const void*)(size_t)(p), (i), (ushort)0xffff, 4)
+// The 4-byte words at byte offsets i (scale 1), for gathers of bytes: the
+// buffer needs FV_BYTE_GATHER_PAD readable bytes after its last element.
+#define FV_HW_GATHER_BYTE_WORDS(p, i) \
+    __builtin_ia32_gathersiv16si((int16)(0), (const void*)(size_t)(p), (i), (ushort)0xffff, 1)
 // p[i] and p[i + 1] (4-byte elements) of 16 lanes as 16 8-byte elements: two
 // gathers of 8 instead of two of 16 (the cost goes with the element count)
 #define FV_HW_GATHER_PAIRS(p, i, out_lo, out_hi)                                                                              \
@@ -150,6 +154,11 @@ FV_INLINE void fv_gather_pair_u(__global const uint* p, int16 i, uint16* lo, uin
     *hi = as_uint16(hi_f);
 }
 FV_INLINE void fv_gather_pair_uc(__global const uchar* p, int16 i, int16* lo, int16* hi) {
+#if defined(FV_HW_GATHER_I)
+    const int16 w = FV_HW_GATHER_BYTE_WORDS(p, i);
+    *lo = w & 0xff;
+    *hi = (w >> 8) & 0xff;
+#else
     const uchar2 q0 = vload2(0, p + i.s0);
     const uchar2 q1 = vload2(0, p + i.s1);
     const uchar2 q2 = vload2(0, p + i.s2);
@@ -168,6 +177,7 @@ FV_INLINE void fv_gather_pair_uc(__global const uchar* p, int16 i, int16* lo, in
     const uchar2 q15 = vload2(0, p + i.sf);
     *lo = convert_int16((uchar16)(q0.x, q1.x, q2.x, q3.x, q4.x, q5.x, q6.x, q7.x, q8.x, q9.x, q10.x, q11.x, q12.x, q13.x, q14.x, q15.x));
     *hi = convert_int16((uchar16)(q0.y, q1.y, q2.y, q3.y, q4.y, q5.y, q6.y, q7.y, q8.y, q9.y, q10.y, q11.y, q12.y, q13.y, q14.y, q15.y));
+#endif
 }
 #else
 typedef uint8 fv_laneu;
@@ -184,12 +194,19 @@ FV_INLINE int fv_hmax_lanes(int8 v) { return fv_hmax8(v); }
 #endif
 #if defined(FV_HW_GATHER_I) && FV_LANES == 16
 #define FV_GATHERI(p, i) FV_HW_GATHER_I(p, i)
+// bytes as the low byte of a 4-byte word (FV_BYTE_GATHER_PAD)
+#define FV_GATHER_BYTES(p, i) (FV_HW_GATHER_BYTE_WORDS(p, i) & 0xff)
+// member m of float4 elements: one 4-byte gather from the member's address
+#define FV_GATHER4(p, i, m) as_float16(FV_HW_GATHER_I((__global const int*)(p) + FV_FLOAT4_INDEX_##m, (i) * 4))
+#define FV_FLOAT4_INDEX_x 0
+#define FV_FLOAT4_INDEX_y 1
+#define FV_FLOAT4_INDEX_z 2
+#define FV_FLOAT4_INDEX_w 3
 #else
 #define FV_GATHERI(p, i) FV_GATHER_LANES(fv_lanei, p, i)
-#endif
-// bytes: always element by element (a 4-byte gather could read past the end)
 #define FV_GATHER_BYTES(p, i) FV_GATHER_LANES(fv_lanei, p, i)
 #define FV_GATHER4(p, i, m) FV_GATHER_MEMBER(fv_lanef, p, i, m)
+#endif
 #define fv_lanes_rsqrt(x) native_rsqrt(x)
 #define fv_as_float(x) as_float(x)
 #define FV_INT_MAX INT_MAX

@@ -106,6 +106,11 @@ typedef struct {
 } FvRenderParams;
 FV_STATIC_ASSERT(sizeof(FvRenderParams) == 96 + 128 + 64 + 48, "FvRenderParams layout");
 
+// Bytes a device buffer that the kernels gather bytes from (pool periods,
+// macro-cell occupancy) has after its last element: the packets gather a
+// byte as the low byte of a 4-byte word (kernels/shared/interop.h).
+#define FV_BYTE_GATHER_PAD 3
+
 // One transfer-function table entry: rgb colour and extinction per voxel unit
 // length (sigma = -ln(1 - opacity)), so any segment length L gets
 // alpha = 1 - exp(-sigma * L): the step-size correction is exact.
