@@ -268,6 +268,29 @@ TEST_P(SkippingTest, SparseSpheresSameImageFarFewerSamples) {
     EXPECT_LT(on_b.samples, on_a.samples);
 }
 
+// A volume with no empty cell: the backends march without the skipping
+// lookups (anyEmptyCell), so the image and the samples are those of skipping
+// off and no cell is looked up; one empty corner turns the lookups back on.
+TEST_P(SkippingTest, DenseVolumeMarchesWithoutLookups) {
+    auto b = backend();
+    const int n = 40;
+    b->setLattice(test::denseLattice(n));
+    const Scene s = test::denseScene(n, 32);
+    const auto [off, on] = compareOnOff(*b, s, "dense");
+    EXPECT_EQ(on.samples, off.samples);
+    EXPECT_EQ(on.cells_visited, 0u);
+    HostLattice holed = test::denseLattice(n);
+    for (int z = 0; z < 9; ++z)
+        for (int y = 0; y < 9; ++y)
+            for (int x = 0; x < 9; ++x) holed.values[x + std::size_t(n) * (y + std::size_t(n) * z)] = -1.0f;
+    Scene hs = s;
+    hs.transfer.domain = {-1, 1};
+    hs.transfer.points = {{-1.0, {0, 0, 0, 0}}, {-0.5, {0, 0, 0, 0}}, {0.0, {0.2, 0.3, 0.8, 0.01}}, {1.0, {1, 0.8, 0.3, 0.03}}};
+    b->setLattice(holed);
+    const auto [hoff, hon] = compareOnOff(*b, hs, "dense_with_an_empty_corner");
+    EXPECT_GT(hon.cells_visited, 0u);
+}
+
 // End to end: --set render.skip_empty=false|true give the same EXR, and the
 // statistics say what was skipped; a bad macro_cell is refused (exit 2).
 TEST(SkippingCliTest, SetSkipEmptyGivesTheSameImageAndReportsStats) {

@@ -177,7 +177,7 @@ FrameStats ReferenceBackend::render(const FvRenderParams& p, const std::vector<F
     std::vector<std::uint8_t> touched(std::size_t(pool_.layout.count()), 0);
     unsigned status = 0;
     shared::FvVolumeView view = brickedView(pool_, touched.data(), &status);
-    if (p.skip_empty) view = skippingView(view, grid_, occupancy.data());
+    if (p.skip_empty && anyEmptyCell(occupancy, grid_)) view = skippingView(view, grid_, occupancy.data());
     const auto tiles = cutIntoTiles(p.width, p.height, 32);
     std::atomic<std::uint64_t> samples{0}, skipped{0}, visited{0};
     std::atomic<int> done{0};

@@ -56,6 +56,11 @@ bool LutRangeTable::empty(float lo, float hi) const {
     return prefix_[i_hi + 1] - prefix_[i_lo] == 0;
 }
 
+bool anyEmptyCell(const std::vector<std::uint8_t>& occupancy, const MacroGrid& grid) {
+    const auto fine_end = occupancy.begin() + std::ptrdiff_t(std::min(grid.size(), occupancy.size()));
+    return std::find(occupancy.begin(), fine_end, std::uint8_t(0)) != fine_end;
+}
+
 std::vector<std::uint8_t> macroOccupancy(const MacroGrid& grid, const std::vector<shared::FvLutEntry>& lut,
                                          const shared::FvRenderParams& params) {
     const LutRangeTable table(lut, params);

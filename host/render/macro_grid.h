@@ -45,6 +45,11 @@ private:
 std::vector<std::uint8_t> macroOccupancy(const MacroGrid& grid, const std::vector<shared::FvLutEntry>& lut,
                                          const shared::FvRenderParams& params);
 
+// Whether skipping can pass over anything: some fine cell is empty. When none
+// is, the backends march without the skipping lookups (their per-cell cost
+// would buy nothing), so a dense volume costs the same with skip_empty on.
+bool anyEmptyCell(const std::vector<std::uint8_t>& occupancy, const MacroGrid& grid);
+
 // Cells of the coarse level (FV_MACRO_COARSE_SHIFT: 4^3 of the grid's cells).
 std::array<int, 3> coarseCells(const MacroGrid& grid);
 

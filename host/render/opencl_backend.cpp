@@ -330,15 +330,17 @@ FrameStats OpenClBackend::render(const FvRenderParams& p, const std::vector<FvLu
         auto& ctx = s_->context;
         // skip: occupancy of the macro cells under this transfer function
         std::vector<std::uint8_t> occupancy(1, 1);
+        FvRenderParams kp = p;  // skip_empty off when nothing is empty (anyEmptyCell)
         if (p.skip_empty) {
             const auto ts = Clock::now();
             s_->buildMacroGrid(p.macro_shift);
             occupancy = macroOccupancy(s_->grid, lut, p);
+            kp.skip_empty = anyEmptyCell(occupancy, s_->grid) ? 1 : 0;
             stats.skip_setup_seconds = secondsSince(ts);
         }
         occupancy.resize(occupancy.size() + FV_BYTE_GATHER_PAD, 0);
         cl::Buffer occ_buf(ctx, CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR, occupancy.size(), occupancy.data());
-        cl::Buffer params(ctx, CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR, sizeof p, const_cast<FvRenderParams*>(&p));
+        cl::Buffer params(ctx, CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR, sizeof kp, &kp);
         std::vector<std::uint32_t> lut_words = packLut(lut);
         cl::Buffer lut_buf(ctx, CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR, lut_words.size() * sizeof(std::uint32_t),
                            lut_words.data());
