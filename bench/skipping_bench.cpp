@@ -13,14 +13,25 @@
 namespace fracvol {
 namespace {
 
-enum SceneKind { kDefault = 0, kSparse = 1, kDense = 2 };
+enum SceneKind { kDefault = 0, kSparse = 1, kDense = 2, kNearlyDense = 3 };
+
+// The dense volume with one empty 8^3 corner: skipping then does its lookups
+// everywhere (a volume with no empty cell skips them, see anyEmptyCell), so
+// this measures what the traversal costs where almost nothing can be skipped.
+HostLattice nearlyDenseLattice(int n) {
+    HostLattice l = test::denseLattice(n);
+    for (int z = 0; z < 9; ++z)
+        for (int y = 0; y < 9; ++y)
+            for (int x = 0; x < 9; ++x) l.values[x + std::size_t(n) * (y + std::size_t(n) * z)] = -1.0f;
+    return l;
+}
 
 void BM_Skipping(benchmark::State& state) {
     const auto kind = SceneKind(state.range(0));
     const bool skip = state.range(1) != 0;
     const int macro_cell = int(state.range(2));
     const int n = 256;
-    const int image = kind == kDense ? 256 : 512;  // dense: every sample shaded, 4x the cost
+    const int image = kind >= kDense ? 256 : 512;  // dense: every sample shaded, 4x the cost
     OpenClBackend backend("", bench::extraBuildOptions());
     Scene scene;
     if (kind == kDefault) {
@@ -30,9 +41,15 @@ void BM_Skipping(benchmark::State& state) {
     } else if (kind == kSparse) {
         scene = test::sparseSpheresScene(n, image);
         backend.setLattice(test::sparseSpheresLattice(n));
-    } else {
+    } else if (kind == kDense) {
         scene = test::denseScene(n, image);
         backend.setLattice(test::denseLattice(n));
+    } else {
+        scene = test::denseScene(n, image);
+        scene.transfer.domain = {-1, 1};
+        scene.transfer.points = {
+            {-1.0, {0, 0, 0, 0}}, {-0.5, {0, 0, 0, 0}}, {0.0, {0.2, 0.3, 0.8, 0.01}}, {1.0, {1, 0.8, 0.3, 0.03}}};
+        backend.setLattice(nearlyDenseLattice(n));
     }
     scene.render.skip_empty = skip;
     scene.render.macro_cell = macro_cell;
@@ -55,7 +72,8 @@ void BM_Skipping(benchmark::State& state) {
     state.counters["samples_per_frame"] = double(samples) / double(frames);
     state.counters["skipped_per_frame"] = double(skipped) / double(frames);
     state.counters["skip_setup_ms"] = 1e3 * setup / double(frames);
-    static const char* const names[] = {"default scene 512^2", "sparse spheres 256^3 512^2", "dense 256^3 256^2"};
+    static const char* const names[] = {"default scene 512^2", "sparse spheres 256^3 512^2", "dense 256^3 256^2",
+                                        "dense with an empty corner 256^3 256^2"};
     state.SetLabel(std::string(names[kind]) + (skip ? ", skipping on" : ", skipping off") + ", " +
                    backend.deviceName());
 }
@@ -71,6 +89,8 @@ BENCHMARK(BM_Skipping)
     ->Args({kSparse, 1, 16})
     ->Args({kDense, 0, 8})
     ->Args({kDense, 1, 8})
+    ->Args({kNearlyDense, 0, 8})
+    ->Args({kNearlyDense, 1, 8})
     ->UseManualTime()
     ->Unit(benchmark::kMillisecond)
     ->Iterations(3);
