@@ -268,7 +268,6 @@ FV_INLINE FvCellLanes fv_locate_lanes(const FvVolumeView* V, fv_lanef x, fv_lane
     return c;
 }
 
-
 // How far ahead along the rays fv_prefetch_ahead_lanes fetches, in voxels
 // (0: off). -D overrides it for benchmarks.
 #ifndef FV_PREFETCH_VOXELS
