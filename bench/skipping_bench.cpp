@@ -15,17 +15,6 @@ namespace {
 
 enum SceneKind { kDefault = 0, kSparse = 1, kDense = 2, kNearlyDense = 3 };
 
-// The dense volume with one empty 8^3 corner: skipping then does its lookups
-// everywhere (a volume with no empty cell skips them, see anyEmptyCell), so
-// this measures what the traversal costs where almost nothing can be skipped.
-HostLattice nearlyDenseLattice(int n) {
-    HostLattice l = test::denseLattice(n);
-    for (int z = 0; z < 9; ++z)
-        for (int y = 0; y < 9; ++y)
-            for (int x = 0; x < 9; ++x) l.values[x + std::size_t(n) * (y + std::size_t(n) * z)] = -1.0f;
-    return l;
-}
-
 void BM_Skipping(benchmark::State& state) {
     const auto kind = SceneKind(state.range(0));
     const bool skip = state.range(1) != 0;
@@ -45,11 +34,11 @@ void BM_Skipping(benchmark::State& state) {
         scene = test::denseScene(n, image);
         backend.setLattice(test::denseLattice(n));
     } else {
-        scene = test::denseScene(n, image);
-        scene.transfer.domain = {-1, 1};
-        scene.transfer.points = {
-            {-1.0, {0, 0, 0, 0}}, {-0.5, {0, 0, 0, 0}}, {0.0, {0.2, 0.3, 0.8, 0.01}}, {1.0, {1, 0.8, 0.3, 0.03}}};
-        backend.setLattice(nearlyDenseLattice(n));
+        // one empty corner: the skipping lookups run everywhere (a volume with
+        // no empty cell skips them, see anyEmptyCell), so this measures what
+        // the traversal costs where almost nothing can be skipped
+        scene = test::denseSceneWithEmptyCorner(n, image);
+        backend.setLattice(test::denseLatticeWithEmptyCorner(n));
     }
     scene.render.skip_empty = skip;
     scene.render.macro_cell = macro_cell;

@@ -279,15 +279,8 @@ TEST_P(SkippingTest, DenseVolumeMarchesWithoutLookups) {
     const auto [off, on] = compareOnOff(*b, s, "dense");
     EXPECT_EQ(on.samples, off.samples);
     EXPECT_EQ(on.cells_visited, 0u);
-    HostLattice holed = test::denseLattice(n);
-    for (int z = 0; z < 9; ++z)
-        for (int y = 0; y < 9; ++y)
-            for (int x = 0; x < 9; ++x) holed.values[x + std::size_t(n) * (y + std::size_t(n) * z)] = -1.0f;
-    Scene hs = s;
-    hs.transfer.domain = {-1, 1};
-    hs.transfer.points = {{-1.0, {0, 0, 0, 0}}, {-0.5, {0, 0, 0, 0}}, {0.0, {0.2, 0.3, 0.8, 0.01}}, {1.0, {1, 0.8, 0.3, 0.03}}};
-    b->setLattice(holed);
-    const auto [hoff, hon] = compareOnOff(*b, hs, "dense_with_an_empty_corner");
+    b->setLattice(test::denseLatticeWithEmptyCorner(n));
+    const auto [hoff, hon] = compareOnOff(*b, test::denseSceneWithEmptyCorner(n, 32), "dense_with_an_empty_corner");
     EXPECT_GT(hon.cells_visited, 0u);
 }
 

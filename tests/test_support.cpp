@@ -111,6 +111,22 @@ Scene denseScene(int n, int image_n) {
     return s;
 }
 
+HostLattice denseLatticeWithEmptyCorner(int n) {
+    HostLattice l = denseLattice(n);
+    for (int z = 0; z < 9; ++z)
+        for (int y = 0; y < 9; ++y)
+            for (int x = 0; x < 9; ++x) l.values[x + std::size_t(n) * (y + std::size_t(n) * z)] = -1.0f;
+    return l;
+}
+
+Scene denseSceneWithEmptyCorner(int n, int image_n) {
+    Scene s = denseScene(n, image_n);
+    s.transfer.domain = {-1, 1};
+    s.transfer.points = {
+        {-1.0, {0, 0, 0, 0}}, {-0.5, {0, 0, 0, 0}}, {0.0, {0.2, 0.3, 0.8, 0.01}}, {1.0, {1, 0.8, 0.3, 0.03}}};
+    return s;
+}
+
 ImageDiff compareImages(const Image& a, const Image& b, double tolerance) {
     ImageDiff d;
     const std::size_t pixels = std::size_t(a.width) * a.height;

@@ -36,6 +36,11 @@ Scene sparseSpheresScene(int n, int image_n);
 // Nothing skippable: a field in [0.2, 0.8] everywhere, every value faintly opaque.
 HostLattice denseLattice(int n);
 Scene denseScene(int n, int image_n);
+// The dense field with its 9^3 corner voxels at -1, transparent (the one empty
+// macro cell of 8 voxels), and a transfer function over [-1, 1] that is
+// faintly opaque from -0.5 up: skipping does its lookups everywhere.
+HostLattice denseLatticeWithEmptyCorner(int n);
+Scene denseSceneWithEmptyCorner(int n, int image_n);
 
 struct ImageDiff {
     double mean_abs = 0;      // over all channels of all pixels

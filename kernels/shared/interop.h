@@ -120,30 +120,26 @@ typedef uint16 fv_laneu;
          (p)[(i).sc].m, (p)[(i).sd].m, (p)[(i).se].m, (p)[(i).sf].m))
 FV_INLINE int fv_hmin_lanes(int16 v) { return fv_hmin8(min(v.lo, v.hi)); }
 FV_INLINE int fv_hmax_lanes(int16 v) { return fv_hmax8(max(v.lo, v.hi)); }
+// Portable pair gathers: q0..q15 = p[i.sN], p[i.sN + 1] as T2 (vload2), and
+// one component of all sixteen as a vector literal's elements.
+#define FV_LOAD_PAIRS_16(T2, p, i)                                                                         \
+    const T2 q0 = vload2(0, (p) + (i).s0), q1 = vload2(0, (p) + (i).s1), q2 = vload2(0, (p) + (i).s2),      \
+             q3 = vload2(0, (p) + (i).s3), q4 = vload2(0, (p) + (i).s4), q5 = vload2(0, (p) + (i).s5),      \
+             q6 = vload2(0, (p) + (i).s6), q7 = vload2(0, (p) + (i).s7), q8 = vload2(0, (p) + (i).s8),      \
+             q9 = vload2(0, (p) + (i).s9), q10 = vload2(0, (p) + (i).sa), q11 = vload2(0, (p) + (i).sb),    \
+             q12 = vload2(0, (p) + (i).sc), q13 = vload2(0, (p) + (i).sd), q14 = vload2(0, (p) + (i).se),   \
+             q15 = vload2(0, (p) + (i).sf)
+#define FV_PAIR_COMPONENT_16(c)                                                                         \
+    (q0.c, q1.c, q2.c, q3.c, q4.c, q5.c, q6.c, q7.c, q8.c, q9.c, q10.c, q11.c, q12.c, q13.c, q14.c, q15.c)
 // Gathers of the two neighbours p[i] and p[i + 1] of each lane with one
 // 8-byte load per lane (the x-neighbours of a trilinear cell are adjacent).
 FV_INLINE void fv_gather_pair_f(__global const float* p, int16 i, float16* lo, float16* hi) {
 #ifdef FV_HW_GATHER_PAIRS
     FV_HW_GATHER_PAIRS(p, i, lo, hi);
 #else
-    const float2 q0 = vload2(0, p + i.s0);
-    const float2 q1 = vload2(0, p + i.s1);
-    const float2 q2 = vload2(0, p + i.s2);
-    const float2 q3 = vload2(0, p + i.s3);
-    const float2 q4 = vload2(0, p + i.s4);
-    const float2 q5 = vload2(0, p + i.s5);
-    const float2 q6 = vload2(0, p + i.s6);
-    const float2 q7 = vload2(0, p + i.s7);
-    const float2 q8 = vload2(0, p + i.s8);
-    const float2 q9 = vload2(0, p + i.s9);
-    const float2 q10 = vload2(0, p + i.sa);
-    const float2 q11 = vload2(0, p + i.sb);
-    const float2 q12 = vload2(0, p + i.sc);
-    const float2 q13 = vload2(0, p + i.sd);
-    const float2 q14 = vload2(0, p + i.se);
-    const float2 q15 = vload2(0, p + i.sf);
-    *lo = (float16)(q0.x, q1.x, q2.x, q3.x, q4.x, q5.x, q6.x, q7.x, q8.x, q9.x, q10.x, q11.x, q12.x, q13.x, q14.x, q15.x);
-    *hi = (float16)(q0.y, q1.y, q2.y, q3.y, q4.y, q5.y, q6.y, q7.y, q8.y, q9.y, q10.y, q11.y, q12.y, q13.y, q14.y, q15.y);
+    FV_LOAD_PAIRS_16(float2, p, i);
+    *lo = (float16)FV_PAIR_COMPONENT_16(x);
+    *hi = (float16)FV_PAIR_COMPONENT_16(y);
 #endif
 }
 // The same for 32-bit words: moved as floats, never computed with, so their bits are kept.
@@ -159,24 +155,9 @@ FV_INLINE void fv_gather_pair_uc(__global const uchar* p, int16 i, int16* lo, in
     *lo = w & 0xff;
     *hi = (w >> 8) & 0xff;
 #else
-    const uchar2 q0 = vload2(0, p + i.s0);
-    const uchar2 q1 = vload2(0, p + i.s1);
-    const uchar2 q2 = vload2(0, p + i.s2);
-    const uchar2 q3 = vload2(0, p + i.s3);
-    const uchar2 q4 = vload2(0, p + i.s4);
-    const uchar2 q5 = vload2(0, p + i.s5);
-    const uchar2 q6 = vload2(0, p + i.s6);
-    const uchar2 q7 = vload2(0, p + i.s7);
-    const uchar2 q8 = vload2(0, p + i.s8);
-    const uchar2 q9 = vload2(0, p + i.s9);
-    const uchar2 q10 = vload2(0, p + i.sa);
-    const uchar2 q11 = vload2(0, p + i.sb);
-    const uchar2 q12 = vload2(0, p + i.sc);
-    const uchar2 q13 = vload2(0, p + i.sd);
-    const uchar2 q14 = vload2(0, p + i.se);
-    const uchar2 q15 = vload2(0, p + i.sf);
-    *lo = convert_int16((uchar16)(q0.x, q1.x, q2.x, q3.x, q4.x, q5.x, q6.x, q7.x, q8.x, q9.x, q10.x, q11.x, q12.x, q13.x, q14.x, q15.x));
-    *hi = convert_int16((uchar16)(q0.y, q1.y, q2.y, q3.y, q4.y, q5.y, q6.y, q7.y, q8.y, q9.y, q10.y, q11.y, q12.y, q13.y, q14.y, q15.y));
+    FV_LOAD_PAIRS_16(uchar2, p, i);
+    *lo = convert_int16((uchar16)FV_PAIR_COMPONENT_16(x));
+    *hi = convert_int16((uchar16)FV_PAIR_COMPONENT_16(y));
 #endif
 }
 #else

@@ -231,6 +231,18 @@ FV_INLINE fv_lanei fv_cell_axis_lanes(fv_lanef p, int n, fv_lanef* t) {
     return i;
 }
 
+// The level-0 brick of each lane's cell (ix, iy, iz), and the pool index of
+// the cell's low corner in that brick's slot: the address math of
+// fv_locate_lanes and fv_prefetch_ahead_lanes.
+FV_INLINE fv_lanei fv_brick_of_cell_lanes(const FvVolumeView* V, fv_lanei ix, fv_lanei iy, fv_lanei iz) {
+    const int s = V->brick_shift;
+    return (ix >> s) + V->bricks_x * ((iy >> s) + V->bricks_y * (iz >> s));
+}
+FV_INLINE fv_lanei fv_slot_corner_lanes(const FvVolumeView* V, fv_lanei slot, fv_lanei ix, fv_lanei iy, fv_lanei iz) {
+    const int m = (1 << V->brick_shift) - 1, e = fv_slot_edge(V->brick_shift);
+    return slot * (e * e * e) + (ix & m) + e * ((iy & m) + e * (iz & m));
+}
+
 // Each lane's trilinear cell: pool index of its low corner (the others are
 // +1, +e, +e*e with e = fv_slot_edge), its brick and the fractional offsets.
 typedef struct {
@@ -255,8 +267,7 @@ FV_INLINE FvCellLanes fv_locate_lanes(const FvVolumeView* V, fv_lanef x, fv_lane
     const fv_lanei ix = fv_cell_axis_lanes(x, V->dims_x, &c.tx);
     const fv_lanei iy = fv_cell_axis_lanes(y, V->dims_y, &c.ty);
     const fv_lanei iz = fv_cell_axis_lanes(z, V->dims_z, &c.tz);
-    const int s = V->brick_shift, m = (1 << s) - 1, e = fv_slot_edge(s);
-    c.brick = select(cache->brick, (ix >> s) + V->bricks_x * ((iy >> s) + V->bricks_y * (iz >> s)), take);
+    c.brick = select(cache->brick, fv_brick_of_cell_lanes(V, ix, iy, iz), take);
     if (FV_ANY(c.brick != cache->brick)) {
         cache->slot = FV_GATHERI(V->page_table, max(c.brick, 0));
         cache->brick = c.brick;
@@ -264,7 +275,7 @@ FV_INLINE FvCellLanes fv_locate_lanes(const FvVolumeView* V, fv_lanef x, fv_lane
     const fv_lanei missing = take & (cache->slot < 0);
     if (FV_ANY(missing) && V->status) fv_status_or(V->status, FV_STATUS_BRICK_MISSING);
     const fv_lanei slot = select(cache->slot, FV_LANEI(0), cache->slot < 0);
-    c.base = select(FV_LANEI(0), slot * (e * e * e) + (ix & m) + e * ((iy & m) + e * (iz & m)), take);
+    c.base = select(FV_LANEI(0), fv_slot_corner_lanes(V, slot, ix, iy, iz), take);
     return c;
 }
 
@@ -292,13 +303,11 @@ FV_INLINE void fv_prefetch_ahead_lanes(const FvVolumeView* V, const FvRayLanes* 
     const fv_lanei ix = fv_cell_axis_lanes(r->ox + r->dx * ta, V->dims_x, &fx);
     const fv_lanei iy = fv_cell_axis_lanes(r->oy + r->dy * ta, V->dims_y, &fy);
     const fv_lanei iz = fv_cell_axis_lanes(r->oz + r->dz * ta, V->dims_z, &fz);
-    const int s = V->brick_shift, m = (1 << s) - 1, e = fv_slot_edge(s);
-    const fv_lanei brick = (ix >> s) + V->bricks_x * ((iy >> s) + V->bricks_y * (iz >> s));
-    const fv_lanei ok = take & (brick == cache->brick) & (cache->slot >= 0);
+    const fv_lanei ok = take & (fv_brick_of_cell_lanes(V, ix, iy, iz) == cache->brick) & (cache->slot >= 0);
     if (!FV_ANY(ok)) return;
+    const int e = fv_slot_edge(V->brick_shift);
     int base[FV_LANES];
-    FV_LANE_STORE(select(FV_LANEI(-1), cache->slot * (e * e * e) + (ix & m) + e * ((iy & m) + e * (iz & m)), ok),
-                  base);
+    FV_LANE_STORE(select(FV_LANEI(-1), fv_slot_corner_lanes(V, cache->slot, ix, iy, iz), ok), base);
     for (int j = 0; j < FV_LANES; j += FV_PACKET_W + 1) {
         if (base[j] < 0) continue;
         const int row[4] = {base[j], base[j] + e, base[j] + e * e, base[j] + e * e + e};
@@ -464,7 +473,8 @@ FV_INLINE FvPixelLanes fv_march_front_to_back_lanes(FV_CONSTANT const FvRenderPa
     const int stop_early = P->ert_threshold < 1.0f;
     const int skip = P->skip_empty && V->occupancy != 0;
     const int lut_last = P->lut_size - 2;
-    // once per voxel travelled is enough: a new cache line comes at most that often
+    // once per voxel travelled is enough: a new cache line comes at most that
+    // often (a countdown, not k % every: an integer division per step)
     const int prefetch_every = max(1, (int)(1.0f / step));
     fv_lanei alive = r.hit;
     FvSkipLanes sk;
@@ -475,6 +485,7 @@ FV_INLINE FvPixelLanes fv_march_front_to_back_lanes(FV_CONSTANT const FvRenderPa
     slots.slot = FV_LANEI(0);
     const int k_max = fv_hmax_lanes(select(FV_LANEI(-FV_INT_MAX), r.k1, r.hit));
     int k = fv_hmin_lanes(select(FV_LANEI(FV_INT_MAX), r.k0, r.hit));
+    int next_prefetch = k;
     while (k <= k_max) {
         const fv_lanei K = FV_LANEI(k);
         fv_lanei take = alive & (K >= r.k0) & (K <= r.k1) & (K > sk.skip_to);
@@ -502,8 +513,10 @@ FV_INLINE FvPixelLanes fv_march_front_to_back_lanes(FV_CONSTANT const FvRenderPa
         out.samples += select(FV_LANEI(0), FV_LANEI(1), take);
         const FvCellLanes c = fv_locate_lanes(V, x, y, z, take, &slots);
         fv_touch_lanes(V, c.brick, take, &last_brick);
-        if (k % prefetch_every == 0)
+        if (k >= next_prefetch) {
             fv_prefetch_ahead_lanes(V, &r, t, take, &slots, P->shading != FV_SHADING_NONE, P->palette_size > 0);
+            next_prefetch = k + prefetch_every;
+        }
         // classify (fv_classify)
         const fv_lanef f =
             clamp((fv_cell_value_lanes(V, &c) - P->lut_min) * P->lut_scale, 0.0f, (float)(P->lut_size - 1));
