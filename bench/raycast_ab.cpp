@@ -3,7 +3,10 @@
 // shaded 512^2 / 256^3 case; SCENE "default": the default scene at 512^2, as
 // skipping_bench) alternately with OpenCL build options A and B
 // (e.g. "" and "-DFV_PREFETCH_VOXELS=0.0f"), one frame each in turn, and
-// prints the median and minimum kernel time of each and their ratio.
+// prints the median and minimum kernel time of each and their ratio. With
+// SCENE "default" each build also renders a frame with skipping off in each
+// turn, so each build's skipping speed-up (off / on) comes from the same
+// minutes.
 //
 // Why not two benchmark runs: the shared machine drifts by up to 35 %
 // between phases lasting minutes, so only frames interleaved within seconds
@@ -32,6 +35,7 @@ int run(const std::string& a, const std::string& b, int frames, bool default_sce
     if (default_scene) {
         scene = defaultScene();
         scene.render.width = scene.render.height = 512;
+        if (const char* m = std::getenv("AB_MACRO")) scene.render.macro_cell = std::atoi(m);  // TEMP
         const auto fractal = makeFractalParams(scene.fractal, scene.lattice);
         backend_a.generateFractal(fractal);
         backend_b.generateFractal(fractal);
@@ -44,19 +48,30 @@ int run(const std::string& a, const std::string& b, int frames, bool default_sce
     const auto params = makeRenderParams(scene);
     const auto lut = bakeTransferFunction(scene.transfer);
     const auto palette = periodPalette(scene.transfer);
+    auto params_off = params;
+    params_off.skip_empty = 0;
     Image img;
     backend_a.render(params, lut, palette, img, {});  // warm-up: kernel compile
     backend_b.render(params, lut, palette, img, {});
-    std::vector<double> ta, tb;
+    std::vector<double> ta, tb, ta_off, tb_off;
     for (int f = 0; f < frames; ++f) {
         ta.push_back(backend_a.render(params, lut, palette, img, {}).seconds * 1e3);
         tb.push_back(backend_b.render(params, lut, palette, img, {}).seconds * 1e3);
+        if (default_scene && !std::getenv("AB_NO_OFF")) {
+            ta_off.push_back(backend_a.render(params_off, lut, palette, img, {}).seconds * 1e3);
+            tb_off.push_back(backend_b.render(params_off, lut, palette, img, {}).seconds * 1e3);
+        }
     }
     const double ma = median(ta), mb = median(tb);
     std::printf("A [%s]: median %.1f ms, min %.1f ms\n", a.c_str(), ma, *std::min_element(ta.begin(), ta.end()));
     std::printf("B [%s]: median %.1f ms, min %.1f ms\n", b.c_str(), mb, *std::min_element(tb.begin(), tb.end()));
     std::printf("B / A = %.3f (medians of %d interleaved frames each, %s)\n", mb / ma, frames,
                 backend_a.deviceName().c_str());
+    if (!ta_off.empty()) {
+        const double ma_off = median(ta_off), mb_off = median(tb_off);
+        std::printf("skipping off: A %.1f ms, B %.1f ms; skipping speed-up (off / on): A %.3f, B %.3f\n", ma_off,
+                    mb_off, ma_off / ma, mb_off / mb);
+    }
     return 0;
 }
 

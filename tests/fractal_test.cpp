@@ -183,7 +183,7 @@ TEST(LanesExpTest, MatchExp2ExpAndPow) {
         worst_e = std::max(worst_e, std::fabs(got - want) / want);
     }
     for (double b = 1e-4; b <= 1.0; b *= 1.013)
-        for (float y : {1.0f, 7.5f, 24.0f, 128.0f}) {
+        for (float y : {1.0f, 3.0f, 7.5f, 24.0f, 128.0f, 1024.0f, 1500.0f}) {  // whole ones by squaring
             const double got = shared::fv_lanes_pow(float(b), y), want = std::pow(double(float(b)), double(y));
             // absolute: the term is added to colours in [0, 1]
             worst_pow = std::max(worst_pow, std::fabs(got - want));

@@ -149,32 +149,32 @@ FV_INLINE fv_lanef fv_cell_exit_lanes(fv_lanef t_lim, fv_lanei c, int m, fv_lane
 // end lies in a neighbour, and if that is empty it classifies to alpha 0, so
 // the image cannot change. A run that is skipped must be verified
 // (fv_verify_run_lanes).
-FV_INLINE fv_lanei fv_predict_run_lanes(const FvVolumeView* V, const FvRayLanes* r, float step, int k, fv_lanef px,
-                                        fv_lanef py, fv_lanef pz, int shift) {
+FV_INLINE fv_lanei fv_predict_run_lanes(const FvVolumeView* V, const FvRayLanes* r, float step, fv_lanei k,
+                                        fv_lanef px, fv_lanef py, fv_lanef pz, int shift) {
     const int m = 1 << shift;
     fv_lanef t_lim = FV_LANEF(FV_INFINITY);
     t_lim = fv_cell_exit_lanes(t_lim, fv_macro_axis_lanes(px, V->dims_x, shift), m, r->ox, r->ix);
     t_lim = fv_cell_exit_lanes(t_lim, fv_macro_axis_lanes(py, V->dims_y, shift), m, r->oy, r->iy);
     t_lim = fv_cell_exit_lanes(t_lim, fv_macro_axis_lanes(pz, V->dims_z, shift), m, r->oz, r->iz);
-    const fv_lanef u = clamp(t_lim / step - r->jitter, FV_LANEF((float)k), FV_CONVERT_LANEF(r->k1));
+    const fv_lanef u = clamp(t_lim / step - r->jitter, FV_CONVERT_LANEF(k), FV_CONVERT_LANEF(r->k1));
     return FV_CONVERT_LANEI(floor(u));
 }
 
 // The predicted end k_end if sample k_end lies in `cell` (then every sample
 // between does, as fv_macro_run explains), else k.
-FV_INLINE fv_lanei fv_verify_run_lanes(const FvVolumeView* V, const FvRayLanes* r, float step, int k, fv_lanei k_end,
-                                       fv_lanei cell, int shift, int cells_x, int cells_y) {
+FV_INLINE fv_lanei fv_verify_run_lanes(const FvVolumeView* V, const FvRayLanes* r, float step, fv_lanei k,
+                                       fv_lanei k_end, fv_lanei cell, int shift, int cells_x, int cells_y) {
     const fv_lanef t_end = clamp((FV_CONVERT_LANEF(k_end) + r->jitter) * step, r->t_in, r->t_out);
     const fv_lanei same = fv_macro_index_lanes(V, r->ox + r->dx * t_end, r->oy + r->dy * t_end, r->oz + r->dz * t_end,
                                                shift, cells_x, cells_y) == cell;
-    return select(FV_LANEI(k), k_end, same);
+    return select(k, k_end, same);
 }
 
 // Skipping state of a packet (FvSkip per lane): samples up to known_* lie in
 // a non-empty cell of that level, samples up to skip_to in an empty one.
 typedef struct {
     fv_lanei known_fine, known_coarse, skip_to;
-} FvSkipLanes;
+} FvSkipLanesOld;
 
 // One level of fv_skip_empty for the lanes in `lookup` (cells of 1 << shift
 // voxels, occupancy bytes from `occupancy`): their predicted run ends are
@@ -182,16 +182,16 @@ typedef struct {
 // cell leave *take and skip their verified run.
 FV_INLINE fv_lanei fv_skip_level_lanes(const FvVolumeView* V, const FvRayLanes* r, float step, int k, fv_lanef x,
                                        fv_lanef y, fv_lanef z, fv_lanei lookup, int shift, int cells_x, int cells_y,
-                                       FV_GLOBAL const uchar* occupancy, FvSkipLanes* s, fv_lanei* take,
+                                       FV_GLOBAL const uchar* occupancy, FvSkipLanesOld* s, fv_lanei* take,
                                        FvPixelLanes* out, fv_lanei* occupied) {
     const fv_lanei K = FV_LANEI(k);
     const fv_lanei cell = select(FV_LANEI(0), fv_macro_index_lanes(V, x, y, z, shift, cells_x, cells_y), lookup);
     out->cells += select(FV_LANEI(0), FV_LANEI(1), lookup);
-    const fv_lanei e = fv_predict_run_lanes(V, r, step, k, x, y, z, shift);
+    const fv_lanei e = fv_predict_run_lanes(V, r, step, K, x, y, z, shift);
     *occupied = FV_GATHER_BYTES(occupancy, cell);
     const fv_lanei empty = lookup & (*occupied == 0);
     if (FV_ANY(empty)) {
-        const fv_lanei e_skip = fv_verify_run_lanes(V, r, step, k, e, cell, shift, cells_x, cells_y);
+        const fv_lanei e_skip = fv_verify_run_lanes(V, r, step, K, e, cell, shift, cells_x, cells_y);
         out->skipped += select(FV_LANEI(0), e_skip - K + 1, empty);
         s->skip_to = select(s->skip_to, e_skip, empty);
         *take = *take & !empty;
@@ -203,7 +203,7 @@ FV_INLINE fv_lanei fv_skip_level_lanes(const FvVolumeView* V, const FvRayLanes* 
 // y, z): lanes whose sample lies in an empty cell leave *take, with skip_to
 // set to the end of their run.
 FV_INLINE void fv_skip_empty_lanes(const FvVolumeView* V, const FvRayLanes* r, float step, int k, fv_lanef x,
-                                   fv_lanef y, fv_lanef z, FvSkipLanes* s, fv_lanei* take, FvPixelLanes* out) {
+                                   fv_lanef y, fv_lanef z, FvSkipLanesOld* s, fv_lanei* take, FvPixelLanes* out) {
     const fv_lanei K = FV_LANEI(k);
     fv_lanei occupied;
     const fv_lanei coarse = *take & (K > s->known_coarse);
@@ -221,6 +221,94 @@ FV_INLINE void fv_skip_empty_lanes(const FvVolumeView* V, const FvRayLanes* r, f
                                                V->occupancy, s, take, out, &occupied);
         s->known_fine = select(s->known_fine, e, fine & (occupied != 0));
     }
+}
+
+// How far ahead of the packet's sample a lane's cells are classified when some
+// lane needs a lookup, and in how many lookups at most (see the march).
+#ifndef FV_CLASSIFY_AHEAD_VOXELS
+#define FV_CLASSIFY_AHEAD_VOXELS 4.0f
+#endif
+#ifndef FV_CLASSIFY_AHEAD_ROUNDS
+#define FV_CLASSIFY_AHEAD_ROUNDS 2
+#endif
+
+// The position parameter t of each lane's sample k (fv_sample_t_in): the
+// grid's, clamped into the box for the first and last sample.
+FV_INLINE fv_lanef fv_sample_t_lanes(const FvRayLanes* r, fv_lanei k, float step) {
+    const fv_lanef t_grid = (FV_CONVERT_LANEF(k) + r->jitter) * step;
+    return select(clamp(t_grid, r->t_in, r->t_out), t_grid, (k > r->k0) & (k < r->k1));
+}
+
+// Skipping state of a packet, per lane. Samples up to `horizon` are
+// classified: those in [skip_from, skip_to] lie in empty macro cells, the
+// others in non-empty ones. Samples up to known_coarse lie in a coarse cell
+// known to be mixed, so only the fine level is looked up there.
+typedef struct {
+    fv_lanei horizon, skip_from, skip_to, known_coarse;
+} FvSkipLanes;
+
+// The run of one lane's sample j in the cell of level `shift` it lies in
+// (fv_macro_run): its occupancy byte in *occupied, and the run's end, verified
+// where the cell is empty (*empty set) and predicted where it is not.
+FV_INLINE fv_lanei fv_cell_run_lanes(const FvVolumeView* V, const FvRayLanes* r, float step, fv_lanei j, fv_lanef x,
+                                     fv_lanef y, fv_lanef z, fv_lanei lookup, int shift, int cells_x, int cells_y,
+                                     FV_GLOBAL const uchar* occupancy, FvPixelLanes* out, fv_lanei* occupied,
+                                     fv_lanei* empty) {
+    const fv_lanei cell = select(FV_LANEI(0), fv_macro_index_lanes(V, x, y, z, shift, cells_x, cells_y), lookup);
+    out->cells += select(FV_LANEI(0), FV_LANEI(1), lookup);
+    fv_lanei e = fv_predict_run_lanes(V, r, step, j, x, y, z, shift);
+    *occupied = FV_GATHER_BYTES(occupancy, cell);
+    *empty = lookup & (*occupied == 0);
+    if (FV_ANY(*empty)) e = select(e, fv_verify_run_lanes(V, r, step, j, e, cell, shift, cells_x, cells_y), *empty);
+    return e;
+}
+
+// fv_skip_empty, lane-wise and ahead of the march: for the lanes in
+// `lookup`, classifies the run of cells that holds their first unclassified
+// sample j = horizon + 1 (the coarse level first, the fine one inside a mixed
+// coarse cell) and moves the horizon to its end. An empty run extends the
+// lane's skipped interval when it follows on from it, else replaces it; the
+// caller only asks for that when the old interval is behind the lane.
+FV_INLINE void fv_classify_next_run_lanes(const FvVolumeView* V, const FvRayLanes* r, float step, fv_lanei lookup,
+                                          FvSkipLanes* s, FvPixelLanes* out) {
+    const fv_lanei j = s->horizon + 1;
+    const fv_lanef t = fv_sample_t_lanes(r, j, step);
+    const fv_lanef x = r->ox + r->dx * t, y = r->oy + r->dy * t, z = r->oz + r->dz * t;
+    fv_lanei occupied, empty_here, end = s->horizon, empty = FV_LANEI(0);
+    const fv_lanei coarse = lookup & (j > s->known_coarse);
+    fv_lanei fine = lookup & !coarse;
+    if (FV_ANY(coarse)) {
+        const fv_lanei e = fv_cell_run_lanes(V, r, step, j, x, y, z, coarse, V->macro_shift + FV_MACRO_COARSE_SHIFT,
+                                             V->coarse_cells_x, V->coarse_cells_y, V->occupancy + V->coarse_offset, out,
+                                             &occupied, &empty_here);
+        s->known_coarse = select(s->known_coarse, e, coarse & (occupied != 0));
+        // empty, or every fine cell of it non-empty: the coarse run decides
+        end = select(end, e, coarse & (occupied != 1));
+        empty = empty | empty_here;
+        fine = fine | (coarse & (occupied == 1));
+    }
+    if (FV_ANY(fine)) {
+        const fv_lanei e = fv_cell_run_lanes(V, r, step, j, x, y, z, fine, V->macro_shift, V->cells_x, V->cells_y,
+                                             V->occupancy, out, &occupied, &empty_here);
+        end = select(end, e, fine);
+        empty = empty | empty_here;
+    }
+    if (FV_ANY(empty)) {
+        s->skip_from = select(s->skip_from, j, empty & (s->skip_to != s->horizon));
+        s->skip_to = select(s->skip_to, end, empty);
+        out->skipped += select(FV_LANEI(0), end - j + 1, empty);
+    }
+    s->horizon = select(s->horizon, end, lookup);
+}
+
+// Lanes whose classification may be extended now, at the packet's sample K:
+// alive, not classified to the end of their range, within `ahead` samples of
+// their horizon, and with no skipped interval still ahead of them that a new
+// one could not follow on from.
+FV_INLINE fv_lanei fv_may_classify_lanes(const FvRayLanes* r, const FvSkipLanes* s, fv_lanei alive, fv_lanei K,
+                                         int ahead) {
+    return alive & (s->horizon < r->k1) & (s->horizon - K < ahead) &
+           ((s->skip_to < K) | (s->skip_to == s->horizon));
 }
 
 // fv_cell_axis, lane-wise
@@ -477,8 +565,19 @@ FV_INLINE FvPixelLanes fv_march_front_to_back_lanes(FV_CONSTANT const FvRenderPa
     // often (a countdown, not k % every: an integer division per step)
     const int prefetch_every = max(1, (int)(1.0f / step));
     fv_lanei alive = r.hit;
-    FvSkipLanes sk;
+#ifdef FV_OLD_SKIP
+    FvSkipLanesOld sk;
     sk.known_fine = sk.known_coarse = sk.skip_to = r.k0 - 1;
+#else
+    // classify a lane's cells up to FV_CLASSIFY_AHEAD_VOXELS ahead whenever some
+    // lane must look one up: one lookup then serves many lanes
+    const int ahead = max(1, (int)(FV_CLASSIFY_AHEAD_VOXELS / step));
+    FvSkipLanes sk;
+    sk.known_coarse = sk.skip_to = r.k0 - 1;
+    sk.skip_from = r.k0;
+    // without skipping every sample counts as classified non-empty
+    sk.horizon = skip ? r.k0 - 1 : r.k1;
+#endif
     fv_lanei last_brick = FV_LANEI(-1);
     FvSlotCacheLanes slots;
     slots.brick = FV_LANEI(-1);
@@ -488,6 +587,7 @@ FV_INLINE FvPixelLanes fv_march_front_to_back_lanes(FV_CONSTANT const FvRenderPa
     int next_prefetch = k;
     while (k <= k_max) {
         const fv_lanei K = FV_LANEI(k);
+#ifdef FV_OLD_SKIP
         fv_lanei take = alive & (K >= r.k0) & (K <= r.k1) & (K > sk.skip_to);
         if (!FV_ANY(take)) {
             // leap to the next sample some lane still needs
@@ -495,6 +595,24 @@ FV_INLINE FvPixelLanes fv_march_front_to_back_lanes(FV_CONSTANT const FvRenderPa
             k = fv_hmin_lanes(select(FV_LANEI(FV_INT_MAX), next, alive & (next <= r.k1)));
             continue;
         }
+#else
+        fv_lanei take = alive & (K >= r.k0) & (K <= r.k1);
+        if (FV_ANY(take & (K > sk.horizon))) {
+            fv_lanei lookup = (take & (K > sk.horizon)) | fv_may_classify_lanes(&r, &sk, alive, K, ahead);
+            for (int round = 0; round < FV_CLASSIFY_AHEAD_ROUNDS && FV_ANY(lookup); ++round) {
+                fv_classify_next_run_lanes(V, &r, step, lookup, &sk, &out);
+                lookup = fv_may_classify_lanes(&r, &sk, alive, K, ahead);
+            }
+        }
+        take = take & !((K >= sk.skip_from) & (K <= sk.skip_to));
+        if (!FV_ANY(take)) {
+            // leap to the next sample some lane still needs
+            fv_lanei next = max(K + 1, r.k0);
+            next = select(next, sk.skip_to + 1, (next >= sk.skip_from) & (next <= sk.skip_to));
+            k = fv_hmin_lanes(select(FV_LANEI(FV_INT_MAX), next, alive & (next <= r.k1)));
+            continue;
+        }
+#endif
         // segment length and position (fv_segment_length_in, fv_sample_t_in)
         const fv_lanei inner = (K > r.k0) & (K < r.k1);
         const float kf = (float)k;
@@ -504,8 +622,10 @@ FV_INLINE FvPixelLanes fv_march_front_to_back_lanes(FV_CONSTANT const FvRenderPa
         const fv_lanef t_grid = (kf + r.jitter) * step;
         const fv_lanef t = select(clamp(t_grid, r.t_in, r.t_out), t_grid, inner);
         const fv_lanef x = r.ox + r.dx * t, y = r.oy + r.dy * t, z = r.oz + r.dz * t;
+#ifdef FV_OLD_SKIP
         // an empty cell's samples all classify to alpha 0
         if (skip && FV_ANY(take)) fv_skip_empty_lanes(V, &r, step, k, x, y, z, &sk, &take, &out);
+#endif
         if (!FV_ANY(take)) {
             ++k;
             continue;
@@ -558,7 +678,14 @@ FV_INLINE FvPixelLanes fv_march_front_to_back_lanes(FV_CONSTANT const FvRenderPa
         out.a = select(out.a, out.a + w, vis);
         out.depth = select(out.depth, t * r.world_per_t, vis & (out.a >= 0.5f) & (out.depth == FV_INFINITY));
         if (stop_early) {
+#ifdef FV_OLD_SKIP
             alive = alive & !(out.a >= P->ert_threshold);
+#else
+            const fv_lanei opaque = alive & (out.a >= P->ert_threshold);
+            // a skipped interval classified ahead of an opaque lane was never reached
+            out.skipped -= select(FV_LANEI(0), max(FV_LANEI(0), sk.skip_to - max(sk.skip_from - 1, K)), opaque);
+            alive = alive & !opaque;
+#endif
             if (!FV_ANY(alive)) break;
         }
         ++k;
