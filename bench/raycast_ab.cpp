@@ -35,7 +35,6 @@ int run(const std::string& a, const std::string& b, int frames, bool default_sce
     if (default_scene) {
         scene = defaultScene();
         scene.render.width = scene.render.height = 512;
-        if (const char* m = std::getenv("AB_MACRO")) scene.render.macro_cell = std::atoi(m);  // TEMP
         const auto fractal = makeFractalParams(scene.fractal, scene.lattice);
         backend_a.generateFractal(fractal);
         backend_b.generateFractal(fractal);
@@ -57,7 +56,7 @@ int run(const std::string& a, const std::string& b, int frames, bool default_sce
     for (int f = 0; f < frames; ++f) {
         ta.push_back(backend_a.render(params, lut, palette, img, {}).seconds * 1e3);
         tb.push_back(backend_b.render(params, lut, palette, img, {}).seconds * 1e3);
-        if (default_scene && !std::getenv("AB_NO_OFF")) {
+        if (default_scene) {
             ta_off.push_back(backend_a.render(params_off, lut, palette, img, {}).seconds * 1e3);
             tb_off.push_back(backend_b.render(params_off, lut, palette, img, {}).seconds * 1e3);
         }

@@ -15,6 +15,7 @@
 #include "host/render/brick_pool.h"
 #include "host/render/frame_params.h"
 #include "host/render/macro_grid.h"
+#include "host/render/opencl_backend.h"
 #include "host/scene/scene_json.h"
 #include "kernels/shared/raycast.h"
 #include "tests/test_support.h"
@@ -282,6 +283,74 @@ TEST_P(SkippingTest, DenseVolumeMarchesWithoutLookups) {
     b->setLattice(test::denseLatticeWithEmptyCorner(n));
     const auto [hoff, hon] = compareOnOff(*b, test::denseSceneWithEmptyCorner(n, 32), "dense_with_an_empty_corner");
     EXPECT_GT(hon.cells_visited, 0u);
+}
+
+// The packets classify cells ahead of the march, for several lanes per lookup
+// (FV_CLASSIFY_AHEAD_VOXELS). That changes when a lane's cells are looked up,
+// never which samples it takes: against the kernel built to look up only on
+// demand, the image is bit for bit the same, and so are the samples taken and
+// skipped (early termination included: an interval classified past the point
+// where a ray turned opaque does not count as skipped).
+TEST(ClassifyAheadTest, SameSamplesAsLookingUpOnDemand) {
+    OpenClBackend ahead("", ""), on_demand("", "-DFV_CLASSIFY_AHEAD_VOXELS=0.0f");
+    auto check = [&](const Scene& s, const std::string& what) {
+        const auto rp = makeRenderParams(s);
+        const auto lut = bakeTransferFunction(s.transfer);
+        const auto pal = periodPalette(s.transfer);
+        Image a, b;
+        const FrameStats sa = ahead.render(rp, lut, pal, a, {});
+        const FrameStats sb = on_demand.render(rp, lut, pal, b, {});
+        EXPECT_EQ(a.rgba, b.rgba) << what;
+        EXPECT_EQ(a.depth, b.depth) << what;
+        EXPECT_EQ(sa.samples, sb.samples) << what;
+        EXPECT_EQ(sa.samples_skipped, sb.samples_skipped) << what;
+        EXPECT_GT(sb.samples_skipped, 0u) << what;
+        // the same cells in the same order per ray, only sooner, and past
+        // early termination at most a few more
+        EXPECT_GE(sa.cells_visited, sb.cells_visited) << what;
+    };
+    const int n = 96;
+    const HostLattice spheres = test::sparseSpheresLattice(n);
+    ahead.setLattice(spheres);
+    on_demand.setLattice(spheres);
+    for (int m : {4, 8, 16}) {
+        Scene s = test::sparseSpheresScene(n, 64);
+        s.render.macro_cell = m;
+        check(s, "spheres_m" + std::to_string(m));
+    }
+    // a thin opaque slab in empty space: rays turn opaque in it with the empty
+    // cells behind it already classified
+    const HostLattice slab = test::syntheticLattice(
+        {n, n, n}, [&](int, int, int z) { return std::abs(2 * z - (n - 1)) <= 3 ? 1.0f : 0.0f; });
+    ahead.setLattice(slab);
+    on_demand.setLattice(slab);
+    for (int m : {4, 8}) {
+        Scene s = test::sparseSpheresScene(n, 64);
+        s.transfer.points = {{0.0, {0, 0, 0, 0}}, {0.5, {1, 1, 1, 0}}, {1.0, {1, 1, 1, 0.999}}};
+        s.render.macro_cell = m;
+        check(s, "slab_m" + std::to_string(m));
+        Image img;
+        const auto with_ert = ahead.render(makeRenderParams(s), bakeTransferFunction(s.transfer), {}, img, {});
+        s.render.early_termination = 1.0;
+        const auto without = ahead.render(makeRenderParams(s), bakeTransferFunction(s.transfer), {}, img, {});
+        EXPECT_LT(with_ert.samples, without.samples) << "the slab must stop rays early";
+    }
+    Scene scene = test::smallDefaultScene(64, 64);
+    const HostLattice fractal = [&] {
+        auto ref = test::referenceBackend();
+        ref->generateFractal(makeFractalParams(scene.fractal, scene.lattice));
+        return ref->readLattice();
+    }();
+    ahead.setLattice(fractal);
+    on_demand.setLattice(fractal);
+    for (int m : {4, 8})
+        for (bool jitter : {false, true}) {
+            Scene s = scene;
+            s.render.macro_cell = m;
+            s.render.jitter = jitter;
+            ASSERT_LT(s.render.early_termination, 1.0f);
+            check(s, "default_m" + std::to_string(m) + (jitter ? "_jitter" : ""));
+        }
 }
 
 // End to end: --set render.skip_empty=false|true give the same EXR, and the

@@ -51,7 +51,6 @@ FV_INLINE fv_lanef fv_lanes_exp(fv_lanef x) { return fv_lanes_exp2(x * 1.4426950
 // y in [1, 1024] (shininess usually is) goes by repeated squaring: at most 20
 // multiplies, against the log's division and both polynomials.
 FV_INLINE fv_lanef fv_lanes_pow(fv_lanef x, float y) {
-#ifndef FV_TMP_NOSQ
     if (y >= 1.0f && y <= 1024.0f && y == floor(y)) {
         fv_lanef r = FV_LANEF(1.0f), power = x;
         for (int bits = (int)y; bits != 0; bits >>= 1) {
@@ -60,7 +59,6 @@ FV_INLINE fv_lanef fv_lanes_pow(fv_lanef x, float y) {
         }
         return select(FV_LANEF(0.0f), r, x > 0.0f);
     }
-#endif
     fv_lanef r = fv_lanes_exp2(fv_lanes_log(fmax(x, FV_LANEF(1e-30f))) * (1.44269504f * y));
     return select(FV_LANEF(0.0f), r, x > 0.0f);
 }

@@ -10,10 +10,11 @@
 // sample grid, segment clipping, trilinear reconstruction, classification,
 // period colouring, shading and compositing, and the same sample-exact
 // skipping of empty macro cells (coarse level first, skipped runs verified
-// like fv_macro_run). The packet's sample index k
-// is shared: each lane takes k only within its own [k0, k1], past its own
-// skipped run, and while it is not yet opaque; when no lane wants k the
-// packet leaps to the next k some lane does.
+// like fv_macro_run). The packet's sample index k is shared: each lane takes
+// k only within its own [k0, k1], outside its own skipped interval, and while
+// it is not yet opaque; when no lane wants k the packet leaps to the next k
+// some lane does. Cells are classified a few voxels ahead of k
+// (FvSkipLanes), for several lanes at once.
 #ifndef FV_SHARED_RAYCAST_LANES_H
 #define FV_SHARED_RAYCAST_LANES_H
 
@@ -168,59 +169,6 @@ FV_INLINE fv_lanei fv_verify_run_lanes(const FvVolumeView* V, const FvRayLanes* 
     const fv_lanei same = fv_macro_index_lanes(V, r->ox + r->dx * t_end, r->oy + r->dy * t_end, r->oz + r->dz * t_end,
                                                shift, cells_x, cells_y) == cell;
     return select(k, k_end, same);
-}
-
-// Skipping state of a packet (FvSkip per lane): samples up to known_* lie in
-// a non-empty cell of that level, samples up to skip_to in an empty one.
-typedef struct {
-    fv_lanei known_fine, known_coarse, skip_to;
-} FvSkipLanesOld;
-
-// One level of fv_skip_empty for the lanes in `lookup` (cells of 1 << shift
-// voxels, occupancy bytes from `occupancy`): their predicted run ends are
-// returned and their occupancy bytes left in *occupied; lanes in an empty
-// cell leave *take and skip their verified run.
-FV_INLINE fv_lanei fv_skip_level_lanes(const FvVolumeView* V, const FvRayLanes* r, float step, int k, fv_lanef x,
-                                       fv_lanef y, fv_lanef z, fv_lanei lookup, int shift, int cells_x, int cells_y,
-                                       FV_GLOBAL const uchar* occupancy, FvSkipLanesOld* s, fv_lanei* take,
-                                       FvPixelLanes* out, fv_lanei* occupied) {
-    const fv_lanei K = FV_LANEI(k);
-    const fv_lanei cell = select(FV_LANEI(0), fv_macro_index_lanes(V, x, y, z, shift, cells_x, cells_y), lookup);
-    out->cells += select(FV_LANEI(0), FV_LANEI(1), lookup);
-    const fv_lanei e = fv_predict_run_lanes(V, r, step, K, x, y, z, shift);
-    *occupied = FV_GATHER_BYTES(occupancy, cell);
-    const fv_lanei empty = lookup & (*occupied == 0);
-    if (FV_ANY(empty)) {
-        const fv_lanei e_skip = fv_verify_run_lanes(V, r, step, K, e, cell, shift, cells_x, cells_y);
-        out->skipped += select(FV_LANEI(0), e_skip - K + 1, empty);
-        s->skip_to = select(s->skip_to, e_skip, empty);
-        *take = *take & !empty;
-    }
-    return e;
-}
-
-// fv_skip_empty, lane-wise, for the lanes in *take at sample k (position x,
-// y, z): lanes whose sample lies in an empty cell leave *take, with skip_to
-// set to the end of their run.
-FV_INLINE void fv_skip_empty_lanes(const FvVolumeView* V, const FvRayLanes* r, float step, int k, fv_lanef x,
-                                   fv_lanef y, fv_lanef z, FvSkipLanesOld* s, fv_lanei* take, FvPixelLanes* out) {
-    const fv_lanei K = FV_LANEI(k);
-    fv_lanei occupied;
-    const fv_lanei coarse = *take & (K > s->known_coarse);
-    if (FV_ANY(coarse)) {
-        const fv_lanei e = fv_skip_level_lanes(V, r, step, k, x, y, z, coarse, V->macro_shift + FV_MACRO_COARSE_SHIFT,
-                                               V->coarse_cells_x, V->coarse_cells_y, V->occupancy + V->coarse_offset,
-                                               s, take, out, &occupied);
-        s->known_coarse = select(s->known_coarse, e, coarse & (occupied != 0));
-        // every fine cell of this coarse cell is non-empty: the whole run is
-        s->known_fine = select(s->known_fine, e, coarse & (occupied == 2));
-    }
-    const fv_lanei fine = *take & (K > s->known_fine);
-    if (FV_ANY(fine)) {
-        const fv_lanei e = fv_skip_level_lanes(V, r, step, k, x, y, z, fine, V->macro_shift, V->cells_x, V->cells_y,
-                                               V->occupancy, s, take, out, &occupied);
-        s->known_fine = select(s->known_fine, e, fine & (occupied != 0));
-    }
 }
 
 // How far ahead of the packet's sample a lane's cells are classified when some
@@ -565,19 +513,18 @@ FV_INLINE FvPixelLanes fv_march_front_to_back_lanes(FV_CONSTANT const FvRenderPa
     // often (a countdown, not k % every: an integer division per step)
     const int prefetch_every = max(1, (int)(1.0f / step));
     fv_lanei alive = r.hit;
-#ifdef FV_OLD_SKIP
-    FvSkipLanesOld sk;
-    sk.known_fine = sk.known_coarse = sk.skip_to = r.k0 - 1;
-#else
-    // classify a lane's cells up to FV_CLASSIFY_AHEAD_VOXELS ahead whenever some
-    // lane must look one up: one lookup then serves many lanes
-    const int ahead = max(1, (int)(FV_CLASSIFY_AHEAD_VOXELS / step));
+    // Skipping: whenever some lane must look up the cell of its sample, every
+    // lane within FV_CLASSIFY_AHEAD_VOXELS of the end of what it knows looks
+    // up its next cell too. Lanes cross cells at different samples, so one
+    // lookup per lane at a time made a lookup at more than half of all steps,
+    // each costing the whole packet; classified ahead, a lookup serves
+    // several lanes (0.91x frame time on the default scene, sparse 0.46x).
+    const int ahead = (int)(FV_CLASSIFY_AHEAD_VOXELS / step);
     FvSkipLanes sk;
     sk.known_coarse = sk.skip_to = r.k0 - 1;
     sk.skip_from = r.k0;
     // without skipping every sample counts as classified non-empty
     sk.horizon = skip ? r.k0 - 1 : r.k1;
-#endif
     fv_lanei last_brick = FV_LANEI(-1);
     FvSlotCacheLanes slots;
     slots.brick = FV_LANEI(-1);
@@ -587,18 +534,11 @@ FV_INLINE FvPixelLanes fv_march_front_to_back_lanes(FV_CONSTANT const FvRenderPa
     int next_prefetch = k;
     while (k <= k_max) {
         const fv_lanei K = FV_LANEI(k);
-#ifdef FV_OLD_SKIP
-        fv_lanei take = alive & (K >= r.k0) & (K <= r.k1) & (K > sk.skip_to);
-        if (!FV_ANY(take)) {
-            // leap to the next sample some lane still needs
-            const fv_lanei next = max(max(K + 1, r.k0), sk.skip_to + 1);
-            k = fv_hmin_lanes(select(FV_LANEI(FV_INT_MAX), next, alive & (next <= r.k1)));
-            continue;
-        }
-#else
         fv_lanei take = alive & (K >= r.k0) & (K <= r.k1);
-        if (FV_ANY(take & (K > sk.horizon))) {
-            fv_lanei lookup = (take & (K > sk.horizon)) | fv_may_classify_lanes(&r, &sk, alive, K, ahead);
+        const fv_lanei unclassified = take & (K > sk.horizon);
+        if (FV_ANY(unclassified)) {
+            // the lanes that need a lookup now, and with them those that soon would
+            fv_lanei lookup = unclassified | fv_may_classify_lanes(&r, &sk, alive, K, ahead);
             for (int round = 0; round < FV_CLASSIFY_AHEAD_ROUNDS && FV_ANY(lookup); ++round) {
                 fv_classify_next_run_lanes(V, &r, step, lookup, &sk, &out);
                 lookup = fv_may_classify_lanes(&r, &sk, alive, K, ahead);
@@ -612,7 +552,6 @@ FV_INLINE FvPixelLanes fv_march_front_to_back_lanes(FV_CONSTANT const FvRenderPa
             k = fv_hmin_lanes(select(FV_LANEI(FV_INT_MAX), next, alive & (next <= r.k1)));
             continue;
         }
-#endif
         // segment length and position (fv_segment_length_in, fv_sample_t_in)
         const fv_lanei inner = (K > r.k0) & (K < r.k1);
         const float kf = (float)k;
@@ -622,10 +561,6 @@ FV_INLINE FvPixelLanes fv_march_front_to_back_lanes(FV_CONSTANT const FvRenderPa
         const fv_lanef t_grid = (kf + r.jitter) * step;
         const fv_lanef t = select(clamp(t_grid, r.t_in, r.t_out), t_grid, inner);
         const fv_lanef x = r.ox + r.dx * t, y = r.oy + r.dy * t, z = r.oz + r.dz * t;
-#ifdef FV_OLD_SKIP
-        // an empty cell's samples all classify to alpha 0
-        if (skip && FV_ANY(take)) fv_skip_empty_lanes(V, &r, step, k, x, y, z, &sk, &take, &out);
-#endif
         if (!FV_ANY(take)) {
             ++k;
             continue;
@@ -678,14 +613,10 @@ FV_INLINE FvPixelLanes fv_march_front_to_back_lanes(FV_CONSTANT const FvRenderPa
         out.a = select(out.a, out.a + w, vis);
         out.depth = select(out.depth, t * r.world_per_t, vis & (out.a >= 0.5f) & (out.depth == FV_INFINITY));
         if (stop_early) {
-#ifdef FV_OLD_SKIP
-            alive = alive & !(out.a >= P->ert_threshold);
-#else
             const fv_lanei opaque = alive & (out.a >= P->ert_threshold);
             // a skipped interval classified ahead of an opaque lane was never reached
             out.skipped -= select(FV_LANEI(0), max(FV_LANEI(0), sk.skip_to - max(sk.skip_from - 1, K)), opaque);
             alive = alive & !opaque;
-#endif
             if (!FV_ANY(alive)) break;
         }
         ++k;
