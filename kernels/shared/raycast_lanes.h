@@ -518,7 +518,7 @@ FV_INLINE FvPixelLanes fv_march_front_to_back_lanes(FV_CONSTANT const FvRenderPa
     // up its next cell too. Lanes cross cells at different samples, so one
     // lookup per lane at a time made a lookup at more than half of all steps,
     // each costing the whole packet; classified ahead, a lookup serves
-    // several lanes (0.91x frame time on the default scene, sparse 0.46x).
+    // several lanes (0.88x frame time on the default scene; bench/README.md).
     const int ahead = (int)(FV_CLASSIFY_AHEAD_VOXELS / step);
     FvSkipLanes sk;
     sk.known_coarse = sk.skip_to = r.k0 - 1;
