@@ -1,6 +1,7 @@
 // Empty-space skipping: frame time with render.skip_empty off and on, on the
 // default Julia scene, on a sparse volume (three small spheres in a 256^3
-// box) and on a dense one where nothing can be skipped (the overhead).
+// box), on a dense one where nothing can be skipped (the overhead), and on
+// the default scene in isosurface mode (cells that cannot hold the iso value).
 // Manual time = the ray-casting kernel only; the occupancy derivation is
 // reported as the skip_setup_ms counter.
 #include <benchmark/benchmark.h>
@@ -13,19 +14,20 @@
 namespace fracvol {
 namespace {
 
-enum SceneKind { kDefault = 0, kSparse = 1, kDense = 2, kNearlyDense = 3 };
+enum SceneKind { kDefault = 0, kSparse = 1, kDense = 2, kNearlyDense = 3, kIsosurface = 4 };
 
 void BM_Skipping(benchmark::State& state) {
     const auto kind = SceneKind(state.range(0));
     const bool skip = state.range(1) != 0;
     const int macro_cell = int(state.range(2));
     const int n = 256;
-    const int image = kind >= kDense ? 256 : 512;  // dense: every sample shaded, 4x the cost
+    const int image = kind == kDense || kind == kNearlyDense ? 256 : 512;  // dense: every sample shaded, 4x the cost
     OpenClBackend backend("", bench::extraBuildOptions());
     Scene scene;
-    if (kind == kDefault) {
+    if (kind == kDefault || kind == kIsosurface) {
         scene = defaultScene();
         scene.render.width = scene.render.height = image;
+        if (kind == kIsosurface) scene.render.mode = RenderMode::Isosurface;
         backend.generateFractal(makeFractalParams(scene.fractal, scene.lattice));
     } else if (kind == kSparse) {
         scene = test::sparseSpheresScene(n, image);
@@ -62,7 +64,7 @@ void BM_Skipping(benchmark::State& state) {
     state.counters["skipped_per_frame"] = double(skipped) / double(frames);
     state.counters["skip_setup_ms"] = 1e3 * setup / double(frames);
     static const char* const names[] = {"default scene 512^2", "sparse spheres 256^3 512^2", "dense 256^3 256^2",
-                                        "dense with an empty corner 256^3 256^2"};
+                                        "dense with an empty corner 256^3 256^2", "default scene as an isosurface 512^2"};
     state.SetLabel(std::string(names[kind]) + (skip ? ", skipping on" : ", skipping off") + ", " +
                    backend.deviceName());
 }
@@ -80,6 +82,8 @@ BENCHMARK(BM_Skipping)
     ->Args({kDense, 1, 8})
     ->Args({kNearlyDense, 0, 8})
     ->Args({kNearlyDense, 1, 8})
+    ->Args({kIsosurface, 0, 8})
+    ->Args({kIsosurface, 1, 8})
     ->UseManualTime()
     ->Unit(benchmark::kMillisecond)
     ->Iterations(3);

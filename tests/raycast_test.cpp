@@ -164,8 +164,8 @@ TEST(IsosurfaceNormalTest, NormalsAreRadial) {
     for (int py = 0; py < 97; ++py)
         for (int px = 0; px < 97; ++px) {
             const auto ray = shared::fv_camera_ray(&P, px, py);
-            std::uint32_t samples = 0;
-            const auto hit = shared::fv_find_iso(&P, &v, &ray, &samples);
+            shared::FvPixel counts = shared::fv_empty_pixel();
+            const auto hit = shared::fv_find_iso(&P, &v, &ray, &counts);
             if (hit.t < 0) continue;
             const float4 g = shared::fv_sample_gradient(&v, hit.position);
             const double rx = hit.position.x - c, ry = hit.position.y - c, rz = hit.position.z - c;

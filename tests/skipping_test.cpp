@@ -7,6 +7,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <limits>
 #include <nlohmann/json.hpp>
 #include <random>
 
@@ -235,10 +236,12 @@ TEST_P(SkippingTest, SameImageOnDefaultAndExampleScenes) {
                 const std::string what = name + "_m" + std::to_string(m) +
                                          (order == CompositeOrder::FrontToBack ? "_ftb" : "_btf");
                 const auto [off, on] = compareOnOff(*b, s, what);
-                if (s.render.mode == RenderMode::Composite)
+                if (s.render.mode == RenderMode::Mip) {
+                    EXPECT_EQ(on.samples, off.samples) << what << ": MIP takes every sample";
+                } else {
                     EXPECT_GT(on.samples_skipped, 0u) << what << ": the fractal box has empty corners";
-                else
-                    EXPECT_EQ(on.samples, off.samples) << what << ": MIP and isosurface take every sample";
+                    EXPECT_LT(on.samples, off.samples) << what;
+                }
             }
         }
     }
@@ -269,6 +272,29 @@ TEST_P(SkippingTest, SparseSpheresSameImageFarFewerSamples) {
     EXPECT_LT(on_b.samples, on_a.samples);
 }
 
+// Isosurface mode skips the cells that cannot hold the iso value, taking the
+// first and last sample of each such run: the first sign change, and so the
+// bisection and the depth, stay those of skipping off. A ramp along x puts the
+// surface 0.3 voxels into a cell, so on many rays the sign changes right
+// between the last sample of a skipped run and the next one.
+TEST_P(SkippingTest, IsosurfaceSkippingFindsTheSameHits) {
+    auto b = backend();
+    const int n = 48;
+    b->setLattice(test::syntheticLattice({n, n, n}, [&](int x, int, int) { return float(x) / float(n - 1); }));
+    for (int m : {4, 8})
+        for (float x_iso : {20.3f, 27.9f}) {
+            Scene s = test::sparseSpheresScene(n, 48);
+            s.render.mode = RenderMode::Isosurface;
+            s.render.iso_value = x_iso / float(n - 1);
+            s.render.macro_cell = m;
+            s.render.jitter = true;
+            const std::string what = "iso_ramp_m" + std::to_string(m) + "_x" + std::to_string(int(10 * x_iso));
+            const auto [off, on] = compareOnOff(*b, s, what);
+            EXPECT_GT(on.samples_skipped, 0u) << what;
+            EXPECT_LT(on.samples, off.samples) << what;
+        }
+}
+
 // A volume with no empty cell: the backends march without the skipping
 // lookups (anyEmptyCell), so the image and the samples are those of skipping
 // off and no cell is looked up; one empty corner turns the lookups back on.
@@ -283,6 +309,31 @@ TEST_P(SkippingTest, DenseVolumeMarchesWithoutLookups) {
     b->setLattice(test::denseLatticeWithEmptyCorner(n));
     const auto [hoff, hon] = compareOnOff(*b, test::denseSceneWithEmptyCorner(n, 32), "dense_with_an_empty_corner");
     EXPECT_GT(hon.cells_visited, 0u);
+}
+
+// Isosurface occupancy: a cell matters when its [min, max] may hold the iso
+// value (bounds included, with a float margin); a NaN cell always does.
+TEST(MacroGridTest, IsoOccupancyIsTheRangeTest) {
+    EXPECT_TRUE(isoOutside(0.6f, 0.2f, 0.5f));
+    EXPECT_TRUE(isoOutside(0.1f, 0.2f, 0.5f));
+    EXPECT_FALSE(isoOutside(0.5f, 0.2f, 0.5f));
+    EXPECT_FALSE(isoOutside(0.2f, 0.2f, 0.5f));
+    EXPECT_FALSE(isoOutside(0.35f, 0.2f, 0.5f));
+    EXPECT_FALSE(isoOutside(0.5f + 1e-7f, 0.2f, 0.5f)) << "within the rounding margin";
+    EXPECT_FALSE(isoOutside(1e30f, -std::numeric_limits<float>::infinity(), std::numeric_limits<float>::infinity()));
+    // through macroOccupancy: a ramp along x, iso inside one column of cells
+    const int n = 33;
+    const HostLattice l = test::syntheticLattice({n, n, n}, [&](int x, int, int) { return float(x); });
+    const MacroGrid g = buildMacroGrid(l.values, l.dims, 3);
+    Scene s = test::syntheticScene(l.dims, 0.1);
+    s.render.mode = RenderMode::Isosurface;
+    s.render.iso_value = 13.5;  // cell x = 1 holds voxels 8..16
+    const auto occ = macroOccupancy(g, bakeTransferFunction(s.transfer), makeRenderParams(s));
+    for (int cz = 0; cz < g.cells[2]; ++cz)
+        for (int cy = 0; cy < g.cells[1]; ++cy)
+            for (int cx = 0; cx < g.cells[0]; ++cx)
+                EXPECT_EQ(occ[cx + std::size_t(g.cells[0]) * (cy + std::size_t(g.cells[1]) * cz)], cx == 1 ? 1 : 0)
+                    << cx << " " << cy << " " << cz;
 }
 
 // The packets classify cells ahead of the march, for several lanes per lookup

@@ -128,9 +128,10 @@ FvRenderParams makeRenderParams(const Scene& scene) {
     p.step = static_cast<float>(r.step);
     p.ert_threshold = static_cast<float>(r.early_termination);
     p.iso_value = static_cast<float>(r.iso_value);
-    // MIP and isosurface march every sample: skipping there would need
-    // mode-specific emptiness (current maximum, iso crossings)
-    p.skip_empty = r.skip_empty && r.mode == RenderMode::Composite ? 1 : 0;
+    // MIP marches every sample: skipping it would need each cell's maximum on
+    // the device; composite and isosurface modes need only whether a cell can
+    // matter (macroOccupancy)
+    p.skip_empty = r.skip_empty && r.mode != RenderMode::Mip ? 1 : 0;
     p.macro_shift = macroShift(r.macro_cell);
 
     const auto& tf = scene.transfer;

@@ -61,9 +61,19 @@ bool anyEmptyCell(const std::vector<std::uint8_t>& occupancy, const MacroGrid& g
     return std::find(occupancy.begin(), fine_end, std::uint8_t(0)) != fine_end;
 }
 
+bool isoOutside(float iso, float lo, float hi) {
+    // widened like LutRangeTable::empty: the trilinear blend may pass a bound by an ulp
+    const double m = 1e-5 * std::max({std::fabs(double(lo)), std::fabs(double(hi)), std::fabs(double(iso)), 1.0});
+    return double(iso) < double(lo) - m || double(iso) > double(hi) + m;
+}
+
 std::vector<std::uint8_t> macroOccupancy(const MacroGrid& grid, const std::vector<shared::FvLutEntry>& lut,
                                          const shared::FvRenderParams& params) {
     const LutRangeTable table(lut, params);
+    const bool iso = params.mode == FV_MODE_ISOSURFACE;
+    auto empty = [&](float lo, float hi) {
+        return iso ? isoOutside(params.iso_value, lo, hi) : table.empty(lo, hi);
+    };
     const auto& f = grid.cells;
     const auto c = coarseCells(grid);
     const std::size_t fine = grid.size();
@@ -77,7 +87,7 @@ std::vector<std::uint8_t> macroOccupancy(const MacroGrid& grid, const std::vecto
                 const std::size_t i = x + std::size_t(f[0]) * (y + std::size_t(f[1]) * z);
                 const std::size_t ci = (x >> s) + std::size_t(c[0]) * ((y >> s) + std::size_t(c[1]) * (z >> s));
                 ++present[ci];
-                if (table.empty(grid.minmax[2 * i], grid.minmax[2 * i + 1])) continue;
+                if (empty(grid.minmax[2 * i], grid.minmax[2 * i + 1])) continue;
                 occ[i] = 1;
                 ++occupied[ci];
             }

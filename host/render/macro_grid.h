@@ -39,9 +39,15 @@ private:
     int size_;
 };
 
-// One byte per cell: 1 when a sample in it may have non-zero opacity under
-// this transfer function, 0 when it certainly has none; the grid's cells
-// first, then the coarse level's (FvVolumeView::coarse_offset).
+// Whether no value in [lo, hi] (a cell's min and max) can equal iso, with a
+// margin for float rounding; a NaN cell ([-inf, inf]) never is.
+bool isoOutside(float iso, float lo, float hi);
+
+// One byte per cell: 1 when a sample in it may matter, 0 when it certainly
+// does not: in composite mode, when it may have non-zero opacity under this
+// transfer function; in isosurface mode (params.mode), when it may hold the
+// iso value (isoOutside). The grid's cells first, then the coarse level's
+// (FvVolumeView::coarse_offset).
 std::vector<std::uint8_t> macroOccupancy(const MacroGrid& grid, const std::vector<shared::FvLutEntry>& lut,
                                          const shared::FvRenderParams& params);
 

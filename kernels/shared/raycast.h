@@ -377,24 +377,39 @@ typedef struct {
     float4 position;
 } FvIsoHit;
 
+// With skipping, a run of samples in a cell that holds no value equal to the
+// iso value (the occupancy of isosurface mode, host/render/macro_grid.h) lies
+// on one side of it: every value the cell can reconstruct does. Its first
+// and last sample are taken, the ones between are not; the first sign change
+// is then between the same two samples as without skipping.
 FV_INLINE FvIsoHit fv_find_iso(FV_CONSTANT const FvRenderParams* P, const FvVolumeView* V, const FvRay* r,
-                               uint* samples) {
+                               FvPixel* px) {
     FvIsoHit hit;
     hit.t = -1.0f;
     hit.position = make_float4(0.0f, 0.0f, 0.0f, 0.0f);
     if (!(r->t_in <= r->t_out)) return hit;
     const float step = P->step, iso = P->iso_value;
     const int k0 = fv_first_sample(r), k1 = fv_last_sample(r);
+    const int skip = P->skip_empty && V->occupancy != 0;
+    FvSkip sk = fv_skip_start(k0, 1);
+    int run_end = k0 - 1;  // last sample of the run whose first sample was just taken
     float t_prev = 0.0f, d_prev = 0.0f;
     int have_prev = 0;
     int last_brick = -1;
     for (int k = k0; k <= k1; ++k) {
         if (fv_segment_length(r, step, k) <= 0.0f) continue;
         float t = fv_sample_t(r, step, k);
+        if (skip && k > run_end) {
+            const int k_end = fv_skip_empty(V, r, step, k, k0, k1, 1, fv_ray_at(r, t), &sk, &px->cells);
+            if (k_end >= k + 2) {
+                px->skipped += (uint)(k_end - k - 1);
+                run_end = k_end;
+            }
+        }
         FvCell c = fv_locate(V, fv_ray_at(r, t));
         fv_touch(V, &c, &last_brick);
         float d = fv_cell_value(V, &c) - iso;
-        (*samples)++;
+        px->samples++;
         if (!have_prev) {
             if (d == 0.0f) {
                 hit.t = t;
@@ -415,6 +430,8 @@ FV_INLINE FvIsoHit fv_find_iso(FV_CONSTANT const FvRenderParams* P, const FvVolu
         t_prev = t;
         d_prev = d;
         have_prev = 1;
+        // past the first sample of a run: on to its last
+        if (k < run_end - 1) k = run_end - 1;
     }
     if (hit.t >= 0.0f) hit.position = fv_ray_at(r, hit.t);
     return hit;
@@ -423,7 +440,7 @@ FV_INLINE FvIsoHit fv_find_iso(FV_CONSTANT const FvRenderParams* P, const FvVolu
 FV_INLINE FvPixel fv_march_iso(FV_CONSTANT const FvRenderParams* P, FV_GLOBAL const uint* lut,
                                FV_GLOBAL const float4* palette, const FvVolumeView* V, const FvRay* r) {
     FvPixel px = fv_empty_pixel();
-    FvIsoHit hit = fv_find_iso(P, V, r, &px.samples);
+    FvIsoHit hit = fv_find_iso(P, V, r, &px);
     if (hit.t < 0.0f) return px;
     FvCell hit_cell = fv_locate(V, hit.position);
     float4 rgb = fv_base_colour(P, palette, V, &hit_cell, fv_classify(P, lut, P->iso_value));
