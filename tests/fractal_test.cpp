@@ -4,6 +4,7 @@
 
 #include <cmath>
 #include <random>
+#include <vector>
 
 #include "host/render/frame_params.h"
 #include "kernels/shared/fractal.h"
@@ -182,12 +183,23 @@ TEST(LanesExpTest, MatchExp2ExpAndPow) {
         const double got = shared::fv_lanes_exp(float(x)), want = std::exp(double(float(x)));
         worst_e = std::max(worst_e, std::fabs(got - want) / want);
     }
-    for (double b = 1e-4; b <= 1.0; b *= 1.013)
-        for (float y : {1.0f, 3.0f, 7.5f, 24.0f, 128.0f, 1024.0f, 1500.0f}) {  // whole ones by squaring
+    // absolute errors: the term is added to colours in [0, 1]. Whole exponents
+    // go by repeated squaring, whose relative error grows to about y ulps
+    // (a float ulp is 2^-23 relative), largest just below x = 1; the others
+    // by log and exp2, within 2e-6.
+    double worst_squared = 0;  // error / (y * 2^-23)
+    std::vector<double> bases;
+    for (double b = 1e-4; b <= 1.0; b *= 1.013) bases.push_back(b);
+    for (double b = 0.8; b < 1.0; b += 1.7e-5) bases.push_back(b);
+    for (double b : bases)
+        for (float y : {1.0f, 3.0f, 7.5f, 24.0f, 128.0f, 1024.0f, 1500.0f}) {
             const double got = shared::fv_lanes_pow(float(b), y), want = std::pow(double(float(b)), double(y));
-            // absolute: the term is added to colours in [0, 1]
-            worst_pow = std::max(worst_pow, std::fabs(got - want));
+            if (y == std::floor(y) && y <= 1024.0f)
+                worst_squared = std::max(worst_squared, std::fabs(got - want) / (y * std::ldexp(1.0, -23)));
+            else
+                worst_pow = std::max(worst_pow, std::fabs(got - want));
         }
+    EXPECT_LT(worst_squared, 1.0);
     EXPECT_LT(worst2, 4e-7);
     EXPECT_LT(worst_e, 5e-6);  // rounding x log2(e) to float: about 3e-8 |x| relative
     EXPECT_LT(worst_pow, 2e-6);

@@ -275,7 +275,8 @@ TEST_P(SkippingTest, SparseSpheresSameImageFarFewerSamples) {
 // Isosurface mode skips the cells that cannot hold the iso value, taking the
 // first and last sample of each such run: the first sign change, and so the
 // bisection and the depth, stay those of skipping off. A ramp along x puts the
-// surface 0.3 voxels into a cell, so on many rays the sign changes right
+// surface at x = 20.3 (0.3 voxels into a cell for M = 4) and 27.9 (0.1 voxels
+// before the end of one for M = 4), so on many rays the sign changes right
 // between the last sample of a skipped run and the next one.
 TEST_P(SkippingTest, IsosurfaceSkippingFindsTheSameHits) {
     auto b = backend();
@@ -320,6 +321,7 @@ TEST(MacroGridTest, IsoOccupancyIsTheRangeTest) {
     EXPECT_FALSE(isoOutside(0.2f, 0.2f, 0.5f));
     EXPECT_FALSE(isoOutside(0.35f, 0.2f, 0.5f));
     EXPECT_FALSE(isoOutside(0.5f + 1e-7f, 0.2f, 0.5f)) << "within the rounding margin";
+    EXPECT_TRUE(isoOutside(0.5f + 1e-4f, 0.2f, 0.5f)) << "past the margin";
     EXPECT_FALSE(isoOutside(1e30f, -std::numeric_limits<float>::infinity(), std::numeric_limits<float>::infinity()));
     // through macroOccupancy: a ramp along x, iso inside one column of cells
     const int n = 33;
@@ -334,6 +336,14 @@ TEST(MacroGridTest, IsoOccupancyIsTheRangeTest) {
             for (int cx = 0; cx < g.cells[0]; ++cx)
                 EXPECT_EQ(occ[cx + std::size_t(g.cells[0]) * (cy + std::size_t(g.cells[1]) * cz)], cx == 1 ? 1 : 0)
                     << cx << " " << cy << " " << cz;
+    // the coarse cell (4 fine cells per axis, so one here) is mixed: of its
+    // fine cells only those at x = 1 are non-empty
+    const auto c = coarseCells(g);
+    for (int cz = 0; cz < c[2]; ++cz)
+        for (int cy = 0; cy < c[1]; ++cy)
+            for (int cx = 0; cx < c[0]; ++cx)
+                EXPECT_EQ(occ[g.size() + cx + std::size_t(c[0]) * (cy + std::size_t(c[1]) * cz)], cx == 0 ? 1 : 0)
+                    << "coarse " << cx << " " << cy << " " << cz;
 }
 
 // The packets classify cells ahead of the march, for several lanes per lookup
@@ -359,6 +369,7 @@ TEST(ClassifyAheadTest, SameSamplesAsLookingUpOnDemand) {
         // the same cells in the same order per ray, only sooner, and past
         // early termination at most a few more
         EXPECT_GE(sa.cells_visited, sb.cells_visited) << what;
+        return std::make_pair(sa, sb);
     };
     const int n = 96;
     const HostLattice spheres = test::sparseSpheresLattice(n);
@@ -379,7 +390,8 @@ TEST(ClassifyAheadTest, SameSamplesAsLookingUpOnDemand) {
         Scene s = test::sparseSpheresScene(n, 64);
         s.transfer.points = {{0.0, {0, 0, 0, 0}}, {0.5, {1, 1, 1, 0}}, {1.0, {1, 1, 1, 0.999}}};
         s.render.macro_cell = m;
-        check(s, "slab_m" + std::to_string(m));
+        const auto [sa, sb] = check(s, "slab_m" + std::to_string(m));
+        EXPECT_GT(sa.cells_visited, sb.cells_visited) << "some rays must stop with cells classified ahead";
         Image img;
         const auto with_ert = ahead.render(makeRenderParams(s), bakeTransferFunction(s.transfer), {}, img, {});
         s.render.early_termination = 1.0;

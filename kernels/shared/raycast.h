@@ -377,11 +377,13 @@ typedef struct {
     float4 position;
 } FvIsoHit;
 
-// With skipping, a run of samples in a cell that holds no value equal to the
-// iso value (the occupancy of isosurface mode, host/render/macro_grid.h) lies
-// on one side of it: every value the cell can reconstruct does. Its first
-// and last sample are taken, the ones between are not; the first sign change
-// is then between the same two samples as without skipping.
+// With skipping, a run of samples in a cell that cannot hold the iso value
+// (the occupancy of isosurface mode, host/render/macro_grid.h) lies on one
+// side of it: every value the cell can reconstruct does. That holds for a
+// coarse cell too: neighbouring fine cells share their boundary voxels, so
+// fine cells that all miss the iso value are all on the same side. A run's
+// first and last sample are taken, the ones between are not; the first sign
+// change is then between the same two samples as without skipping.
 FV_INLINE FvIsoHit fv_find_iso(FV_CONSTANT const FvRenderParams* P, const FvVolumeView* V, const FvRay* r,
                                FvPixel* px) {
     FvIsoHit hit;
@@ -401,10 +403,7 @@ FV_INLINE FvIsoHit fv_find_iso(FV_CONSTANT const FvRenderParams* P, const FvVolu
         float t = fv_sample_t(r, step, k);
         if (skip && k > run_end) {
             const int k_end = fv_skip_empty(V, r, step, k, k0, k1, 1, fv_ray_at(r, t), &sk, &px->cells);
-            if (k_end >= k + 2) {
-                px->skipped += (uint)(k_end - k - 1);
-                run_end = k_end;
-            }
+            if (k_end > k) run_end = k_end;
         }
         FvCell c = fv_locate(V, fv_ray_at(r, t));
         fv_touch(V, &c, &last_brick);
@@ -430,8 +429,12 @@ FV_INLINE FvIsoHit fv_find_iso(FV_CONSTANT const FvRenderParams* P, const FvVolu
         t_prev = t;
         d_prev = d;
         have_prev = 1;
-        // past the first sample of a run: on to its last
-        if (k < run_end - 1) k = run_end - 1;
+        // past the first sample of a run: on to its last (counted here, not at
+        // the lookup: a hit at the first sample ends the march before them)
+        if (k < run_end - 1) {
+            px->skipped += (uint)(run_end - 1 - k);
+            k = run_end - 1;
+        }
     }
     if (hit.t >= 0.0f) hit.position = fv_ray_at(r, hit.t);
     return hit;

@@ -179,6 +179,9 @@ FV_INLINE fv_lanei fv_verify_run_lanes(const FvVolumeView* V, const FvRayLanes* 
 #ifndef FV_CLASSIFY_AHEAD_ROUNDS
 #define FV_CLASSIFY_AHEAD_ROUNDS 2
 #endif
+#if FV_CLASSIFY_AHEAD_ROUNDS < 1
+#error "the first round serves the lanes that need a lookup now"
+#endif
 
 // The position parameter t of each lane's sample k (fv_sample_t_in): the
 // grid's, clamped into the box for the first and last sample.
@@ -187,10 +190,12 @@ FV_INLINE fv_lanef fv_sample_t_lanes(const FvRayLanes* r, fv_lanei k, float step
     return select(clamp(t_grid, r->t_in, r->t_out), t_grid, (k > r->k0) & (k < r->k1));
 }
 
-// Skipping state of a packet, per lane. Samples up to `horizon` are
-// classified: those in [skip_from, skip_to] lie in empty macro cells, the
-// others in non-empty ones. Samples up to known_coarse lie in a coarse cell
-// known to be mixed, so only the fine level is looked up there.
+// Skipping state of a packet, per lane. The lane's samples from the packet's
+// k up to `horizon` are classified: those in [skip_from, skip_to] lie in
+// empty macro cells, the others in non-empty ones (empty runs behind the lane
+// are forgotten). Samples up to known_coarse lie in a coarse cell known to be
+// non-empty: a mixed one, where only the fine level is looked up, or a full
+// one, whose run the horizon already covers.
 typedef struct {
     fv_lanei horizon, skip_from, skip_to, known_coarse;
 } FvSkipLanes;
@@ -521,8 +526,13 @@ FV_INLINE FvPixelLanes fv_march_front_to_back_lanes(FV_CONSTANT const FvRenderPa
     // several lanes (0.88x frame time on the default scene; bench/README.md).
     const int ahead = (int)(FV_CLASSIFY_AHEAD_VOXELS / step);
     FvSkipLanes sk;
-    sk.known_coarse = sk.skip_to = r.k0 - 1;
-    sk.skip_from = r.k0;
+    sk.known_coarse = r.k0 - 1;
+    // no skipped interval yet: an empty one far behind every sample index
+    // (|k| < 2^30; far enough that a lane starting after the packet may
+    // classify ahead before it starts, near enough that k - skip_to cannot
+    // overflow)
+    sk.skip_to = FV_LANEI(-(1 << 30));
+    sk.skip_from = sk.skip_to + 1;
     // without skipping every sample counts as classified non-empty
     sk.horizon = skip ? r.k0 - 1 : r.k1;
     fv_lanei last_brick = FV_LANEI(-1);
