@@ -399,11 +399,7 @@ TEST(ClassifyAheadTest, SameSamplesAsLookingUpOnDemand) {
         EXPECT_LT(with_ert.samples, without.samples) << "the slab must stop rays early";
     }
     Scene scene = test::smallDefaultScene(64, 64);
-    const HostLattice fractal = [&] {
-        auto ref = test::referenceBackend();
-        ref->generateFractal(makeFractalParams(scene.fractal, scene.lattice));
-        return ref->readLattice();
-    }();
+    const HostLattice fractal = test::fractalLattice(scene);
     ahead.setLattice(fractal);
     on_demand.setLattice(fractal);
     for (int m : {4, 8})

@@ -4,6 +4,7 @@
 #include <filesystem>
 
 #include "host/image/image_io.h"
+#include "host/render/frame_params.h"
 #include "host/reference/reference_backend.h"
 #include "host/render/opencl_backend.h"
 #include "host/scene/scene_json.h"
@@ -53,6 +54,12 @@ Scene smallDefaultScene(int lattice_n, int image_n) {
     s.render.width = image_n;
     s.render.height = image_n;
     return s;
+}
+
+HostLattice fractalLattice(const Scene& s) {
+    auto ref = referenceBackend();
+    ref->generateFractal(makeFractalParams(s.fractal, s.lattice));
+    return ref->readLattice();
 }
 
 namespace {

@@ -26,6 +26,8 @@ Scene syntheticScene(std::array<int, 3> dims, double opacity);
 
 // The built-in default scene, shrunk for tests.
 Scene smallDefaultScene(int lattice_n, int image_n);
+// The twin's lattice of s's fractal, to hand to other backends.
+HostLattice fractalLattice(const Scene& s);
 
 // Empty-space skipping fixtures (world = voxel coordinates, as syntheticScene,
 // but a perspective camera looking obliquely, so rays cross cells on all axes).

@@ -35,6 +35,18 @@ MacroGrid buildMacroGrid(const std::vector<float>& values, const std::array<int,
     return g;
 }
 
+namespace {
+
+// How far the trilinear blend of values within [lo, hi] may stray past them
+// by float rounding (a + (b - a) t can pass b by an ulp), widened with
+// whatever else is compared against them: the emptiness tests below widen
+// [lo, hi] by it, so rounding cannot make a skipped cell matter.
+double blendMargin(double lo, double hi, double other = 0.0) {
+    return 1e-5 * std::max({std::fabs(lo), std::fabs(hi), std::fabs(other), 1.0});
+}
+
+}  // namespace
+
 LutRangeTable::LutRangeTable(const std::vector<shared::FvLutEntry>& lut, const shared::FvRenderParams& p)
     : lut_min_(p.lut_min), lut_scale_(p.lut_scale), size_(static_cast<int>(lut.size())) {
     prefix_.assign(lut.size() + 1, 0);
@@ -43,10 +55,10 @@ LutRangeTable::LutRangeTable(const std::vector<shared::FvLutEntry>& lut, const s
 
 bool LutRangeTable::empty(float lo, float hi) const {
     if (size_ < 2) return false;
-    // Widened, so that float rounding in the trilinear blend (a + (b - a) t
-    // can pass b by an ulp) and in fv_classify cannot reach an entry we did
-    // not look at; being conservative only costs a few skips.
-    const double m = 1e-5 * std::max({std::fabs(double(lo)), std::fabs(double(hi)), 1.0});
+    // Widened, so that float rounding in the trilinear blend and in
+    // fv_classify cannot reach an entry we did not look at; being
+    // conservative only costs a few skips.
+    const double m = blendMargin(lo, hi);
     const double top = size_ - 1;
     const double f_lo = std::clamp((double(lo) - m - lut_min_) * lut_scale_ - 0.01, 0.0, top);
     const double f_hi = std::clamp((double(hi) + m - lut_min_) * lut_scale_ + 0.01, 0.0, top);
@@ -62,8 +74,7 @@ bool anyEmptyCell(const std::vector<std::uint8_t>& occupancy, const MacroGrid& g
 }
 
 bool isoOutside(float iso, float lo, float hi) {
-    // widened like LutRangeTable::empty: the trilinear blend may pass a bound by an ulp
-    const double m = 1e-5 * std::max({std::fabs(double(lo)), std::fabs(double(hi)), std::fabs(double(iso)), 1.0});
+    const double m = blendMargin(lo, hi, iso);
     return double(iso) < double(lo) - m || double(iso) > double(hi) + m;
 }
 

@@ -401,11 +401,12 @@ FV_INLINE FvIsoHit fv_find_iso(FV_CONSTANT const FvRenderParams* P, const FvVolu
     for (int k = k0; k <= k1; ++k) {
         if (fv_segment_length(r, step, k) <= 0.0f) continue;
         float t = fv_sample_t(r, step, k);
+        float4 p = fv_ray_at(r, t);
         if (skip && k > run_end) {
-            const int k_end = fv_skip_empty(V, r, step, k, k0, k1, 1, fv_ray_at(r, t), &sk, &px->cells);
+            const int k_end = fv_skip_empty(V, r, step, k, k0, k1, 1, p, &sk, &px->cells);
             if (k_end > k) run_end = k_end;
         }
-        FvCell c = fv_locate(V, fv_ray_at(r, t));
+        FvCell c = fv_locate(V, p);
         fv_touch(V, &c, &last_brick);
         float d = fv_cell_value(V, &c) - iso;
         px->samples++;

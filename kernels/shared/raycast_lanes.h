@@ -568,8 +568,7 @@ FV_INLINE FvPixelLanes fv_march_front_to_back_lanes(FV_CONSTANT const FvRenderPa
         const fv_lanef lo = fmax(FV_LANEF(kf - 0.5f), r.u_in), hi = fmin(FV_LANEF(kf + 0.5f), r.u_out);
         const fv_lanef len = select(fmax(hi - lo, FV_LANEF(0.0f)) * step, FV_LANEF(step), inner);
         take = take & (len > 0.0f);
-        const fv_lanef t_grid = (kf + r.jitter) * step;
-        const fv_lanef t = select(clamp(t_grid, r.t_in, r.t_out), t_grid, inner);
+        const fv_lanef t = fv_sample_t_lanes(&r, K, step);
         const fv_lanef x = r.ox + r.dx * t, y = r.oy + r.dy * t, z = r.oz + r.dz * t;
         if (!FV_ANY(take)) {
             ++k;
