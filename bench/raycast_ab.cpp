@@ -6,7 +6,8 @@
 // prints the median and minimum kernel time of each and their ratio. With
 // SCENE "default" each build also renders a frame with skipping off in each
 // turn, so each build's skipping speed-up (off / on) comes from the same
-// minutes.
+// minutes. An OPTIONS string that starts with "m=N " renders that build with
+// render.macro_cell N (e.g. "m=4 -DFOO"): the rest goes to the compiler.
 //
 // Why not two benchmark runs: the shared machine drifts by up to 35 %
 // between phases lasting minutes, so only frames interleaved within seconds
@@ -14,11 +15,13 @@
 #include <algorithm>
 #include <cstdio>
 #include <cstdlib>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
 #include "bench/bench_scenes.h"
 #include "host/render/frame_params.h"
+#include "host/render/macro_grid.h"
 #include "host/render/opencl_backend.h"
 
 namespace fracvol {
@@ -29,7 +32,18 @@ double median(std::vector<double> v) {
     return v[v.size() / 2];
 }
 
-int run(const std::string& a, const std::string& b, int frames, bool default_scene) {
+// "m=N rest": macro cell N (0: the scene's) and the build options "rest".
+std::pair<int, std::string> splitMacroCell(const std::string& options) {
+    if (options.rfind("m=", 0) != 0) return {0, options};
+    const auto space = options.find(' ');
+    const int m = std::atoi(options.substr(2, space - 2).c_str());
+    if (m < 2) throw std::runtime_error("bad macro cell in '" + options + "'");
+    return {m, space == std::string::npos ? "" : options.substr(space + 1)};
+}
+
+int run(const std::string& a_spec, const std::string& b_spec, int frames, bool default_scene) {
+    const auto [m_a, a] = splitMacroCell(a_spec);
+    const auto [m_b, b] = splitMacroCell(b_spec);
     OpenClBackend backend_a("", a), backend_b("", b);
     Scene scene;
     if (default_scene) {
@@ -44,26 +58,28 @@ int run(const std::string& a, const std::string& b, int frames, bool default_sce
         backend_b.setLattice(lattice);
         scene = bench::vtkComparisonScene(35, true, 256);
     }
-    const auto params = makeRenderParams(scene);
+    auto params_a = makeRenderParams(scene), params_b = params_a;
+    if (m_a) params_a.macro_shift = macroShift(m_a);
+    if (m_b) params_b.macro_shift = macroShift(m_b);
     const auto lut = bakeTransferFunction(scene.transfer);
     const auto palette = periodPalette(scene.transfer);
-    auto params_off = params;
+    auto params_off = params_a;
     params_off.skip_empty = 0;
     Image img;
-    backend_a.render(params, lut, palette, img, {});  // warm-up: kernel compile
-    backend_b.render(params, lut, palette, img, {});
+    backend_a.render(params_a, lut, palette, img, {});  // warm-up: kernel compile, macro grid
+    backend_b.render(params_b, lut, palette, img, {});
     std::vector<double> ta, tb, ta_off, tb_off;
     for (int f = 0; f < frames; ++f) {
-        ta.push_back(backend_a.render(params, lut, palette, img, {}).seconds * 1e3);
-        tb.push_back(backend_b.render(params, lut, palette, img, {}).seconds * 1e3);
+        ta.push_back(backend_a.render(params_a, lut, palette, img, {}).seconds * 1e3);
+        tb.push_back(backend_b.render(params_b, lut, palette, img, {}).seconds * 1e3);
         if (default_scene) {
             ta_off.push_back(backend_a.render(params_off, lut, palette, img, {}).seconds * 1e3);
             tb_off.push_back(backend_b.render(params_off, lut, palette, img, {}).seconds * 1e3);
         }
     }
     const double ma = median(ta), mb = median(tb);
-    std::printf("A [%s]: median %.1f ms, min %.1f ms\n", a.c_str(), ma, *std::min_element(ta.begin(), ta.end()));
-    std::printf("B [%s]: median %.1f ms, min %.1f ms\n", b.c_str(), mb, *std::min_element(tb.begin(), tb.end()));
+    std::printf("A [%s]: median %.1f ms, min %.1f ms\n", a_spec.c_str(), ma, *std::min_element(ta.begin(), ta.end()));
+    std::printf("B [%s]: median %.1f ms, min %.1f ms\n", b_spec.c_str(), mb, *std::min_element(tb.begin(), tb.end()));
     std::printf("B / A = %.3f (medians of %d interleaved frames each, %s)\n", mb / ma, frames,
                 backend_a.deviceName().c_str());
     if (!ta_off.empty()) {
@@ -79,7 +95,7 @@ int run(const std::string& a, const std::string& b, int frames, bool default_sce
 
 int main(int argc, char** argv) {
     if (argc < 3 || argc > 5) {
-        std::fprintf(stderr, "usage: raycast_ab OPTIONS_A OPTIONS_B [FRAMES=20 [vtk|default]]\n");
+        std::fprintf(stderr, "usage: raycast_ab [m=N ]OPTIONS_A [m=N ]OPTIONS_B [FRAMES=20 [vtk|default]]\n");
         return 2;
     }
     const int frames = argc >= 4 ? std::atoi(argv[3]) : 20;

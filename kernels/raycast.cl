@@ -21,6 +21,7 @@ inline void fv_store_pixel(__global float4* out_rgba, __global float* out_depth,
 __kernel void fv_render(__constant FvRenderParams* P, __global const uint* lut,
                         __global const float4* palette, __global const float* pool_values,
                         __global const uint* pool_gradients, __global const uchar* pool_periods,
+                        __global const uchar* slot_periodic,
                         __global const int* page_table, int brick_shift, __global uchar* touched,
                         __global uint* status, __global const uchar* occupancy, __global float4* out_rgba, __global float* out_depth,
                         __global uint* out_counts,
@@ -32,6 +33,7 @@ __kernel void fv_render(__constant FvRenderParams* P, __global const uint* lut,
     V.values = pool_values;
     V.gradients = pool_gradients;
     V.periods = pool_periods;
+    V.slot_periodic = slot_periodic;
     V.page_table = page_table;
     V.touched = touched;
     V.status = status;

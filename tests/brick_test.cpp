@@ -135,6 +135,27 @@ TEST(BrickPoolTest, SlotsHoldTheLatticeVoxelsWithTheirApron) {
         }
 }
 
+// Truth: a slot is flagged periodic exactly when one of its voxels, apron
+// included, has a period; with a single such voxel on a brick corner, the
+// bricks whose aprons hold it are flagged too, and the others are not.
+TEST(BrickPoolTest, SlotsWithAPeriodAreFlaggedApronIncluded) {
+    const Dims d{19, 9, 17};
+    auto l = randomLattice(d, 5u);
+    std::fill(l.periods.begin(), l.periods.end(), std::uint8_t(0));
+    l.periods[flatIndex(d, 8, 4, 12)] = 3;  // the corner of bricks (2, 1, 3) at B = 4
+    const auto pool = buildBrickPool(l, 4);
+    const int e = 5, slot_voxels = e * e * e;
+    int flagged = 0;
+    for (int slot = 0; slot < pool.slots; ++slot) {
+        bool any = false;
+        for (int i = 0; i < slot_voxels; ++i) any = any || pool.periods[std::size_t(slot) * slot_voxels + i] > 0;
+        EXPECT_EQ(pool.slot_periodic[slot] != 0, any) << "slot " << slot;
+        flagged += any ? 1 : 0;
+    }
+    // x = 8 lies in bricks 1 and 2 along x, y = 4 in bricks 0 and 1, z = 12 in bricks 2 and 3
+    EXPECT_EQ(flagged, 8);
+}
+
 // The lattice's gradients as the pool stores them: packed and unpacked.
 std::vector<float4> packedGradients(const HostLattice& l) {
     std::vector<float4> g(l.gradients.size());

@@ -43,8 +43,10 @@ TEST_P(TwinTest, KernelMatchesTwin) {
     EXPECT_GT(alpha, 10.0) << "the scene must show something";
 }
 
-// The element-wise gathers that OpenCL devices without AVX-512 run: the same
-// tolerance on the default scene and on Phong with partial blocks.
+// The element-wise gathers and the or-tree lane test (fv_any) that OpenCL
+// devices without AVX-512 run, with the per-step helpers left to the
+// compiler's inlining: the same tolerance on the default scene and on Phong
+// with partial blocks.
 TEST(PortableGathersTest, KernelMatchesTwin) {
     for (bool phong : {false, true}) {
         Scene s = test::smallDefaultScene(64, 64);
@@ -53,7 +55,7 @@ TEST(PortableGathersTest, KernelMatchesTwin) {
             s.render.height = 38;
             s.shading.model = ShadingModel::Phong;
         }
-        OpenClBackend cl("", "-DFV_NO_HW_GATHER");
+        OpenClBackend cl("", "-DFV_NO_HW_GATHER -DFV_ANY_OR_TREE -DFV_NO_HOT_INLINE");
         auto ref = test::referenceBackend();
         ref->generateFractal(makeFractalParams(s.fractal, s.lattice));
         cl.setLattice(ref->readLattice());

@@ -39,7 +39,8 @@ int poolSlots(const BrickLayout& layout, int pool_slots) {
 }
 
 std::uint64_t poolBytes(const BrickLayout& layout, int slots) {
-    return std::uint64_t(slots) * layout.slotVoxels() * kPoolBytesPerVoxel;
+    // voxels, plus one slot_periodic byte per slot
+    return std::uint64_t(slots) * (std::uint64_t(layout.slotVoxels()) * kPoolBytesPerVoxel + 1);
 }
 
 void residentAll(const BrickLayout& layout, int slots, std::vector<int>& page_table, std::vector<int>& slot_brick) {
@@ -60,6 +61,7 @@ HostBrickPool buildBrickPool(const HostLattice& lattice, int brick_size, int poo
     p.values.assign(n, 0.0f);
     p.gradients.assign(n, FV_GRADIENT_ZERO);
     p.periods.assign(n, 0);
+    p.slot_periodic.assign(std::size_t(p.slots) + FV_BYTE_GATHER_PAD, 0);
     const auto [nx, ny, nz] = lattice.dims;
     const int e = shared::fv_slot_edge(p.layout.shift);
     std::atomic<int> next{0};
@@ -71,7 +73,7 @@ HostBrickPool buildBrickPool(const HostLattice& lattice, int brick_size, int poo
                 for (int ly = 0; ly < e; ++ly)
                     shared::fv_brick_fill_row(lattice.values.data(), lattice.gradients.data(), lattice.periods.data(),
                                               nx, ny, nz, p.layout.shift, brick, slot, ly, lz, p.values.data(),
-                                              p.gradients.data(), p.periods.data());
+                                              p.gradients.data(), p.periods.data(), p.slot_periodic.data());
         }
     };
     std::vector<std::thread> pool;
@@ -86,6 +88,7 @@ shared::FvVolumeView brickedView(const HostBrickPool& pool, std::uint8_t* touche
     v.values = pool.values.data();
     v.gradients = pool.gradients.data();
     v.periods = pool.periods.data();
+    v.slot_periodic = pool.slot_periodic.data();
     v.page_table = pool.page_table.data();
     v.touched = touched;
     v.status = status;

@@ -34,7 +34,8 @@ BrickLayout brickLayout(const std::array<int, 3>& dims, int brick_size);
 // whose voxel count does not fit the kernels' int indexing.
 int poolSlots(const BrickLayout& layout, int pool_slots);
 
-// Bytes of device memory the pool of `slots` slots takes (value, gradient, period).
+// Bytes of device memory the pool of `slots` slots takes (value, gradient,
+// period per voxel; a periodic flag per slot).
 std::uint64_t poolBytes(const BrickLayout& layout, int slots);
 
 struct HostBrickPool {
@@ -43,6 +44,7 @@ struct HostBrickPool {
     std::vector<float> values;
     std::vector<std::uint32_t> gradients;  // packed (fv_pack_gradient)
     std::vector<std::uint8_t> periods;
+    std::vector<std::uint8_t> slot_periodic;  // per slot (FvVolumeView::slot_periodic), gather padding after
     std::vector<int> page_table;  // brick index -> slot, -1 = not resident
     std::vector<int> slot_brick;  // slot -> brick index, -1 = free
 };

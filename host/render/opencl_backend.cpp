@@ -51,7 +51,7 @@ struct OpenClBackend::State {
     int brick_size = kDefaultBrickSize, pool_request = 0;
     BrickLayout layout;
     int slots = 0;
-    cl::Buffer pool_values, pool_gradients, pool_periods, page_table, touched, status;
+    cl::Buffer pool_values, pool_gradients, pool_periods, slot_periodic, page_table, touched, status;
     MacroGrid grid;  // host copy of the lattice's macro min/max; shift -1 after a lattice change
 
     // Min/max per macro cell, computed on the device, read back (a few hundred KiB at most).
@@ -90,6 +90,7 @@ struct OpenClBackend::State {
             pool_values = cl::Buffer(context, CL_MEM_READ_WRITE, n * sizeof(float));
             pool_gradients = cl::Buffer(context, CL_MEM_READ_WRITE, n * sizeof(std::uint32_t));
             pool_periods = cl::Buffer(context, CL_MEM_READ_WRITE, n + FV_BYTE_GATHER_PAD);
+            slot_periodic = cl::Buffer(context, CL_MEM_READ_WRITE, std::size_t(slots) + FV_BYTE_GATHER_PAD);
         } catch (const cl::Error& e) {
             cl_util::rethrow(e, "allocating the brick pool (" + std::to_string(slots) + " slots, " +
                                     formatGiB(poolBytes(layout, slots)) + ")");
@@ -115,6 +116,9 @@ struct OpenClBackend::State {
             k.setArg(a++, pool_values);
             k.setArg(a++, pool_gradients);
             k.setArg(a++, pool_periods);
+            k.setArg(a++, slot_periodic);
+            const cl_uchar zero = 0;
+            queue.enqueueFillBuffer(slot_periodic, zero, 0, std::size_t(slots) + FV_BYTE_GATHER_PAD);
             const int e = shared::fv_slot_edge(layout.shift);
             queue.enqueueNDRangeKernel(k, cl::NullRange, cl::NDRange(std::size_t(e) * e, std::size_t(slots)));
             queue.finish();
@@ -356,7 +360,7 @@ FrameStats OpenClBackend::render(const FvRenderParams& p, const std::vector<FvLu
         s_->queue.enqueueFillBuffer(s_->status, zero, 0, sizeof zero);
         int a = 0;
         for (const cl::Buffer* b : {&params, &lut_buf, &pal_buf, &s_->pool_values, &s_->pool_gradients,
-                                    &s_->pool_periods, &s_->page_table})
+                                    &s_->pool_periods, &s_->slot_periodic, &s_->page_table})
             k.setArg(a++, *b);
         k.setArg(a++, s_->layout.shift);
         for (const cl::Buffer* b : {&s_->touched, &s_->status, &occ_buf, &rgba_buf, &depth_buf, &counts_buf})

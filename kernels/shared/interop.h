@@ -13,6 +13,15 @@
 #define FV_GLOBAL __global
 #define FV_CONSTANT __constant
 #define FV_INLINE inline
+// For the ray caster's per-step helpers, which PoCL's LLVM left as calls that
+// pass 16-lane vectors through the stack: inlined, the default scene's frame
+// took 0.957x as long (bench/README.md), and the kernel compiled no slower.
+// -DFV_NO_HOT_INLINE keeps them as plain inline functions (A/B runs).
+#ifdef FV_NO_HOT_INLINE
+#define FV_HOT_INLINE inline
+#else
+#define FV_HOT_INLINE inline __attribute__((always_inline))
+#endif
 #define FV_STATIC_ASSERT(cond, msg)
 #define FV_NAMESPACE_BEGIN
 #define FV_NAMESPACE_END
@@ -38,8 +47,14 @@ typedef int8 fv_lanei;
 #define FV_MASK_TRUE ((fv_lanei)(-1))
 // any() of PoCL 3.1 tests the lanes one by one with a branch each (up to 16
 // data-dependent branches per call in the escape loop); an or-tree of halves
-// is branch-free and LLVM turns it into a vector test.
-#if FV_LANES == 16
+// is branch-free, but LLVM keeps it as seven dependent extracts, ors and
+// shuffles. On AVX-512 the sign bits go to a mask register in one
+// instruction (vpmovd2m) and a test: the ray caster, which asks at least
+// three times per step, took 0.95x as long (bench/README.md).
+// -DFV_ANY_OR_TREE keeps the or-tree (A/B runs; other targets use it).
+#if FV_LANES == 16 && defined(__AVX512DQ__) && !defined(FV_ANY_OR_TREE)
+inline int fv_any(int16 m) { return __builtin_ia32_cvtd2mask512(m) != 0; }
+#elif FV_LANES == 16
 inline int fv_any(int16 m) {
     int8 h8 = m.lo | m.hi;
     int4 h4 = h8.lo | h8.hi;
@@ -224,6 +239,7 @@ FV_INLINE int fv_hmax_lanes(int8 v) { return fv_hmax8(v); }
 #define FV_GLOBAL
 #define FV_CONSTANT
 #define FV_INLINE inline
+#define FV_HOT_INLINE inline
 #define FV_STATIC_ASSERT(cond, msg) static_assert(cond, msg)
 #define FV_NAMESPACE_BEGIN namespace fracvol::shared {
 #define FV_NAMESPACE_END }

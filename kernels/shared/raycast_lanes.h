@@ -150,8 +150,8 @@ FV_INLINE fv_lanef fv_cell_exit_lanes(fv_lanef t_lim, fv_lanei c, int m, fv_lane
 // end lies in a neighbour, and if that is empty it classifies to alpha 0, so
 // the image cannot change. A run that is skipped must be verified
 // (fv_verify_run_lanes).
-FV_INLINE fv_lanei fv_predict_run_lanes(const FvVolumeView* V, const FvRayLanes* r, float step, fv_lanei k,
-                                        fv_lanef px, fv_lanef py, fv_lanef pz, int shift) {
+FV_HOT_INLINE fv_lanei fv_predict_run_lanes(const FvVolumeView* V, const FvRayLanes* r, float step, fv_lanei k,
+                                            fv_lanef px, fv_lanef py, fv_lanef pz, int shift) {
     const int m = 1 << shift;
     fv_lanef t_lim = FV_LANEF(FV_INFINITY);
     t_lim = fv_cell_exit_lanes(t_lim, fv_macro_axis_lanes(px, V->dims_x, shift), m, r->ox, r->ix);
@@ -203,10 +203,10 @@ typedef struct {
 // The run of one lane's sample j in the cell of level `shift` it lies in
 // (fv_macro_run): its occupancy byte in *occupied, and the run's end, verified
 // where the cell is empty (*empty set) and predicted where it is not.
-FV_INLINE fv_lanei fv_cell_run_lanes(const FvVolumeView* V, const FvRayLanes* r, float step, fv_lanei j, fv_lanef x,
-                                     fv_lanef y, fv_lanef z, fv_lanei lookup, int shift, int cells_x, int cells_y,
-                                     FV_GLOBAL const uchar* occupancy, FvPixelLanes* out, fv_lanei* occupied,
-                                     fv_lanei* empty) {
+FV_HOT_INLINE fv_lanei fv_cell_run_lanes(const FvVolumeView* V, const FvRayLanes* r, float step, fv_lanei j, fv_lanef x,
+                                         fv_lanef y, fv_lanef z, fv_lanei lookup, int shift, int cells_x, int cells_y,
+                                         FV_GLOBAL const uchar* occupancy, FvPixelLanes* out, fv_lanei* occupied,
+                                         fv_lanei* empty) {
     const fv_lanei cell = select(FV_LANEI(0), fv_macro_index_lanes(V, x, y, z, shift, cells_x, cells_y), lookup);
     out->cells += select(FV_LANEI(0), FV_LANEI(1), lookup);
     fv_lanei e = fv_predict_run_lanes(V, r, step, j, x, y, z, shift);
@@ -222,8 +222,8 @@ FV_INLINE fv_lanei fv_cell_run_lanes(const FvVolumeView* V, const FvRayLanes* r,
 // coarse cell) and moves the horizon to its end. An empty run extends the
 // lane's skipped interval when it follows on from it, else replaces it; the
 // caller only asks for that when the old interval is behind the lane.
-FV_INLINE void fv_classify_next_run_lanes(const FvVolumeView* V, const FvRayLanes* r, float step, fv_lanei lookup,
-                                          FvSkipLanes* s, FvPixelLanes* out) {
+FV_HOT_INLINE void fv_classify_next_run_lanes(const FvVolumeView* V, const FvRayLanes* r, float step, fv_lanei lookup,
+                                              FvSkipLanes* s, FvPixelLanes* out) {
     const fv_lanei j = s->horizon + 1;
     const fv_lanef t = fv_sample_t_lanes(r, j, step);
     const fv_lanef x = r->ox + r->dx * t, y = r->oy + r->dy * t, z = r->oz + r->dz * t;
@@ -231,9 +231,9 @@ FV_INLINE void fv_classify_next_run_lanes(const FvVolumeView* V, const FvRayLane
     const fv_lanei coarse = lookup & (j > s->known_coarse);
     fv_lanei fine = lookup & !coarse;
     if (FV_ANY(coarse)) {
-        const fv_lanei e = fv_cell_run_lanes(V, r, step, j, x, y, z, coarse, V->macro_shift + FV_MACRO_COARSE_SHIFT,
-                                             V->coarse_cells_x, V->coarse_cells_y, V->occupancy + V->coarse_offset, out,
-                                             &occupied, &empty_here);
+        const fv_lanei e =
+            fv_cell_run_lanes(V, r, step, j, x, y, z, coarse, V->macro_shift + FV_MACRO_COARSE_SHIFT, V->coarse_cells_x,
+                              V->coarse_cells_y, V->occupancy + V->coarse_offset, out, &occupied, &empty_here);
         s->known_coarse = select(s->known_coarse, e, coarse & (occupied != 0));
         // empty, or every fine cell of it non-empty: the coarse run decides
         end = select(end, e, coarse & (occupied != 1));
@@ -260,8 +260,7 @@ FV_INLINE void fv_classify_next_run_lanes(const FvVolumeView* V, const FvRayLane
 // one could not follow on from.
 FV_INLINE fv_lanei fv_may_classify_lanes(const FvRayLanes* r, const FvSkipLanes* s, fv_lanei alive, fv_lanei K,
                                          int ahead) {
-    return alive & (s->horizon < r->k1) & (s->horizon - K < ahead) &
-           ((s->skip_to < K) | (s->skip_to == s->horizon));
+    return alive & (s->horizon < r->k1) & (s->horizon - K < ahead) & ((s->skip_to < K) | (s->skip_to == s->horizon));
 }
 
 // fv_cell_axis, lane-wise
@@ -298,12 +297,13 @@ typedef struct {
 typedef struct {
     fv_lanei brick;  // -1: none yet
     fv_lanei slot;
+    fv_lanei periodic;  // the slot's slot_periodic byte (0 for a brick not resident)
 } FvSlotCacheLanes;
 
 // fv_locate, lane-wise; lanes outside `take` keep the cached brick and read
 // a cell of its slot (or of slot 0 before any).
-FV_INLINE FvCellLanes fv_locate_lanes(const FvVolumeView* V, fv_lanef x, fv_lanef y, fv_lanef z, fv_lanei take,
-                                      FvSlotCacheLanes* cache) {
+FV_HOT_INLINE FvCellLanes fv_locate_lanes(const FvVolumeView* V, fv_lanef x, fv_lanef y, fv_lanef z, fv_lanei take,
+                                          FvSlotCacheLanes* cache) {
     FvCellLanes c;
     const fv_lanei ix = fv_cell_axis_lanes(x, V->dims_x, &c.tx);
     const fv_lanei iy = fv_cell_axis_lanes(y, V->dims_y, &c.ty);
@@ -312,6 +312,11 @@ FV_INLINE FvCellLanes fv_locate_lanes(const FvVolumeView* V, fv_lanef x, fv_lane
     if (FV_ANY(c.brick != cache->brick)) {
         cache->slot = FV_GATHERI(V->page_table, max(c.brick, 0));
         cache->brick = c.brick;
+        cache->periodic =
+            select(FV_LANEI(0), FV_GATHER_BYTES(V->slot_periodic, max(cache->slot, 0)), cache->slot >= 0);
+#ifdef FV_NO_SLOT_PERIODIC
+        cache->periodic = FV_LANEI(1);  // every slot treated as holding a period (A/B runs)
+#endif
     }
     const fv_lanei missing = take & (cache->slot < 0);
     if (FV_ANY(missing) && V->status) fv_status_or(V->status, FV_STATUS_BRICK_MISSING);
@@ -336,8 +341,8 @@ FV_INLINE FvCellLanes fv_locate_lanes(const FvVolumeView* V, fv_lanef x, fv_lane
 // gradients only when shaded. Called once per voxel travelled: every sample
 // cost the default scene (which mostly fits the cache) 8 %, and once per voxel
 // keeps the gain on the 256^3 lattice (-12 %).
-FV_INLINE void fv_prefetch_ahead_lanes(const FvVolumeView* V, const FvRayLanes* r, fv_lanef t, fv_lanei take,
-                                       const FvSlotCacheLanes* cache, int gradients, int periods) {
+FV_HOT_INLINE void fv_prefetch_ahead_lanes(const FvVolumeView* V, const FvRayLanes* r, fv_lanef t, fv_lanei take,
+                                           const FvSlotCacheLanes* cache, int gradients, int periods) {
     if (!(FV_PREFETCH_VOXELS > 0.0f)) return;
     const fv_lanef ta = t + FV_PREFETCH_VOXELS;
     fv_lanef fx, fy, fz;
@@ -398,8 +403,8 @@ FV_INLINE void fv_gradient_row_lanes(FV_GLOBAL const uint* g, fv_lanei i, fv_lan
     *wsum += ka + kb;
 }
 
-FV_INLINE void fv_cell_gradient_lanes(const FvVolumeView* V, const FvCellLanes* c, fv_lanef* gx, fv_lanef* gy,
-                                      fv_lanef* gz) {
+FV_HOT_INLINE void fv_cell_gradient_lanes(const FvVolumeView* V, const FvCellLanes* c, fv_lanef* gx, fv_lanef* gy,
+                                          fv_lanef* gz) {
     const int e = fv_slot_edge(V->brick_shift);
     const fv_lanei b0 = c->base, b1 = c->base + e * e;
     const fv_lanef ux = 1.0f - c->tx, uy = 1.0f - c->ty, uz = 1.0f - c->tz;
@@ -436,8 +441,8 @@ FV_INLINE fv_lanei fv_cell_period_lanes(const FvVolumeView* V, const FvCellLanes
 }
 
 // fv_shade, lane-wise, on the lanes in `take`; rgb in and out.
-FV_INLINE void fv_shade_lanes(FV_CONSTANT const FvRenderParams* P, const FvRayLanes* r, fv_lanef gx, fv_lanef gy,
-                              fv_lanef gz, fv_lanei take, fv_lanef* cr, fv_lanef* cg, fv_lanef* cb) {
+FV_HOT_INLINE void fv_shade_lanes(FV_CONSTANT const FvRenderParams* P, const FvRayLanes* r, fv_lanef gx, fv_lanef gy,
+                                  fv_lanef gz, fv_lanei take, fv_lanef* cr, fv_lanef* cg, fv_lanef* cb) {
     // |g| from the reciprocal square root and the weight by a reciprocal: a
     // square root and a division per sample were a visible share of shading
     // (g = 0 gives NaN here, which the mask below excludes)
@@ -502,9 +507,9 @@ FV_INLINE int fv_uses_packets(FV_CONSTANT const FvRenderParams* P) {
     return P->mode == FV_MODE_COMPOSITE && P->order == FV_ORDER_FRONT_TO_BACK;
 }
 
-FV_INLINE FvPixelLanes fv_march_front_to_back_lanes(FV_CONSTANT const FvRenderParams* P,
-                                                    FV_GLOBAL const uint* lut, FV_GLOBAL const float4* palette,
-                                                    const FvVolumeView* V, fv_lanei px, fv_lanei py, fv_lanei valid) {
+FV_INLINE FvPixelLanes fv_march_front_to_back_lanes(FV_CONSTANT const FvRenderParams* P, FV_GLOBAL const uint* lut,
+                                                    FV_GLOBAL const float4* palette, const FvVolumeView* V, fv_lanei px,
+                                                    fv_lanei py, fv_lanei valid) {
     const FvRayLanes r = fv_camera_ray_lanes(P, px, py, valid);
     FvPixelLanes out;
     out.r = out.g = out.b = out.a = FV_LANEF(0.0f);
@@ -539,6 +544,7 @@ FV_INLINE FvPixelLanes fv_march_front_to_back_lanes(FV_CONSTANT const FvRenderPa
     FvSlotCacheLanes slots;
     slots.brick = FV_LANEI(-1);
     slots.slot = FV_LANEI(0);
+    slots.periodic = FV_LANEI(0);
     const int k_max = fv_hmax_lanes(select(FV_LANEI(-FV_INT_MAX), r.k1, r.hit));
     int k = fv_hmin_lanes(select(FV_LANEI(FV_INT_MAX), r.k0, r.hit));
     int next_prefetch = k;
@@ -578,7 +584,8 @@ FV_INLINE FvPixelLanes fv_march_front_to_back_lanes(FV_CONSTANT const FvRenderPa
         const FvCellLanes c = fv_locate_lanes(V, x, y, z, take, &slots);
         fv_touch_lanes(V, c.brick, take, &last_brick);
         if (k >= next_prefetch) {
-            fv_prefetch_ahead_lanes(V, &r, t, take, &slots, P->shading != FV_SHADING_NONE, P->palette_size > 0);
+            fv_prefetch_ahead_lanes(V, &r, t, take, &slots, P->shading != FV_SHADING_NONE,
+                                    P->palette_size > 0 && FV_ANY(take & (slots.periodic != 0)));
             next_prefetch = k + prefetch_every;
         }
         // classify (fv_classify)
@@ -597,10 +604,13 @@ FV_INLINE FvPixelLanes fv_march_front_to_back_lanes(FV_CONSTANT const FvRenderPa
         fv_lanef cr = fv_lerp_lanes(entry[0], entry[4], lt);
         fv_lanef cg = fv_lerp_lanes(entry[1], entry[5], lt);
         fv_lanef cb = fv_lerp_lanes(entry[2], entry[6], lt);
-        if (P->palette_size > 0) {
+        // period colouring, where the lane's brick holds a period at all: most
+        // visible samples lie in escape shells, whose bricks have none
+        const fv_lanei maybe_coloured = vis & (slots.periodic != 0);
+        if (P->palette_size > 0 && FV_ANY(maybe_coloured)) {
             fv_lanef inside;
             const fv_lanei period = fv_cell_period_lanes(V, &c, &inside);
-            const fv_lanei coloured = vis & (period > 0);
+            const fv_lanei coloured = maybe_coloured & (period > 0);
             if (FV_ANY(coloured)) {
                 const fv_lanei pi = select(FV_LANEI(0), (period - 1) % P->palette_size, coloured);
                 cr = select(cr, fv_lerp_lanes(cr, FV_GATHER4(palette, pi, x), inside), coloured);

@@ -21,6 +21,7 @@ typedef struct {
     FV_GLOBAL const float* values;
     FV_GLOBAL const uint* gradients;    // d value / d voxel, packed (fv_pack_gradient); same indexing
     FV_GLOBAL const uchar* periods;     // attracting-cycle length, 0 = none/unknown
+    FV_GLOBAL const uchar* slot_periodic;  // per slot: 1 when a voxel of it, apron included, has a period
     FV_GLOBAL const int* page_table;    // level-0 brick index -> slot, -1 = not resident
     FV_GLOBAL uchar* touched;           // per brick index, set to 1 when sampled (fv_touch); null: not recorded
     FV_GLOBAL uint* status;             // FV_STATUS_* bits; null: not recorded
