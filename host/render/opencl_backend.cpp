@@ -340,6 +340,7 @@ FrameStats OpenClBackend::render(const FvRenderParams& p, const std::vector<FvLu
             s_->buildMacroGrid(p.macro_shift);
             occupancy = macroOccupancy(s_->grid, lut, p);
             kp.skip_empty = anyEmptyCell(occupancy, s_->grid) ? 1 : 0;
+            if (!kp.skip_empty) occupancy.assign(1, 1);  // the kernel reads none of it
             stats.skip_setup_seconds = secondsSince(ts);
         }
         occupancy.resize(occupancy.size() + FV_BYTE_GATHER_PAD, 0);
