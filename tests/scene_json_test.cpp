@@ -350,6 +350,15 @@ TEST(SceneJsonBadInput, Camera) {
         "camera.up: must not be parallel to the view direction");
     EXPECT_MESSAGE_HAS(errorOfJson(R"({"camera": {"up": [0, 0, 0]}})"),
                        "camera.up: must not be the zero vector");
+    // 10^7 world units at 63.7 voxels per unit and step 0.5: 1.3e9 samples, beyond 2^24
+    EXPECT_MESSAGE_HAS(errorOfJson(R"({"camera": {"eye": [0, 0, 1e7], "target": [0, 0, 0], "up": [0, 1, 0]}})"),
+                       "camera.eye: the far side of the volume is");
+    EXPECT_MESSAGE_HAS(errorOfJson(R"({"camera": {"eye": [0, 0, 1e5], "target": [0, 0, 0], "up": [0, 1, 0]},
+                                       "render": {"step": 0.25}})"),
+                       "move the camera closer or raise render.step");
+    // 10^4 units away (1.3e6 samples) is accepted
+    EXPECT_EQ(fromJson(R"({"camera": {"eye": [0, 0, 1e4], "target": [0, 0, 0], "up": [0, 1, 0]}})").camera.eye[2],
+              1e4);
 }
 
 TEST(SceneJsonBadInput, Lights) {

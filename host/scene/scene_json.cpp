@@ -29,6 +29,7 @@ constexpr std::size_t kMaxLights = 4;         // counting the headlight
 // One colour per period 1..max_period (<= 255), with room to spare.
 constexpr std::size_t kMaxPaletteColours = 256;
 constexpr double kOrthonormalTolerance = 1e-6;
+constexpr double kMaxSamplesFromEye = 16777216;  // 2^24: sample indices exact in float
 constexpr double kParallelTolerance = 1e-6;  // |sin| of the angle between camera up and view
 
 // ---------------------------------------------------------------------------
@@ -516,6 +517,32 @@ void validateScene(const Scene& s, const Reader& r) {
     if (length3(cross(c.up, view)) <= kParallelTolerance * upLength * viewLength) {
         r.fail("camera.up",
                "must not be parallel to the view direction (camera.target - camera.eye)");
+    }
+    // The ray caster counts samples from the eye in float and int
+    // (t = (k + jitter) * step): beyond 2^24 samples k is no longer exact in
+    // float and the image would silently degrade, so a camera that far away is refused.
+    {
+        double far = 0, voxels_per_world = 0;
+        for (int corner = 0; corner < 8; ++corner) {
+            Vec3 d;
+            for (std::size_t a = 0; a < 3; ++a) d[a] = ((corner >> a) & 1 ? l.box_max[a] : l.box_min[a]) - c.eye[a];
+            far = std::max(far, length3(d));
+        }
+        if (c.projection == Projection::Orthographic) {
+            const double half_h = c.ortho_height / 2, half_w = half_h * s.render.width / s.render.height;
+            far += std::sqrt(half_h * half_h + half_w * half_w);
+        }
+        for (std::size_t a = 0; a < 3; ++a)
+            voxels_per_world = std::max(voxels_per_world, (l.dims[a] - 1) / (l.box_max[a] - l.box_min[a]));
+        const double samples = far * voxels_per_world / s.render.step;
+        if (!(samples <= kMaxSamplesFromEye)) {
+            const std::string count = samples < 1e15 ? std::to_string(std::llround(samples)) : formatNumber(samples);
+            r.fail("camera.eye", "the far side of the volume is " + count +
+                                     " samples from the camera at render.step " + formatNumber(s.render.step) +
+                                     ", more than the 16777216 (2^24)" +
+                                     " the ray caster can count exactly: move the camera closer or raise "
+                                     "render.step");
+        }
     }
 
     const auto& slice = s.fractal.slice;
