@@ -13,10 +13,12 @@
 // between phases lasting minutes, so only frames interleaved within seconds
 // compare fairly.
 #include <algorithm>
+#include <charconv>
 #include <cstdio>
 #include <cstdlib>
 #include <stdexcept>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "bench/bench_scenes.h"
@@ -36,8 +38,12 @@ double median(std::vector<double> v) {
 std::pair<int, std::string> splitMacroCell(const std::string& options) {
     if (options.rfind("m=", 0) != 0) return {0, options};
     const auto space = options.find(' ');
-    const int m = std::atoi(options.substr(2, space - 2).c_str());
-    if (m < 2) throw std::runtime_error("bad macro cell in '" + options + "'");
+    const std::string digits = options.substr(2, space == std::string::npos ? std::string::npos : space - 2);
+    int m = 0;
+    const auto [end, ec] = std::from_chars(digits.data(), digits.data() + digits.size(), m);
+    if (ec != std::errc() || end != digits.data() + digits.size())
+        throw std::runtime_error("bad macro cell in '" + options + "'");
+    macroShift(m);  // a power of two in [2, 64], else InputError
     return {m, space == std::string::npos ? "" : options.substr(space + 1)};
 }
 

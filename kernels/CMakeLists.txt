@@ -22,7 +22,9 @@ add_library(fracvol_kernels STATIC ${generated} sources.h)
 target_include_directories(fracvol_kernels PUBLIC ${PROJECT_SOURCE_DIR})
 
 # Optional compile-time check of every kernel with clang's OpenCL front end, so
-# a kernel typo fails the build instead of a user's first render.
+# a kernel typo fails the build instead of a user's first render: once as a
+# device without AVX-512 compiles it (the portable gathers and lane tests),
+# once with the AVX-512 branches that PoCL takes on this project's machines.
 find_program(FRACVOL_CLANG NAMES clang-14 clang)
 if(FRACVOL_CLANG)
   foreach(name IN LISTS FRACVOL_KERNEL_SOURCES)
@@ -31,6 +33,8 @@ if(FRACVOL_CLANG)
       OUTPUT ${stamp}
       COMMAND ${FRACVOL_CLANG} -x cl -cl-std=CL1.2 -Xclang -finclude-default-header -fsyntax-only
               -Werror -I${CMAKE_CURRENT_SOURCE_DIR} ${CMAKE_CURRENT_SOURCE_DIR}/${name}.cl
+      COMMAND ${FRACVOL_CLANG} -x cl -cl-std=CL1.2 -Xclang -finclude-default-header -fsyntax-only
+              -Werror -mavx512f -mavx512dq -I${CMAKE_CURRENT_SOURCE_DIR} ${CMAKE_CURRENT_SOURCE_DIR}/${name}.cl
       COMMAND ${CMAKE_COMMAND} -E touch ${stamp}
       DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${name}.cl ${FRACVOL_SHARED_HEADERS}
       COMMENT "Checking kernel ${name}.cl with clang"

@@ -123,11 +123,12 @@ TEST(BrickPoolTest, SlotsHoldTheLatticeVoxelsWithTheirApron) {
                 for (int lz = 0; lz < e; ++lz)
                     for (int ly = 0; ly < e; ++ly)
                         for (int lx = 0; lx < e; ++lx) {
-                            const std::size_t src = flatIndex(d, std::min(id.x * b + lx, d[0] - 1),
-                                                              std::min(id.y * b + ly, d[1] - 1),
-                                                              std::min(id.z * b + lz, d[2] - 1));
+                            const std::size_t src =
+                                flatIndex(d, std::min(id.x * b + lx, d[0] - 1), std::min(id.y * b + ly, d[1] - 1),
+                                          std::min(id.z * b + lz, d[2] - 1));
                             const std::size_t dst = std::size_t(slot) * e * e * e + lx + e * (ly + e * lz);
-                            ASSERT_EQ(pool.values[dst], l.values[src]) << "brick " << brick << " local " << lx << "," << ly << "," << lz;
+                            ASSERT_EQ(pool.values[dst], l.values[src])
+                                << "brick " << brick << " local " << lx << "," << ly << "," << lz;
                             ASSERT_EQ(pool.gradients[dst], shared::fv_pack_gradient(l.gradients[src]));
                             ASSERT_EQ(pool.periods[dst], l.periods[src]);
                         }
@@ -154,12 +155,19 @@ TEST(BrickPoolTest, SlotsWithAPeriodAreFlaggedApronIncluded) {
     }
     // x = 8 lies in bricks 1 and 2 along x, y = 4 in bricks 0 and 1, z = 12 in bricks 2 and 3
     EXPECT_EQ(flagged, 8);
+    // free slots stay unflagged; the byte gathers' padding follows the slots
+    EXPECT_EQ(pool.slot_periodic.size(), std::size_t(pool.slots) + FV_BYTE_GATHER_PAD);
+    const auto roomy = buildBrickPool(l, 4, pool.layout.count() + 3);
+    for (int slot = 0; slot < roomy.slots; ++slot)
+        EXPECT_EQ(roomy.slot_periodic[slot], roomy.slot_brick[slot] < 0 ? 0 : pool.slot_periodic[slot])
+            << "slot " << slot;
 }
 
 // The lattice's gradients as the pool stores them: packed and unpacked.
 std::vector<float4> packedGradients(const HostLattice& l) {
     std::vector<float4> g(l.gradients.size());
-    for (std::size_t i = 0; i < g.size(); ++i) g[i] = shared::fv_unpack_gradient(shared::fv_pack_gradient(l.gradients[i]));
+    for (std::size_t i = 0; i < g.size(); ++i)
+        g[i] = shared::fv_unpack_gradient(shared::fv_pack_gradient(l.gradients[i]));
     return g;
 }
 
@@ -290,8 +298,8 @@ TEST(BrickRenderTest, ImagesAreIndependentOfBrickSizeAndBricksAreCounted) {
         for (RenderBackend* be : {cl.get(), ref.get()}) {
             be->configureBricks(b);
             Image img;
-            const auto st = be->render(makeRenderParams(s), bakeTransferFunction(s.transfer),
-                                       periodPalette(s.transfer), img, {});
+            const auto st =
+                be->render(makeRenderParams(s), bakeTransferFunction(s.transfer), periodPalette(s.transfer), img, {});
             EXPECT_GT(st.bricks_touched, 0u) << be->name() << " B " << b;
             EXPECT_LE(st.bricks_touched, st.bricks) << be->name() << " B " << b;
             if (be == ref.get()) {
@@ -301,8 +309,10 @@ TEST(BrickRenderTest, ImagesAreIndependentOfBrickSizeAndBricksAreCounted) {
         }
         // the kernel and the twin touch the same bricks
         Image a;
-        const auto sa = cl->render(makeRenderParams(s), bakeTransferFunction(s.transfer), periodPalette(s.transfer), a, {});
-        const auto sb = ref->render(makeRenderParams(s), bakeTransferFunction(s.transfer), periodPalette(s.transfer), a, {});
+        const auto sa =
+            cl->render(makeRenderParams(s), bakeTransferFunction(s.transfer), periodPalette(s.transfer), a, {});
+        const auto sb =
+            ref->render(makeRenderParams(s), bakeTransferFunction(s.transfer), periodPalette(s.transfer), a, {});
         EXPECT_EQ(sa.bricks_touched, sb.bricks_touched) << "B " << b;
     }
     // OpenCL at B = 8 and 64: bit-identical images
@@ -320,7 +330,8 @@ TEST(BrickRenderTest, ImagesAreIndependentOfBrickSizeAndBricksAreCounted) {
     cl->setLattice(test::syntheticLattice(d, [](int x, int y, int z) { return float(x + y + z); }));
     cl->configureBricks(8);
     Image img;
-    const auto st = cl->render(makeRenderParams(syn), bakeTransferFunction(syn.transfer), periodPalette(syn.transfer), img, {});
+    const auto st =
+        cl->render(makeRenderParams(syn), bakeTransferFunction(syn.transfer), periodPalette(syn.transfer), img, {});
     EXPECT_EQ(st.bricks, std::uint64_t(4 * 3 * 5));
     EXPECT_EQ(st.bricks_touched, st.bricks);
 }
@@ -347,7 +358,8 @@ TEST(PackedGradientTest, ComponentsWithinOnePart255OfTheLargest) {
     }
     EXPECT_LE(worst_angle, std::sqrt(3.0) / 255);
     const auto roundTrip = [](float4 g) { return shared::fv_unpack_gradient(shared::fv_pack_gradient(g)); };
-    for (const float4 g : {float4{0, 0, 0, 0}, float4{NAN, 1, 0, 0}, float4{INFINITY, 0, 0, 0}, float4{1e-9f, 0, 0, 0}}) {
+    for (const float4 g :
+         {float4{0, 0, 0, 0}, float4{NAN, 1, 0, 0}, float4{INFINITY, 0, 0, 0}, float4{1e-9f, 0, 0, 0}}) {
         const float4 h = roundTrip(g);
         EXPECT_EQ(h.x, 0.0f);
         EXPECT_EQ(h.y, 0.0f);

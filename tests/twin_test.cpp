@@ -1,6 +1,8 @@
 // The OpenCL kernels against the C++ twin on small scenes of every mode.
 #include <gtest/gtest.h>
 
+#include <algorithm>
+
 #include "host/render/frame_params.h"
 #include "host/render/opencl_backend.h"
 #include "tests/test_support.h"
@@ -36,7 +38,8 @@ TEST_P(TwinTest, KernelMatchesTwin) {
     const auto d = test::compareImages(a, b, 1e-4);
     const bool ok = d.mean_abs <= 1e-5 && d.fraction_within >= 0.995;
     EXPECT_TRUE(ok) << GetParam().name << ": mean " << d.mean_abs << " max " << d.max_abs << " within "
-                    << d.fraction_within << "; " << (ok ? "" : test::writeFailureImages("twin_" + GetParam().name, a, b));
+                    << d.fraction_within << "; "
+                    << (ok ? "" : test::writeFailureImages("twin_" + GetParam().name, a, b));
     EXPECT_NEAR(double(sa.samples), double(sb.samples), 1e-3 * sb.samples);
     double alpha = 0;
     for (std::size_t i = 3; i < b.rgba.size(); i += 4) alpha += b.rgba[i];
@@ -71,37 +74,56 @@ TEST(PortableGathersTest, KernelMatchesTwin) {
     }
 }
 
-INSTANTIATE_TEST_SUITE_P(
-    Scenes, TwinTest,
-    ::testing::Values(TwinCase{"default", [](Scene&) {}},
-                      TwinCase{"phong_backtofront", [](Scene& s) {
-                                   s.shading.model = ShadingModel::Phong;
-                                   s.render.order = CompositeOrder::BackToFront;
-                               }},
-                      TwinCase{"orthographic_jitter", [](Scene& s) {
-                                   s.camera.projection = Projection::Orthographic;
-                                   s.render.jitter = true;
-                               }},
-                      TwinCase{"mip", [](Scene& s) { s.render.mode = RenderMode::Mip; }},
-                      TwinCase{"isosurface", [](Scene& s) {
-                                   s.render.mode = RenderMode::Isosurface;
-                                   s.render.iso_value = 0.9;
-                               }},
-                      TwinCase{"mandelbrot", [](Scene& s) {
-                                   s.fractal.formula = Formula::Mandelbrot;
-                                   s.lattice.box_min = {-2.0, -1.3, -1.3};
-                                   s.lattice.box_max = {0.6, 1.3, 1.3};
-                                   s.camera.target = {-0.7, 0, 0};
-                               }},
-                      // partial pixel blocks at the right and bottom edges, a Phong light loop
-                      TwinCase{"odd_size_two_lights", [](Scene& s) {
-                                   s.render.width = 45;
-                                   s.render.height = 38;
-                                   s.shading.model = ShadingModel::Phong;
-                                   s.shading.lights = {Light{{0.3, -0.5, 0.8}, {1.0, 0.9, 0.8}, 0.8},
-                                                       Light{{-0.6, 0.2, 0.4}, {0.5, 0.6, 1.0}, 0.5}};
-                               }}),
-    [](const auto& info) { return info.param.name; });
+// The lattice kernel's escape loop with the or-tree lane test (fv_any) and
+// plain inlining gives the same lattice, bit for bit, as the default build.
+TEST(PortableGathersTest, LatticeMatchesDefaultBuild) {
+    const Scene s = test::smallDefaultScene(40, 8);
+    OpenClBackend portable("", "-DFV_NO_HW_GATHER -DFV_ANY_OR_TREE -DFV_NO_HOT_INLINE"), plain("", "");
+    portable.generateFractal(makeFractalParams(s.fractal, s.lattice));
+    plain.generateFractal(makeFractalParams(s.fractal, s.lattice));
+    const HostLattice a = portable.readLattice(), b = plain.readLattice();
+    EXPECT_EQ(a.values, b.values);
+    EXPECT_EQ(a.periods, b.periods);
+    EXPECT_GT(std::count_if(b.periods.begin(), b.periods.end(), [](std::uint8_t p) { return p > 0; }), 0)
+        << "the lattice must hold interior points";
+}
+
+INSTANTIATE_TEST_SUITE_P(Scenes, TwinTest,
+                         ::testing::Values(TwinCase{"default", [](Scene&) {}},
+                                           TwinCase{"phong_backtofront",
+                                                    [](Scene& s) {
+                                                        s.shading.model = ShadingModel::Phong;
+                                                        s.render.order = CompositeOrder::BackToFront;
+                                                    }},
+                                           TwinCase{"orthographic_jitter",
+                                                    [](Scene& s) {
+                                                        s.camera.projection = Projection::Orthographic;
+                                                        s.render.jitter = true;
+                                                    }},
+                                           TwinCase{"mip", [](Scene& s) { s.render.mode = RenderMode::Mip; }},
+                                           TwinCase{"isosurface",
+                                                    [](Scene& s) {
+                                                        s.render.mode = RenderMode::Isosurface;
+                                                        s.render.iso_value = 0.9;
+                                                    }},
+                                           TwinCase{"mandelbrot",
+                                                    [](Scene& s) {
+                                                        s.fractal.formula = Formula::Mandelbrot;
+                                                        s.lattice.box_min = {-2.0, -1.3, -1.3};
+                                                        s.lattice.box_max = {0.6, 1.3, 1.3};
+                                                        s.camera.target = {-0.7, 0, 0};
+                                                    }},
+                                           // partial pixel blocks at the right and bottom edges, a Phong light loop
+                                           TwinCase{"odd_size_two_lights",
+                                                    [](Scene& s) {
+                                                        s.render.width = 45;
+                                                        s.render.height = 38;
+                                                        s.shading.model = ShadingModel::Phong;
+                                                        s.shading.lights = {
+                                                            Light{{0.3, -0.5, 0.8}, {1.0, 0.9, 0.8}, 0.8},
+                                                            Light{{-0.6, 0.2, 0.4}, {0.5, 0.6, 1.0}, 0.5}};
+                                                    }}),
+                         [](const auto& info) { return info.param.name; });
 
 }  // namespace
 }  // namespace fracvol

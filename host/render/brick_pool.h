@@ -45,8 +45,8 @@ struct HostBrickPool {
     std::vector<std::uint32_t> gradients;  // packed (fv_pack_gradient)
     std::vector<std::uint8_t> periods;
     std::vector<std::uint8_t> slot_periodic;  // per slot (FvVolumeView::slot_periodic), gather padding after
-    std::vector<int> page_table;  // brick index -> slot, -1 = not resident
-    std::vector<int> slot_brick;  // slot -> brick index, -1 = free
+    std::vector<int> page_table;              // brick index -> slot, -1 = not resident
+    std::vector<int> slot_brick;              // slot -> brick index, -1 = free
 };
 
 // Identity residency: brick i in slot i for every brick (the only kind for now).

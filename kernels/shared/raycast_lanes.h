@@ -137,27 +137,45 @@ FV_INLINE fv_lanei fv_macro_index_lanes(const FvVolumeView* V, fv_lanef x, fv_la
            cells_x * (fv_macro_axis_lanes(y, V->dims_y, shift) + cells_y * fv_macro_axis_lanes(z, V->dims_z, shift));
 }
 
-// The furthest t of cell c's interior (shrunk by FV_MACRO_MARGIN) along one axis.
-FV_INLINE fv_lanef fv_cell_exit_lanes(fv_lanef t_lim, fv_lanei c, int m, fv_lanef o, fv_lanef inv) {
-    const fv_lanef lo = FV_CONVERT_LANEF(c * m) + FV_MACRO_MARGIN, hi = FV_CONVERT_LANEF((c + 1) * m) - FV_MACRO_MARGIN;
-    const fv_lanef t_lo = (lo - o) * inv, t_hi = (hi - o) * inv;
-    return select(fmin(t_lim, fmax(t_lo, t_hi)), t_lim, inv == 0.0f);
+// Each lane's trilinear cell (fv_cell_axis's clamping) per axis: its macro
+// cell at any level is this >> shift, so a lookup of both levels converts the
+// position once.
+typedef struct {
+    fv_lanei x, y, z;
+} FvVoxelLanes;
+
+FV_INLINE FvVoxelLanes fv_voxel_cell_lanes(const FvVolumeView* V, fv_lanef x, fv_lanef y, fv_lanef z) {
+    FvVoxelLanes v;
+    v.x = min(FV_CONVERT_LANEI(clamp(x, 0.0f, (float)(V->dims_x - 1))), V->dims_x - 2);
+    v.y = min(FV_CONVERT_LANEI(clamp(y, 0.0f, (float)(V->dims_y - 1))), V->dims_y - 2);
+    v.z = min(FV_CONVERT_LANEI(clamp(z, 0.0f, (float)(V->dims_z - 1))), V->dims_z - 2);
+    return v;
 }
 
-// fv_macro_run (growing t) for cell `cell` (level `shift`) of each lane's
-// sample k, unverified: the last sample predicted inside the cell shrunk by
-// FV_MACRO_MARGIN. Good enough for a non-empty cell: a sample taken past its
+// The exit of cell c's interior (shrunk by FV_MACRO_MARGIN) along one axis,
+// as a bound on t: the cell's far plane in the ray's direction, so one
+// product per axis (`far_side` = m - FV_MACRO_MARGIN).
+FV_INLINE fv_lanef fv_cell_exit_lanes(fv_lanef t_lim, fv_lanei c, int m, float far_side, fv_lanef o, fv_lanef inv) {
+    const fv_lanef plane = FV_CONVERT_LANEF(c * m) + select(FV_LANEF(FV_MACRO_MARGIN), FV_LANEF(far_side), inv > 0.0f);
+    return select(fmin(t_lim, (plane - o) * inv), t_lim, inv == 0.0f);
+}
+
+// fv_macro_run (growing t) for the cell (cx, cy, cz) of level `shift` that
+// holds each lane's sample k, unverified: the last sample predicted inside
+// the cell shrunk by FV_MACRO_MARGIN. Good enough for a non-empty cell: a sample taken past its
 // end lies in a neighbour, and if that is empty it classifies to alpha 0, so
 // the image cannot change. A run that is skipped must be verified
 // (fv_verify_run_lanes).
-FV_HOT_INLINE fv_lanei fv_predict_run_lanes(const FvVolumeView* V, const FvRayLanes* r, float step, fv_lanei k,
-                                            fv_lanef px, fv_lanef py, fv_lanef pz, int shift) {
+FV_HOT_INLINE fv_lanei fv_predict_run_lanes(const FvRayLanes* r, float step, fv_lanei k, fv_lanei cx, fv_lanei cy,
+                                            fv_lanei cz, int shift) {
     const int m = 1 << shift;
+    const float far_side = (float)m - FV_MACRO_MARGIN;
     fv_lanef t_lim = FV_LANEF(FV_INFINITY);
-    t_lim = fv_cell_exit_lanes(t_lim, fv_macro_axis_lanes(px, V->dims_x, shift), m, r->ox, r->ix);
-    t_lim = fv_cell_exit_lanes(t_lim, fv_macro_axis_lanes(py, V->dims_y, shift), m, r->oy, r->iy);
-    t_lim = fv_cell_exit_lanes(t_lim, fv_macro_axis_lanes(pz, V->dims_z, shift), m, r->oz, r->iz);
-    const fv_lanef u = clamp(t_lim / step - r->jitter, FV_CONVERT_LANEF(k), FV_CONVERT_LANEF(r->k1));
+    t_lim = fv_cell_exit_lanes(t_lim, cx, m, far_side, r->ox, r->ix);
+    t_lim = fv_cell_exit_lanes(t_lim, cy, m, far_side, r->oy, r->iy);
+    t_lim = fv_cell_exit_lanes(t_lim, cz, m, far_side, r->oz, r->iz);
+    // a product, not a quotient: the prediction need not be exact (above)
+    const fv_lanef u = clamp(t_lim * (1.0f / step) - r->jitter, FV_CONVERT_LANEF(k), FV_CONVERT_LANEF(r->k1));
     return FV_CONVERT_LANEI(floor(u));
 }
 
@@ -203,13 +221,14 @@ typedef struct {
 // The run of one lane's sample j in the cell of level `shift` it lies in
 // (fv_macro_run): its occupancy byte in *occupied, and the run's end, verified
 // where the cell is empty (*empty set) and predicted where it is not.
-FV_HOT_INLINE fv_lanei fv_cell_run_lanes(const FvVolumeView* V, const FvRayLanes* r, float step, fv_lanei j, fv_lanef x,
-                                         fv_lanef y, fv_lanef z, fv_lanei lookup, int shift, int cells_x, int cells_y,
-                                         FV_GLOBAL const uchar* occupancy, FvPixelLanes* out, fv_lanei* occupied,
-                                         fv_lanei* empty) {
-    const fv_lanei cell = select(FV_LANEI(0), fv_macro_index_lanes(V, x, y, z, shift, cells_x, cells_y), lookup);
+FV_HOT_INLINE fv_lanei fv_cell_run_lanes(const FvVolumeView* V, const FvRayLanes* r, float step, fv_lanei j,
+                                         const FvVoxelLanes* voxel, fv_lanei lookup, int shift, int cells_x,
+                                         int cells_y, FV_GLOBAL const uchar* occupancy, FvPixelLanes* out,
+                                         fv_lanei* occupied, fv_lanei* empty) {
+    const fv_lanei cx = voxel->x >> shift, cy = voxel->y >> shift, cz = voxel->z >> shift;
+    const fv_lanei cell = select(FV_LANEI(0), cx + cells_x * (cy + cells_y * cz), lookup);
     out->cells += select(FV_LANEI(0), FV_LANEI(1), lookup);
-    fv_lanei e = fv_predict_run_lanes(V, r, step, j, x, y, z, shift);
+    fv_lanei e = fv_predict_run_lanes(r, step, j, cx, cy, cz, shift);
     *occupied = FV_GATHER_BYTES(occupancy, cell);
     *empty = lookup & (*occupied == 0);
     if (FV_ANY(*empty)) e = select(e, fv_verify_run_lanes(V, r, step, j, e, cell, shift, cells_x, cells_y), *empty);
@@ -226,13 +245,13 @@ FV_HOT_INLINE void fv_classify_next_run_lanes(const FvVolumeView* V, const FvRay
                                               FvSkipLanes* s, FvPixelLanes* out) {
     const fv_lanei j = s->horizon + 1;
     const fv_lanef t = fv_sample_t_lanes(r, j, step);
-    const fv_lanef x = r->ox + r->dx * t, y = r->oy + r->dy * t, z = r->oz + r->dz * t;
+    const FvVoxelLanes voxel = fv_voxel_cell_lanes(V, r->ox + r->dx * t, r->oy + r->dy * t, r->oz + r->dz * t);
     fv_lanei occupied, empty_here, end = s->horizon, empty = FV_LANEI(0);
     const fv_lanei coarse = lookup & (j > s->known_coarse);
     fv_lanei fine = lookup & !coarse;
     if (FV_ANY(coarse)) {
         const fv_lanei e =
-            fv_cell_run_lanes(V, r, step, j, x, y, z, coarse, V->macro_shift + FV_MACRO_COARSE_SHIFT, V->coarse_cells_x,
+            fv_cell_run_lanes(V, r, step, j, &voxel, coarse, V->macro_shift + FV_MACRO_COARSE_SHIFT, V->coarse_cells_x,
                               V->coarse_cells_y, V->occupancy + V->coarse_offset, out, &occupied, &empty_here);
         s->known_coarse = select(s->known_coarse, e, coarse & (occupied != 0));
         // empty, or every fine cell of it non-empty: the coarse run decides
@@ -241,7 +260,7 @@ FV_HOT_INLINE void fv_classify_next_run_lanes(const FvVolumeView* V, const FvRay
         fine = fine | (coarse & (occupied == 1));
     }
     if (FV_ANY(fine)) {
-        const fv_lanei e = fv_cell_run_lanes(V, r, step, j, x, y, z, fine, V->macro_shift, V->cells_x, V->cells_y,
+        const fv_lanei e = fv_cell_run_lanes(V, r, step, j, &voxel, fine, V->macro_shift, V->cells_x, V->cells_y,
                                              V->occupancy, out, &occupied, &empty_here);
         end = select(end, e, fine);
         empty = empty | empty_here;
@@ -312,8 +331,7 @@ FV_HOT_INLINE FvCellLanes fv_locate_lanes(const FvVolumeView* V, fv_lanef x, fv_
     if (FV_ANY(c.brick != cache->brick)) {
         cache->slot = FV_GATHERI(V->page_table, max(c.brick, 0));
         cache->brick = c.brick;
-        cache->periodic =
-            select(FV_LANEI(0), FV_GATHER_BYTES(V->slot_periodic, max(cache->slot, 0)), cache->slot >= 0);
+        cache->periodic = select(FV_LANEI(0), FV_GATHER_BYTES(V->slot_periodic, max(cache->slot, 0)), cache->slot >= 0);
 #ifdef FV_NO_SLOT_PERIODIC
         cache->periodic = FV_LANEI(1);  // every slot treated as holding a period (A/B runs)
 #endif
@@ -337,8 +355,8 @@ FV_HOT_INLINE FvCellLanes fv_locate_lanes(const FvVolumeView* V, fv_lanef x, fv_
 // Why: a 256^3 lattice is far larger than the caches, and a gather waits for
 // its slowest lane, so the first gather of every sample stalled on memory
 // (a quarter of the frame). Only lanes whose cell ahead is in their current
-// brick are fetched (its slot is known); periods only when they are coloured,
-// gradients only when shaded. Called once per voxel travelled: every sample
+// brick are fetched (its slot is known); periods only when they are coloured
+// and some lane's slot holds a period, gradients only when shaded. Called once per voxel travelled: every sample
 // cost the default scene (which mostly fits the cache) 8 %, and once per voxel
 // keeps the gain on the 256^3 lattice (-12 %).
 FV_HOT_INLINE void fv_prefetch_ahead_lanes(const FvVolumeView* V, const FvRayLanes* r, fv_lanef t, fv_lanei take,

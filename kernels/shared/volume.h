@@ -11,20 +11,20 @@
 #ifndef FV_SHARED_VOLUME_H
 #define FV_SHARED_VOLUME_H
 
-#include "types.h"
 #include "brick.h"
+#include "types.h"
 
 FV_NAMESPACE_BEGIN
 
 typedef struct {
     // The pool: slots of fv_slot_voxels(brick_shift) voxels, x fastest within a slot.
     FV_GLOBAL const float* values;
-    FV_GLOBAL const uint* gradients;    // d value / d voxel, packed (fv_pack_gradient); same indexing
-    FV_GLOBAL const uchar* periods;     // attracting-cycle length, 0 = none/unknown
+    FV_GLOBAL const uint* gradients;       // d value / d voxel, packed (fv_pack_gradient); same indexing
+    FV_GLOBAL const uchar* periods;        // attracting-cycle length, 0 = none/unknown
     FV_GLOBAL const uchar* slot_periodic;  // per slot: 1 when a voxel of it, apron included, has a period
-    FV_GLOBAL const int* page_table;    // level-0 brick index -> slot, -1 = not resident
-    FV_GLOBAL uchar* touched;           // per brick index, set to 1 when sampled (fv_touch); null: not recorded
-    FV_GLOBAL uint* status;             // FV_STATUS_* bits; null: not recorded
+    FV_GLOBAL const int* page_table;       // level-0 brick index -> slot, -1 = not resident
+    FV_GLOBAL uchar* touched;              // per brick index, set to 1 when sampled (fv_touch); null: not recorded
+    FV_GLOBAL uint* status;                // FV_STATUS_* bits; null: not recorded
     int dims_x;
     int dims_y;
     int dims_z;
@@ -183,8 +183,7 @@ FV_INLINE float fv_axis_difference(FV_GLOBAL const float* values, int index, int
     return (values[hi] - values[lo]) / h;
 }
 
-FV_INLINE float4 fv_voxel_gradient(FV_GLOBAL const float* values, int nx, int ny, int nz, int x, int y,
-                                   int z) {
+FV_INLINE float4 fv_voxel_gradient(FV_GLOBAL const float* values, int nx, int ny, int nz, int x, int y, int z) {
     int index = x + nx * (y + ny * z);
     float4 g;
     g.x = fv_axis_difference(values, index, x, nx, 1);
