@@ -2,6 +2,9 @@
 // Front-to-back compositing marches the block as one packet of FV_LANES rays
 // (kernels/shared/raycast_lanes.h); the other modes march its pixels one by
 // one (kernels/shared/raycast.h).
+#if defined(FV_LANES) && FV_LANES != 16
+#error "the packet ray caster is written for 16 lanes (a 4x4 block); FV_LANES 8 serves the lattice kernels only"
+#endif
 #include "shared/raycast_lanes.h"
 
 #if FV_PACKET_W * FV_PACKET_H != FV_LANES
