@@ -104,7 +104,12 @@ int main(int argc, char** argv) {
         std::fprintf(stderr, "usage: raycast_ab [m=N ]OPTIONS_A [m=N ]OPTIONS_B [FRAMES=20 [vtk|default]]\n");
         return 2;
     }
-    const int frames = argc >= 4 ? std::atoi(argv[3]) : 20;
+    int frames = 20;
+    if (argc >= 4) {
+        const std::string f = argv[3];
+        const auto [end, ec] = std::from_chars(f.data(), f.data() + f.size(), frames);
+        if (ec != std::errc() || end != f.data() + f.size()) frames = 0;  // refused below
+    }
     const std::string scene = argc == 5 ? argv[4] : "vtk";
     if (scene != "vtk" && scene != "default") {
         std::fprintf(stderr, "raycast_ab: SCENE must be vtk or default, got '%s'\n", scene.c_str());
@@ -113,6 +118,14 @@ int main(int argc, char** argv) {
     if (frames < 1 || frames > 10000) {
         std::fprintf(stderr, "raycast_ab: FRAMES must be 1..10000, got '%s'\n", argv[3]);
         return 2;
+    }
+    for (const char* spec : {argv[1], argv[2]}) {
+        try {
+            fracvol::splitMacroCell(spec);
+        } catch (const std::exception& e) {
+            std::fprintf(stderr, "raycast_ab: options '%s': %s\n", spec, e.what());
+            return 2;
+        }
     }
     try {
         return fracvol::run(argv[1], argv[2], frames, scene == "default");

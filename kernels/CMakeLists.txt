@@ -34,7 +34,8 @@ if(FRACVOL_CLANG)
       COMMAND ${FRACVOL_CLANG} -x cl -cl-std=CL1.2 -Xclang -finclude-default-header -fsyntax-only
               -Werror -I${CMAKE_CURRENT_SOURCE_DIR} ${CMAKE_CURRENT_SOURCE_DIR}/${name}.cl
       COMMAND ${FRACVOL_CLANG} -x cl -cl-std=CL1.2 -Xclang -finclude-default-header -fsyntax-only
-              -Werror -mavx512f -mavx512dq -I${CMAKE_CURRENT_SOURCE_DIR} ${CMAKE_CURRENT_SOURCE_DIR}/${name}.cl
+              -Werror -target x86_64-unknown-linux-gnu -mavx512f -mavx512dq -I${CMAKE_CURRENT_SOURCE_DIR}
+              ${CMAKE_CURRENT_SOURCE_DIR}/${name}.cl
       COMMAND ${CMAKE_COMMAND} -E touch ${stamp}
       DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${name}.cl ${FRACVOL_SHARED_HEADERS}
       COMMENT "Checking kernel ${name}.cl with clang"

@@ -356,6 +356,13 @@ TEST(SceneJsonBadInput, Camera) {
     EXPECT_MESSAGE_HAS(errorOfJson(R"({"camera": {"eye": [0, 0, 1e5], "target": [0, 0, 0], "up": [0, 1, 0]},
                                        "render": {"step": 0.25}})"),
                        "move the camera closer or raise render.step");
+    // orthographic: the half diagonal of the image counts too (2^24 samples at step 0.5 are 131709
+    // units at 63.7 voxels per unit; the eye 1.3e5 units away and a 3e3-unit image reach beyond)
+    EXPECT_MESSAGE_HAS(errorOfJson(R"({"camera": {"projection": "orthographic", "eye": [0, 0, 1.3e5],
+                                                  "target": [0, 0, 0], "up": [0, 1, 0], "ortho_height": 3000}})"),
+                       "camera.eye: the far side of the volume is up to");
+    EXPECT_EQ(fromJson(R"({"camera": {"projection": "orthographic", "eye": [0, 0, 1.3e5],
+                                      "target": [0, 0, 0], "up": [0, 1, 0]}})").camera.eye[2], 1.3e5);
     // 10^4 units away (1.3e6 samples) is accepted
     EXPECT_EQ(fromJson(R"({"camera": {"eye": [0, 0, 1e4], "target": [0, 0, 0], "up": [0, 1, 0]}})").camera.eye[2],
               1e4);

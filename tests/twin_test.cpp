@@ -74,11 +74,12 @@ TEST(PortableGathersTest, KernelMatchesTwin) {
     }
 }
 
-// The lattice kernel's escape loop with the or-tree lane test (fv_any) and
-// plain inlining gives the same lattice, bit for bit, as the default build.
-TEST(PortableGathersTest, LatticeMatchesDefaultBuild) {
+// The lattice kernel's escape loop with the or-tree lane test (fv_any), which
+// devices without AVX-512DQ run, gives the same lattice, bit for bit, as the
+// default build (which on this project's machines takes the mask register).
+TEST(PortableLaneTestTest, LatticeMatchesDefaultBuild) {
     const Scene s = test::smallDefaultScene(40, 8);
-    OpenClBackend portable("", "-DFV_NO_HW_GATHER -DFV_ANY_OR_TREE -DFV_NO_HOT_INLINE"), plain("", "");
+    OpenClBackend portable("", "-DFV_ANY_OR_TREE"), plain("", "");
     portable.generateFractal(makeFractalParams(s.fractal, s.lattice));
     plain.generateFractal(makeFractalParams(s.fractal, s.lattice));
     const HostLattice a = portable.readLattice(), b = plain.readLattice();

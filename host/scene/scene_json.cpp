@@ -520,7 +520,11 @@ void validateScene(const Scene& s, const Reader& r) {
     }
     // The ray caster counts samples from the eye in float and int
     // (t = (k + jitter) * step): beyond 2^24 samples k is no longer exact in
-    // float and the image would silently degrade, so a camera that far away is refused.
+    // float and sample indices break, so a camera that far away is refused.
+    // The bound is conservative (the largest voxels-per-world of the three
+    // axes, the farthest corner, the whole half diagonal of an orthographic
+    // image), and kept 2^12 samples clear of 2^24 for the float rounding of
+    // the ray's exit.
     {
         double far = 0, voxels_per_world = 0;
         for (int corner = 0; corner < 8; ++corner) {
@@ -535,9 +539,9 @@ void validateScene(const Scene& s, const Reader& r) {
         for (std::size_t a = 0; a < 3; ++a)
             voxels_per_world = std::max(voxels_per_world, (l.dims[a] - 1) / (l.box_max[a] - l.box_min[a]));
         const double samples = far * voxels_per_world / s.render.step;
-        if (!(samples <= kMaxSamplesFromEye)) {
+        if (!(samples <= kMaxSamplesFromEye - 4096)) {
             const std::string count = samples < 1e15 ? std::to_string(std::llround(samples)) : formatNumber(samples);
-            r.fail("camera.eye", "the far side of the volume is " + count +
+            r.fail("camera.eye", "the far side of the volume is up to " + count +
                                      " samples from the camera at render.step " + formatNumber(s.render.step) +
                                      ", more than the 16777216 (2^24)" +
                                      " the ray caster can count exactly: move the camera closer or raise "

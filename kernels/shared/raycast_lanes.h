@@ -154,7 +154,8 @@ FV_INLINE FvVoxelLanes fv_voxel_cell_lanes(const FvVolumeView* V, fv_lanef x, fv
 
 // The exit of cell c's interior (shrunk by FV_MACRO_MARGIN) along one axis,
 // as a bound on t: the cell's far plane in the ray's direction, so one
-// product per axis (`far_side` = m - FV_MACRO_MARGIN).
+// product per axis (`far_side` = m - FV_MACRO_MARGIN; the plane is within an
+// ulp of fv_macro_run's, which is enough for a prediction).
 FV_INLINE fv_lanef fv_cell_exit_lanes(fv_lanef t_lim, fv_lanei c, int m, float far_side, fv_lanef o, fv_lanef inv) {
     const fv_lanef plane = FV_CONVERT_LANEF(c * m) + select(FV_LANEF(FV_MACRO_MARGIN), FV_LANEF(far_side), inv > 0.0f);
     return select(fmin(t_lim, (plane - o) * inv), t_lim, inv == 0.0f);
