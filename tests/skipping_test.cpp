@@ -312,6 +312,26 @@ TEST_P(SkippingTest, DenseVolumeMarchesWithoutLookups) {
     EXPECT_GT(hon.cells_visited, 0u);
 }
 
+// The one decision both backends take: skip only with skip_empty and some
+// empty fine cell, and hand over the occupancy only then.
+TEST(MacroGridTest, FrameSkipsOnlyWithAnEmptyCell) {
+    const int n = 24;
+    const auto dense = test::denseLattice(n), corner = test::denseLatticeWithEmptyCorner(n);
+    const Scene s = test::denseSceneWithEmptyCorner(n, 8);  // its corner is empty, the rest is not
+    auto p = makeRenderParams(s);
+    const auto lut = bakeTransferFunction(s.transfer);
+    const MacroGrid gd = buildMacroGrid(dense.values, dense.dims, p.macro_shift);
+    const MacroGrid gc = buildMacroGrid(corner.values, corner.dims, p.macro_shift);
+    const auto fd = frameSkipping(gd, lut, p);
+    EXPECT_FALSE(fd.active);
+    EXPECT_TRUE(fd.occupancy.empty());
+    const auto fc = frameSkipping(gc, lut, p);
+    EXPECT_TRUE(fc.active);
+    EXPECT_EQ(fc.occupancy, macroOccupancy(gc, lut, p));
+    p.skip_empty = 0;
+    EXPECT_FALSE(frameSkipping(gc, lut, p).active);
+}
+
 // Isosurface occupancy: a cell matters when its [min, max] may hold the iso
 // value (bounds included, with a float margin); a NaN cell always does.
 TEST(MacroGridTest, IsoOccupancyIsTheRangeTest) {

@@ -165,19 +165,20 @@ FrameStats ReferenceBackend::render(const FvRenderParams& p, const std::vector<F
     out.depth.assign(std::size_t(p.width) * p.height, 0.0f);
 
     // skip: occupancy of the macro cells under this transfer function
-    std::vector<std::uint8_t> occupancy;
+    FrameSkipping skipping;
     double skip_setup = 0;
     if (p.skip_empty) {
         const auto ts = Clock::now();
         if (grid_.shift != p.macro_shift) grid_ = buildMacroGrid(lattice_.values, lattice_.dims, p.macro_shift);
-        occupancy = macroOccupancy(grid_, lut, p);
+        skipping = frameSkipping(grid_, lut, p);
         skip_setup = secondsSince(ts);
     }
     const std::vector<std::uint32_t> lut_words = packLut(lut);
     std::vector<std::uint8_t> touched(std::size_t(pool_.layout.count()), 0);
     unsigned status = 0;
     shared::FvVolumeView view = brickedView(pool_, touched.data(), &status);
-    if (p.skip_empty && anyEmptyCell(occupancy, grid_)) view = skippingView(view, grid_, occupancy.data());
+    // without occupancy in the view the march takes every sample (as the kernel with skip_empty 0)
+    if (skipping.active) view = skippingView(view, grid_, skipping.occupancy.data());
     const auto tiles = cutIntoTiles(p.width, p.height, 32);
     std::atomic<std::uint64_t> samples{0}, skipped{0}, visited{0};
     std::atomic<int> done{0};

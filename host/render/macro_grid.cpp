@@ -109,6 +109,16 @@ std::vector<std::uint8_t> macroOccupancy(const MacroGrid& grid, const std::vecto
     return occ;
 }
 
+FrameSkipping frameSkipping(const MacroGrid& grid, const std::vector<shared::FvLutEntry>& lut,
+                            const shared::FvRenderParams& params) {
+    FrameSkipping f;
+    if (!params.skip_empty) return f;
+    f.occupancy = macroOccupancy(grid, lut, params);
+    f.active = anyEmptyCell(f.occupancy, grid);
+    if (!f.active) f.occupancy.clear();
+    return f;
+}
+
 std::array<int, 3> coarseCells(const MacroGrid& grid) {
     // fv_macro_cells(n, shift + 2) == ((fine cells - 1) >> 2) + 1
     const int s = FV_MACRO_COARSE_SHIFT;

@@ -333,14 +333,17 @@ FrameStats OpenClBackend::render(const FvRenderParams& p, const std::vector<FvLu
         cl::Kernel k(s_->program(s_->raycast, kernels::kraycastSource, "raycast.cl"), "fv_render");
         auto& ctx = s_->context;
         // skip: occupancy of the macro cells under this transfer function
-        std::vector<std::uint8_t> occupancy(1, 1);
-        FvRenderParams kp = p;  // skip_empty off when nothing is empty (anyEmptyCell)
+        std::vector<std::uint8_t> occupancy(1, 1);  // a valid buffer when the kernel reads none
+        FvRenderParams kp = p;  // skip_empty off unless the frame skips (frameSkipping)
+        kp.skip_empty = 0;
         if (p.skip_empty) {
             const auto ts = Clock::now();
             s_->buildMacroGrid(p.macro_shift);
-            occupancy = macroOccupancy(s_->grid, lut, p);
-            kp.skip_empty = anyEmptyCell(occupancy, s_->grid) ? 1 : 0;
-            if (!kp.skip_empty) occupancy.assign(1, 1);  // the kernel reads none of it
+            FrameSkipping skipping = frameSkipping(s_->grid, lut, p);
+            if (skipping.active) {
+                kp.skip_empty = 1;
+                occupancy = std::move(skipping.occupancy);
+            }
             stats.skip_setup_seconds = secondsSince(ts);
         }
         occupancy.resize(occupancy.size() + FV_BYTE_GATHER_PAD, 0);
