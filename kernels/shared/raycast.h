@@ -138,10 +138,12 @@ FV_INLINE float4 fv_ray_at(const FvRay* r, float t) { return r->origin + r->dir 
 // and k_end (inclusive) lies in cell c of the level of 1 << shift voxels;
 // sample k must lie in c.
 //
-// Why verifying one sample suffices: t_k, the clamp to [t_in, t_out], the
-// position o + d t and fv_macro_axis are all monotone in k (float rounding
-// is monotone), so if samples k and k_end both map to c on every axis, every
-// sample between them does too.
+// Why verifying one sample suffices: the sample's t (fv_sample_t_in, which
+// the marches use: the grid's, clamped into [t_in, t_out] for the first and
+// last sample), the position o + d t and fv_macro_axis are all monotone in k
+// (float rounding is monotone), so if samples k and k_end both map to c on
+// every axis, every sample between them does too. k_lo and k_hi are the
+// ray's first and last sample.
 FV_INLINE int fv_macro_run(const FvVolumeView* V, const FvRay* r, float step, int k, int k_lo, int k_hi, int dir,
                            FvMacroCell c, int shift, int cells_x, int cells_y) {
     const int m = 1 << shift;
@@ -169,7 +171,9 @@ FV_INLINE int fv_macro_run(const FvVolumeView* V, const FvRay* r, float step, in
         k_end = (int)ceil(u);
     }
     if (k_end == k) return k;
-    FvMacroCell e = fv_macro_cell_at(V, fv_ray_at(r, fv_sample_t(r, step, k_end)), shift, cells_x, cells_y);
+    // the position the march samples at, exactly
+    FvMacroCell e =
+        fv_macro_cell_at(V, fv_ray_at(r, fv_sample_t_in(r, step, k_end, k_lo, k_hi)), shift, cells_x, cells_y);
     return e.index == c.index ? k_end : k;
 }
 
@@ -400,7 +404,7 @@ FV_INLINE FvIsoHit fv_find_iso(FV_CONSTANT const FvRenderParams* P, const FvVolu
     int last_brick = -1;
     for (int k = k0; k <= k1; ++k) {
         if (fv_segment_length(r, step, k) <= 0.0f) continue;
-        float t = fv_sample_t(r, step, k);
+        float t = fv_sample_t_in(r, step, k, k0, k1);  // as fv_macro_run verifies
         float4 p = fv_ray_at(r, t);
         if (skip && k > run_end) {
             const int k_end = fv_skip_empty(V, r, step, k, k0, k1, 1, p, &sk, &px->cells);

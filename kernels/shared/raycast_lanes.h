@@ -180,11 +180,18 @@ FV_HOT_INLINE fv_lanei fv_predict_run_lanes(const FvRayLanes* r, float step, fv_
     return FV_CONVERT_LANEI(floor(u));
 }
 
+// The position parameter t of each lane's sample k (fv_sample_t_in): the
+// grid's, clamped into the box for the first and last sample.
+FV_INLINE fv_lanef fv_sample_t_lanes(const FvRayLanes* r, fv_lanei k, float step) {
+    const fv_lanef t_grid = (FV_CONVERT_LANEF(k) + r->jitter) * step;
+    return select(clamp(t_grid, r->t_in, r->t_out), t_grid, (k > r->k0) & (k < r->k1));
+}
+
 // The predicted end k_end if sample k_end lies in `cell` (then every sample
 // between does, as fv_macro_run explains), else k.
 FV_INLINE fv_lanei fv_verify_run_lanes(const FvVolumeView* V, const FvRayLanes* r, float step, fv_lanei k,
                                        fv_lanei k_end, fv_lanei cell, int shift, int cells_x, int cells_y) {
-    const fv_lanef t_end = clamp((FV_CONVERT_LANEF(k_end) + r->jitter) * step, r->t_in, r->t_out);
+    const fv_lanef t_end = fv_sample_t_lanes(r, k_end, step);  // the position the march samples at
     const fv_lanei same = fv_macro_index_lanes(V, r->ox + r->dx * t_end, r->oy + r->dy * t_end, r->oz + r->dz * t_end,
                                                shift, cells_x, cells_y) == cell;
     return select(k, k_end, same);
@@ -201,13 +208,6 @@ FV_INLINE fv_lanei fv_verify_run_lanes(const FvVolumeView* V, const FvRayLanes* 
 #if FV_CLASSIFY_AHEAD_ROUNDS < 1
 #error "the first round serves the lanes that need a lookup now"
 #endif
-
-// The position parameter t of each lane's sample k (fv_sample_t_in): the
-// grid's, clamped into the box for the first and last sample.
-FV_INLINE fv_lanef fv_sample_t_lanes(const FvRayLanes* r, fv_lanei k, float step) {
-    const fv_lanef t_grid = (FV_CONVERT_LANEF(k) + r->jitter) * step;
-    return select(clamp(t_grid, r->t_in, r->t_out), t_grid, (k > r->k0) & (k < r->k1));
-}
 
 // Skipping state of a packet, per lane. The lane's samples from the packet's
 // k up to `horizon` are classified: those in [skip_from, skip_to] lie in
