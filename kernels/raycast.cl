@@ -72,12 +72,7 @@ __kernel void fv_render(__constant FvRenderParams* P, __global const uint* lut,
         FV_LANE_STORE(L.cells, c);
         for (int j = 0; j < FV_LANES; ++j) {
             if (j % FV_PACKET_W >= w || j / FV_PACKET_W >= h) continue;
-            FvPixel pix;
-            pix.rgba = (float4)(r[j], g[j], b[j], a[j]);
-            pix.depth = d[j];
-            pix.samples = (uint)n[j];
-            pix.skipped = (uint)s[j];
-            pix.cells = (uint)c[j];
+            const FvPixel pix = fv_pixel_of_lane(r[j], g[j], b[j], a[j], d[j], n[j], s[j], c[j]);
             const int i = tile_x + bx + j % FV_PACKET_W + P->width * (tile_y + by + j / FV_PACKET_W);
             fv_store_pixel(out_rgba, out_depth, out_counts, i, pix);
         }

@@ -43,13 +43,7 @@ shared::FvPixel renderPixel(const FvRenderParams& p, const std::vector<std::uint
         return shared::fv_render_pixel(&p, lut.data(), palette.data(), &view, px, py);
     const shared::FvPixelLanes l =
         shared::fv_march_front_to_back_lanes(&p, lut.data(), palette.data(), &view, px, py, FV_MASK_TRUE);
-    shared::FvPixel pix;
-    pix.rgba = float4{l.r, l.g, l.b, l.a};
-    pix.depth = l.depth;
-    pix.samples = static_cast<unsigned>(l.samples);
-    pix.skipped = static_cast<unsigned>(l.skipped);
-    pix.cells = static_cast<unsigned>(l.cells);
-    return pix;
+    return shared::fv_pixel_of_lane(l.r, l.g, l.b, l.a, l.depth, l.samples, l.skipped, l.cells);
 }
 
 }  // namespace

@@ -520,6 +520,19 @@ FV_INLINE void fv_touch_lanes(const FvVolumeView* V, fv_lanei brick, fv_lanei ta
         if (ch[i]) fv_flag_byte(V->touched + b[i]);
 }
 
+// One lane's result as the per-pixel FvPixel (the kernel spills the lanes to
+// arrays first; the twin's lanes are scalars).
+FV_INLINE FvPixel fv_pixel_of_lane(float r, float g, float b, float a, float depth, int samples, int skipped,
+                                   int cells) {
+    FvPixel pix;
+    pix.rgba = make_float4(r, g, b, a);
+    pix.depth = depth;
+    pix.samples = (uint)samples;
+    pix.skipped = (uint)skipped;
+    pix.cells = (uint)cells;
+    return pix;
+}
+
 // Whether a frame's pixels go through the packets (front-to-back composite)
 // rather than fv_render_pixel; the kernel and the twin both ask this.
 FV_INLINE int fv_uses_packets(FV_CONSTANT const FvRenderParams* P) {
