@@ -350,22 +350,22 @@ TEST(SceneJsonBadInput, Camera) {
         "camera.up: must not be parallel to the view direction");
     EXPECT_MESSAGE_HAS(errorOfJson(R"({"camera": {"up": [0, 0, 0]}})"),
                        "camera.up: must not be the zero vector");
-    // 10^7 world units at 63.7 voxels per unit and step 0.5: 1.3e9 samples, beyond 2^24
+    // 10^7 world units at 63.7 voxels per unit and step 0.5: 1.3e9 samples, beyond 2^20
     EXPECT_MESSAGE_HAS(errorOfJson(R"({"camera": {"eye": [0, 0, 1e7], "target": [0, 0, 0], "up": [0, 1, 0]}})"),
                        "camera.eye: the far side of the volume is");
     EXPECT_MESSAGE_HAS(errorOfJson(R"({"camera": {"eye": [0, 0, 1e5], "target": [0, 0, 0], "up": [0, 1, 0]},
                                        "render": {"step": 0.25}})"),
                        "move the camera closer or raise render.step");
-    // orthographic: the half diagonal of the image counts too (2^24 samples at step 0.5 are 131709
-    // units at 63.7 voxels per unit; the eye 1.3e5 units away and a 3e3-unit image reach beyond)
-    EXPECT_MESSAGE_HAS(errorOfJson(R"({"camera": {"projection": "orthographic", "eye": [0, 0, 1.3e5],
+    // orthographic: the half diagonal of the image counts too (2^20 - 4096 samples at step 0.5 are
+    // 8203 units at 63.7 voxels per unit; the eye 8e3 units away and a 3e3-unit image reach beyond)
+    EXPECT_MESSAGE_HAS(errorOfJson(R"({"camera": {"projection": "orthographic", "eye": [0, 0, 8e3],
                                                   "target": [0, 0, 0], "up": [0, 1, 0], "ortho_height": 3000}})"),
                        "camera.eye: the far side of the volume is up to");
-    EXPECT_EQ(fromJson(R"({"camera": {"projection": "orthographic", "eye": [0, 0, 1.3e5],
-                                      "target": [0, 0, 0], "up": [0, 1, 0]}})").camera.eye[2], 1.3e5);
-    // 10^4 units away (1.3e6 samples) is accepted
-    EXPECT_EQ(fromJson(R"({"camera": {"eye": [0, 0, 1e4], "target": [0, 0, 0], "up": [0, 1, 0]}})").camera.eye[2],
-              1e4);
+    EXPECT_EQ(fromJson(R"({"camera": {"projection": "orthographic", "eye": [0, 0, 8e3],
+                                      "target": [0, 0, 0], "up": [0, 1, 0]}})").camera.eye[2], 8e3);
+    // 5 10^3 units away (6.4e5 samples) is accepted
+    EXPECT_EQ(fromJson(R"({"camera": {"eye": [0, 0, 5e3], "target": [0, 0, 0], "up": [0, 1, 0]}})").camera.eye[2],
+              5e3);
 }
 
 TEST(SceneJsonBadInput, Lights) {

@@ -111,11 +111,14 @@ TEST(MacroGridTest, RunsNeverLeaveTheirCell) {
                 if (!(r.t_in <= r.t_out)) continue;
                 const int k0 = shared::fv_first_sample(&r), k1 = shared::fv_last_sample(&r);
                 auto cell = [&](int k) {
-                    return shared::fv_macro_cell(&v, shared::fv_ray_at(&r, shared::fv_sample_t(&r, P.step, k))).index;
+                    // the position the march samples at, which fv_macro_run verifies
+                    return shared::fv_macro_cell(&v, shared::fv_ray_at(&r, shared::fv_sample_t_in(&r, P.step, k, k0, k1)))
+                        .index;
                 };
                 for (int k = k0; k <= k1; ++k)
                     for (int dir : {1, -1}) {
-                        const auto c = shared::fv_macro_cell(&v, shared::fv_ray_at(&r, shared::fv_sample_t(&r, P.step, k)));
+                        const auto c = shared::fv_macro_cell(
+                            &v, shared::fv_ray_at(&r, shared::fv_sample_t_in(&r, P.step, k, k0, k1)));
                         const int e = shared::fv_macro_run(&v, &r, P.step, k, k0, k1, dir, c, shift, cells[0], cells[1]);
                         ASSERT_TRUE(dir > 0 ? (e >= k && e <= k1) : (e <= k && e >= k0)) << "k " << k << " end " << e;
                         for (int j = std::min(k, e); j <= std::max(k, e); ++j)

@@ -29,7 +29,7 @@ constexpr std::size_t kMaxLights = 4;         // counting the headlight
 // One colour per period 1..max_period (<= 255), with room to spare.
 constexpr std::size_t kMaxPaletteColours = 256;
 constexpr double kOrthonormalTolerance = 1e-6;
-constexpr double kMaxSamplesFromEye = 16777216;  // 2^24: sample indices exact in float
+constexpr double kMaxSamplesFromEye = 1048576;  // 2^20: see validateScene
 constexpr double kParallelTolerance = 1e-6;  // |sin| of the angle between camera up and view
 
 // ---------------------------------------------------------------------------
@@ -519,12 +519,15 @@ void validateScene(const Scene& s, const Reader& r) {
                "must not be parallel to the view direction (camera.target - camera.eye)");
     }
     // The ray caster counts samples from the eye in float and int
-    // (t = (k + jitter) * step): beyond 2^24 samples k is no longer exact in
-    // float and sample indices break, so a camera that far away is refused.
+    // (t = (k + jitter) * step). The inner samples' t must stay inside the
+    // ray's [t_in, t_out] for skipping to be exact (fv_macro_run): they lie
+    // half a step inside, and the five roundings between t_in and an inner
+    // t lose at most 5 * 2^-24 * N steps at N samples from the eye, under half
+    // a step while N <= 2^20. So a camera further than 2^20 samples away is refused.
     // The bound is conservative (the largest voxels-per-world of the three
     // axes, the farthest corner, the whole half diagonal of an orthographic
-    // image), and kept 2^12 samples clear of 2^24 for the float rounding of
-    // the ray's exit.
+    // image), and kept 2^12 samples clear of the limit for the float rounding
+    // of the ray's exit.
     {
         double far = 0, voxels_per_world = 0;
         for (int corner = 0; corner < 8; ++corner) {
@@ -543,7 +546,7 @@ void validateScene(const Scene& s, const Reader& r) {
             const std::string count = samples < 1e15 ? std::to_string(std::llround(samples)) : formatNumber(samples);
             r.fail("camera.eye", "the far side of the volume is up to " + count +
                                      " samples from the camera at render.step " + formatNumber(s.render.step) +
-                                     ", more than the 16777216 (2^24)" +
+                                     ", more than the 1048576 (2^20)" +
                                      " the ray caster can count exactly: move the camera closer or raise "
                                      "render.step");
         }

@@ -142,8 +142,11 @@ FV_INLINE float4 fv_ray_at(const FvRay* r, float t) { return r->origin + r->dir 
 // the marches use: the grid's, clamped into [t_in, t_out] for the first and
 // last sample), the position o + d t and fv_macro_axis are all monotone in k
 // (float rounding is monotone), so if samples k and k_end both map to c on
-// every axis, every sample between them does too. k_lo and k_hi are the
-// ray's first and last sample.
+// every axis, every sample between them does too. (Across the first and the
+// last sample it needs the inner samples' t inside [t_in, t_out]: they lie
+// half a step inside, which float rounding keeps within the 2^20 samples
+// from the eye that validateScene allows.) k_lo and k_hi are the ray's first
+// and last sample.
 FV_INLINE int fv_macro_run(const FvVolumeView* V, const FvRay* r, float step, int k, int k_lo, int k_hi, int dir,
                            FvMacroCell c, int shift, int cells_x, int cells_y) {
     const int m = 1 << shift;
