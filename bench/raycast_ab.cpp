@@ -18,7 +18,6 @@
 #include <cstdlib>
 #include <stdexcept>
 #include <string>
-#include <utility>
 #include <vector>
 
 #include "bench/bench_scenes.h"
@@ -34,23 +33,29 @@ double median(std::vector<double> v) {
     return v[v.size() / 2];
 }
 
-// "m=N rest": macro cell N (0: the scene's) and the build options "rest".
-std::pair<int, std::string> splitMacroCell(const std::string& options) {
-    if (options.rfind("m=", 0) != 0) return {0, options};
-    const auto space = options.find(' ');
-    const std::string digits = options.substr(2, space == std::string::npos ? std::string::npos : space - 2);
+// One build: the argument as given, its macro cell (0: the scene's) and its
+// OpenCL build options.
+struct Build {
+    std::string spec;
+    int macro_cell = 0;
+    std::string options;
+};
+
+// "m=N rest": macro cell N and the build options "rest"; throws on a bad N.
+Build parseBuild(const std::string& spec) {
+    if (spec.rfind("m=", 0) != 0) return {spec, 0, spec};
+    const auto space = spec.find(' ');
+    const std::string digits = spec.substr(2, space == std::string::npos ? std::string::npos : space - 2);
     int m = 0;
     const auto [end, ec] = std::from_chars(digits.data(), digits.data() + digits.size(), m);
     if (ec != std::errc() || end != digits.data() + digits.size())
-        throw std::runtime_error("bad macro cell in '" + options + "'");
+        throw std::runtime_error("bad macro cell in '" + spec + "'");
     macroShift(m);  // a power of two in [2, 64], else InputError
-    return {m, space == std::string::npos ? "" : options.substr(space + 1)};
+    return {spec, m, space == std::string::npos ? "" : spec.substr(space + 1)};
 }
 
-int run(const std::string& a_spec, const std::string& b_spec, int frames, bool default_scene) {
-    const auto [m_a, a] = splitMacroCell(a_spec);
-    const auto [m_b, b] = splitMacroCell(b_spec);
-    OpenClBackend backend_a("", a), backend_b("", b);
+int run(const Build& a, const Build& b, int frames, bool default_scene) {
+    OpenClBackend backend_a("", a.options), backend_b("", b.options);
     Scene scene;
     if (default_scene) {
         scene = defaultScene();
@@ -65,8 +70,8 @@ int run(const std::string& a_spec, const std::string& b_spec, int frames, bool d
         scene = bench::vtkComparisonScene(35, true, 256);
     }
     auto params_a = makeRenderParams(scene), params_b = params_a;
-    if (m_a) params_a.macro_shift = macroShift(m_a);
-    if (m_b) params_b.macro_shift = macroShift(m_b);
+    if (a.macro_cell) params_a.macro_shift = macroShift(a.macro_cell);
+    if (b.macro_cell) params_b.macro_shift = macroShift(b.macro_cell);
     const auto lut = bakeTransferFunction(scene.transfer);
     const auto palette = periodPalette(scene.transfer);
     auto params_off = params_a;
@@ -84,8 +89,8 @@ int run(const std::string& a_spec, const std::string& b_spec, int frames, bool d
         }
     }
     const double ma = median(ta), mb = median(tb);
-    std::printf("A [%s]: median %.1f ms, min %.1f ms\n", a_spec.c_str(), ma, *std::min_element(ta.begin(), ta.end()));
-    std::printf("B [%s]: median %.1f ms, min %.1f ms\n", b_spec.c_str(), mb, *std::min_element(tb.begin(), tb.end()));
+    std::printf("A [%s]: median %.1f ms, min %.1f ms\n", a.spec.c_str(), ma, *std::min_element(ta.begin(), ta.end()));
+    std::printf("B [%s]: median %.1f ms, min %.1f ms\n", b.spec.c_str(), mb, *std::min_element(tb.begin(), tb.end()));
     std::printf("B / A = %.3f (medians of %d interleaved frames each, %s)\n", mb / ma, frames,
                 backend_a.deviceName().c_str());
     if (!ta_off.empty()) {
@@ -119,16 +124,17 @@ int main(int argc, char** argv) {
         std::fprintf(stderr, "raycast_ab: FRAMES must be 1..10000, got '%s'\n", argv[3]);
         return 2;
     }
-    for (const char* spec : {argv[1], argv[2]}) {
+    fracvol::Build builds[2];
+    for (int i = 0; i < 2; ++i) {
         try {
-            fracvol::splitMacroCell(spec);
+            builds[i] = fracvol::parseBuild(argv[1 + i]);
         } catch (const std::exception& e) {
-            std::fprintf(stderr, "raycast_ab: options '%s': %s\n", spec, e.what());
+            std::fprintf(stderr, "raycast_ab: options '%s': %s\n", argv[1 + i], e.what());
             return 2;
         }
     }
     try {
-        return fracvol::run(argv[1], argv[2], frames, scene == "default");
+        return fracvol::run(builds[0], builds[1], frames, scene == "default");
     } catch (const std::exception& e) {
         std::fprintf(stderr, "raycast_ab: %s\n", e.what());
         return 1;

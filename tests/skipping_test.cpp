@@ -325,14 +325,12 @@ TEST(MacroGridTest, FrameSkipsOnlyWithAnEmptyCell) {
     const auto lut = bakeTransferFunction(s.transfer);
     const MacroGrid gd = buildMacroGrid(dense.values, dense.dims, p.macro_shift);
     const MacroGrid gc = buildMacroGrid(corner.values, corner.dims, p.macro_shift);
-    const auto fd = frameSkipping(gd, lut, p);
-    EXPECT_FALSE(fd.active);
-    EXPECT_TRUE(fd.occupancy.empty());
-    const auto fc = frameSkipping(gc, lut, p);
-    EXPECT_TRUE(fc.active);
-    EXPECT_EQ(fc.occupancy, macroOccupancy(gc, lut, p));
+    EXPECT_TRUE(frameOccupancy(gd, lut, p).empty());
+    const auto fc = frameOccupancy(gc, lut, p);
+    EXPECT_FALSE(fc.empty());
+    EXPECT_EQ(fc, macroOccupancy(gc, lut, p));
     p.skip_empty = 0;
-    EXPECT_FALSE(frameSkipping(gc, lut, p).active);
+    EXPECT_TRUE(frameOccupancy(gc, lut, p).empty());
 }
 
 // Isosurface occupancy: a cell matters when its [min, max] may hold the iso

@@ -109,14 +109,12 @@ std::vector<std::uint8_t> macroOccupancy(const MacroGrid& grid, const std::vecto
     return occ;
 }
 
-FrameSkipping frameSkipping(const MacroGrid& grid, const std::vector<shared::FvLutEntry>& lut,
-                            const shared::FvRenderParams& params) {
-    FrameSkipping f;
-    if (!params.skip_empty) return f;
-    f.occupancy = macroOccupancy(grid, lut, params);
-    f.active = anyEmptyCell(f.occupancy, grid);
-    if (!f.active) f.occupancy.clear();
-    return f;
+std::vector<std::uint8_t> frameOccupancy(const MacroGrid& grid, const std::vector<shared::FvLutEntry>& lut,
+                                         const shared::FvRenderParams& params) {
+    if (!params.skip_empty) return {};
+    std::vector<std::uint8_t> occupancy = macroOccupancy(grid, lut, params);
+    if (!anyEmptyCell(occupancy, grid)) return {};
+    return occupancy;
 }
 
 std::array<int, 3> coarseCells(const MacroGrid& grid) {

@@ -56,16 +56,12 @@ std::vector<std::uint8_t> macroOccupancy(const MacroGrid& grid, const std::vecto
 // would buy nothing), so a dense volume costs the same with skip_empty on.
 bool anyEmptyCell(const std::vector<std::uint8_t>& occupancy, const MacroGrid& grid);
 
-// A frame's skipping: the occupancy under its transfer function and whether
-// the ray casters skip at all (params.skip_empty, and some fine cell empty,
-// anyEmptyCell). Both backends decide with this, so they march the same
-// samples; `occupancy` is empty when `active` is false.
-struct FrameSkipping {
-    std::vector<std::uint8_t> occupancy;
-    bool active = false;
-};
-FrameSkipping frameSkipping(const MacroGrid& grid, const std::vector<shared::FvLutEntry>& lut,
-                            const shared::FvRenderParams& params);
+// A frame's skipping: the occupancy under its transfer function
+// (macroOccupancy), or nothing when the ray casters do not skip at all
+// (params.skip_empty off, or no fine cell empty: anyEmptyCell). Both backends
+// decide with this, so they march the same samples.
+std::vector<std::uint8_t> frameOccupancy(const MacroGrid& grid, const std::vector<shared::FvLutEntry>& lut,
+                                         const shared::FvRenderParams& params);
 
 // Cells of the coarse level (FV_MACRO_COARSE_SHIFT: 4^3 of the grid's cells).
 std::array<int, 3> coarseCells(const MacroGrid& grid);

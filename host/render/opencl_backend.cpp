@@ -334,15 +334,15 @@ FrameStats OpenClBackend::render(const FvRenderParams& p, const std::vector<FvLu
         auto& ctx = s_->context;
         // skip: occupancy of the macro cells under this transfer function
         std::vector<std::uint8_t> occupancy(1, 1);  // a valid buffer when the kernel reads none
-        FvRenderParams kp = p;  // skip_empty off unless the frame skips (frameSkipping)
+        FvRenderParams kp = p;  // skip_empty off unless the frame skips (frameOccupancy)
         kp.skip_empty = 0;
         if (p.skip_empty) {
             const auto ts = Clock::now();
             s_->buildMacroGrid(p.macro_shift);
-            FrameSkipping skipping = frameSkipping(s_->grid, lut, p);
-            if (skipping.active) {
+            std::vector<std::uint8_t> skipping = frameOccupancy(s_->grid, lut, p);
+            if (!skipping.empty()) {
                 kp.skip_empty = 1;
-                occupancy = std::move(skipping.occupancy);
+                occupancy = std::move(skipping);
             }
             stats.skip_setup_seconds = secondsSince(ts);
         }

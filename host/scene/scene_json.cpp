@@ -546,7 +546,7 @@ void validateScene(const Scene& s, const Reader& r) {
             const std::string count = samples < 1e15 ? std::to_string(std::llround(samples)) : formatNumber(samples);
             r.fail("camera.eye", "the far side of the volume is up to " + count +
                                      " samples from the camera at render.step " + formatNumber(s.render.step) +
-                                     ", more than the 1048576 (2^20)" +
+                                     ", more than the " + std::to_string(std::llround(kMaxSamplesFromEye)) +
                                      " the ray caster can count exactly: move the camera closer or raise "
                                      "render.step");
         }

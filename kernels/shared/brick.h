@@ -88,8 +88,9 @@ FV_INLINE int fv_brick_origin(int b, int shift, int level) { return b << (shift 
 // last voxel, and sets the slot's byte in slot_periodic when a voxel of the
 // row has a period. The byte is never cleared here: the caller zeroes it
 // before filling a slot (a stale 1 would only cost speed: the ray caster
-// would fetch the periods, all 0, and colour nothing). The OpenCL kernel fv_build_bricks and
-// the twin's host loop both call this, so the two pools are bit-identical.
+// would fetch the periods, all 0, and colour nothing). The OpenCL kernel
+// fv_build_bricks and the twin's host loop both call this, so the two pools
+// are bit-identical.
 FV_INLINE void fv_brick_fill_row(FV_GLOBAL const float* values, FV_GLOBAL const float4* gradients,
                                  FV_GLOBAL const uchar* periods, int nx, int ny, int nz, int shift, int brick, int slot,
                                  int ly, int lz, FV_GLOBAL float* pool_values, FV_GLOBAL uint* pool_gradients,

@@ -123,33 +123,38 @@ FV_INLINE FvRayLanes fv_camera_ray_lanes(FV_CONSTANT const FvRenderParams* P, fv
     return r;
 }
 
-// fv_macro_axis, lane-wise
-FV_INLINE fv_lanei fv_macro_axis_lanes(fv_lanef p, int n, int shift) {
-    const fv_lanef f = clamp(p, 0.0f, (float)(n - 1));
-    return min(FV_CONVERT_LANEI(f), n - 2) >> shift;
+// The trilinear cell of each lane's position along one axis of n voxels
+// (fv_cell_axis's clamping); its macro cell at any level is this >> shift
+// (fv_macro_axis).
+FV_INLINE fv_lanei fv_voxel_axis_lanes(fv_lanef p, int n) {
+    return min(FV_CONVERT_LANEI(clamp(p, 0.0f, (float)(n - 1))), n - 2);
 }
 
-// The cell of each lane's position at a level of cells of 1 << shift voxels
-// (fv_macro_cell_at's index).
-FV_INLINE fv_lanei fv_macro_index_lanes(const FvVolumeView* V, fv_lanef x, fv_lanef y, fv_lanef z, int shift,
-                                        int cells_x, int cells_y) {
-    return fv_macro_axis_lanes(x, V->dims_x, shift) +
-           cells_x * (fv_macro_axis_lanes(y, V->dims_y, shift) + cells_y * fv_macro_axis_lanes(z, V->dims_z, shift));
-}
-
-// Each lane's trilinear cell (fv_cell_axis's clamping) per axis: its macro
-// cell at any level is this >> shift, so a lookup of both levels converts the
-// position once.
+// Each lane's trilinear cell per axis, so that a lookup of both macro levels
+// converts the position once.
 typedef struct {
     fv_lanei x, y, z;
 } FvVoxelLanes;
 
 FV_INLINE FvVoxelLanes fv_voxel_cell_lanes(const FvVolumeView* V, fv_lanef x, fv_lanef y, fv_lanef z) {
     FvVoxelLanes v;
-    v.x = min(FV_CONVERT_LANEI(clamp(x, 0.0f, (float)(V->dims_x - 1))), V->dims_x - 2);
-    v.y = min(FV_CONVERT_LANEI(clamp(y, 0.0f, (float)(V->dims_y - 1))), V->dims_y - 2);
-    v.z = min(FV_CONVERT_LANEI(clamp(z, 0.0f, (float)(V->dims_z - 1))), V->dims_z - 2);
+    v.x = fv_voxel_axis_lanes(x, V->dims_x);
+    v.y = fv_voxel_axis_lanes(y, V->dims_y);
+    v.z = fv_voxel_axis_lanes(z, V->dims_z);
     return v;
+}
+
+// The index of the cell of level `shift` holding trilinear cell (cx, cy, cz)
+// >> shift (fv_macro_cell_at's index).
+FV_INLINE fv_lanei fv_macro_cell_index_lanes(fv_lanei cx, fv_lanei cy, fv_lanei cz, int cells_x, int cells_y) {
+    return cx + cells_x * (cy + cells_y * cz);
+}
+
+// The cell of each lane's position at a level of cells of 1 << shift voxels.
+FV_INLINE fv_lanei fv_macro_index_lanes(const FvVolumeView* V, fv_lanef x, fv_lanef y, fv_lanef z, int shift,
+                                        int cells_x, int cells_y) {
+    const FvVoxelLanes v = fv_voxel_cell_lanes(V, x, y, z);
+    return fv_macro_cell_index_lanes(v.x >> shift, v.y >> shift, v.z >> shift, cells_x, cells_y);
 }
 
 // The exit of cell c's interior (shrunk by FV_MACRO_MARGIN) along one axis,
@@ -163,9 +168,9 @@ FV_INLINE fv_lanef fv_cell_exit_lanes(fv_lanef t_lim, fv_lanei c, int m, float f
 
 // fv_macro_run (growing t) for the cell (cx, cy, cz) of level `shift` that
 // holds each lane's sample k, unverified: the last sample predicted inside
-// the cell shrunk by FV_MACRO_MARGIN. Good enough for a non-empty cell: a sample taken past its
-// end lies in a neighbour, and if that is empty it classifies to alpha 0, so
-// the image cannot change. A run that is skipped must be verified
+// the cell shrunk by FV_MACRO_MARGIN. Good enough for a non-empty cell: a
+// sample taken past its end lies in a neighbour, and if that is empty it
+// classifies to alpha 0, so the image cannot change. A run that is skipped must be verified
 // (fv_verify_run_lanes).
 FV_HOT_INLINE fv_lanei fv_predict_run_lanes(const FvRayLanes* r, float step, fv_lanei k, fv_lanei cx, fv_lanei cy,
                                             fv_lanei cz, int shift) {
@@ -227,7 +232,7 @@ FV_HOT_INLINE fv_lanei fv_cell_run_lanes(const FvVolumeView* V, const FvRayLanes
                                          int cells_y, FV_GLOBAL const uchar* occupancy, FvPixelLanes* out,
                                          fv_lanei* occupied, fv_lanei* empty) {
     const fv_lanei cx = voxel->x >> shift, cy = voxel->y >> shift, cz = voxel->z >> shift;
-    const fv_lanei cell = select(FV_LANEI(0), cx + cells_x * (cy + cells_y * cz), lookup);
+    const fv_lanei cell = select(FV_LANEI(0), fv_macro_cell_index_lanes(cx, cy, cz, cells_x, cells_y), lookup);
     out->cells += select(FV_LANEI(0), FV_LANEI(1), lookup);
     fv_lanei e = fv_predict_run_lanes(r, step, j, cx, cy, cz, shift);
     *occupied = FV_GATHER_BYTES(occupancy, cell);
@@ -285,9 +290,8 @@ FV_INLINE fv_lanei fv_may_classify_lanes(const FvRayLanes* r, const FvSkipLanes*
 
 // fv_cell_axis, lane-wise
 FV_INLINE fv_lanei fv_cell_axis_lanes(fv_lanef p, int n, fv_lanef* t) {
-    const fv_lanef f = clamp(p, 0.0f, (float)(n - 1));
-    const fv_lanei i = min(FV_CONVERT_LANEI(f), n - 2);
-    *t = f - FV_CONVERT_LANEF(i);
+    const fv_lanei i = fv_voxel_axis_lanes(p, n);
+    *t = clamp(p, 0.0f, (float)(n - 1)) - FV_CONVERT_LANEF(i);
     return i;
 }
 
@@ -357,9 +361,10 @@ FV_HOT_INLINE FvCellLanes fv_locate_lanes(const FvVolumeView* V, fv_lanef x, fv_
 // its slowest lane, so the first gather of every sample stalled on memory
 // (a quarter of the frame). Only lanes whose cell ahead is in their current
 // brick are fetched (its slot is known); periods only when they are coloured
-// and some lane's slot holds a period, gradients only when shaded. Called once per voxel travelled: every sample
-// cost the default scene (which mostly fits the cache) 8 %, and once per voxel
-// keeps the gain on the 256^3 lattice (-12 %).
+// and some lane's slot holds a period, gradients only when shaded. Called
+// once per voxel travelled: every sample cost the default scene (which mostly
+// fits the cache) 8 %, and once per voxel keeps the gain on the 256^3 lattice
+// (-12 %).
 FV_HOT_INLINE void fv_prefetch_ahead_lanes(const FvVolumeView* V, const FvRayLanes* r, fv_lanef t, fv_lanei take,
                                            const FvSlotCacheLanes* cache, int gradients, int periods) {
     if (!(FV_PREFETCH_VOXELS > 0.0f)) return;
