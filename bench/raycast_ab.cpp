@@ -77,8 +77,9 @@ int run(const Build& a, const Build& b, int frames, bool default_scene) {
     auto params_off = params_a;
     params_off.skip_empty = 0;
     Image img;
-    backend_a.render(params_a, lut, palette, img, {});  // warm-up: kernel compile, macro grid
-    backend_b.render(params_b, lut, palette, img, {});
+    // warm-up (kernel compile, macro grid), whose counters are printed
+    const FrameStats sa = backend_a.render(params_a, lut, palette, img, {});
+    const FrameStats sb = backend_b.render(params_b, lut, palette, img, {});
     std::vector<double> ta, tb, ta_off, tb_off;
     for (int f = 0; f < frames; ++f) {
         ta.push_back(backend_a.render(params_a, lut, palette, img, {}).seconds * 1e3);
@@ -93,6 +94,9 @@ int run(const Build& a, const Build& b, int frames, bool default_scene) {
     std::printf("B [%s]: median %.1f ms, min %.1f ms\n", b.spec.c_str(), mb, *std::min_element(tb.begin(), tb.end()));
     std::printf("B / A = %.3f (medians of %d interleaved frames each, %s)\n", mb / ma, frames,
                 backend_a.deviceName().c_str());
+    std::printf("samples taken / skipped / cell lookups: A %.2f M / %.2f M / %.2f M, B %.2f M / %.2f M / %.2f M\n",
+                sa.samples * 1e-6, sa.samples_skipped * 1e-6, sa.cells_visited * 1e-6, sb.samples * 1e-6,
+                sb.samples_skipped * 1e-6, sb.cells_visited * 1e-6);
     if (!ta_off.empty()) {
         const double ma_off = median(ta_off), mb_off = median(tb_off);
         std::printf("skipping off: A %.1f ms, B %.1f ms; skipping speed-up (off / on): A %.3f, B %.3f\n", ma_off,

@@ -24,6 +24,7 @@ endfunction()
 
 fracvol_test(image_io_test LIBS fracvol_image)
 fracvol_test(scene_json_test LIBS fracvol_scene)
+fracvol_test(embed_test LIBS fracvol_kernels)
 fracvol_test(fractal_test OPENCL LIBS fracvol_test_support)
 fracvol_test(raycast_test OPENCL LIBS fracvol_test_support)
 fracvol_test(twin_test OPENCL LIBS fracvol_test_support)
