@@ -1,7 +1,7 @@
 // Two kernel builds of the ray caster side by side: `raycast_ab OPTIONS_A
 // OPTIONS_B [FRAMES [SCENE]]` renders the VTK comparison frame (raycast_bench's
 // shaded 512^2 / 256^3 case; SCENE "default": the default scene at 512^2, as
-// skipping_bench) alternately with OpenCL build options A and B
+// skipping_bench; "default-full": at its own size, 768^2) alternately with OpenCL build options A and B
 // (e.g. "" and "-DFV_PREFETCH_VOXELS=0.0f"), one frame each in turn, and
 // prints the median and minimum kernel time of each and their ratio. With
 // SCENE "default" each build also renders a frame with skipping off in each
@@ -54,12 +54,12 @@ Build parseBuild(const std::string& spec) {
     return {spec, m, space == std::string::npos ? "" : spec.substr(space + 1)};
 }
 
-int run(const Build& a, const Build& b, int frames, bool default_scene) {
+int run(const Build& a, const Build& b, int frames, bool default_scene, bool full_size) {
     OpenClBackend backend_a("", a.options), backend_b("", b.options);
     Scene scene;
     if (default_scene) {
         scene = defaultScene();
-        scene.render.width = scene.render.height = 512;
+        if (!full_size) scene.render.width = scene.render.height = 512;
         const auto fractal = makeFractalParams(scene.fractal, scene.lattice);
         backend_a.generateFractal(fractal);
         backend_b.generateFractal(fractal);
@@ -110,7 +110,7 @@ int run(const Build& a, const Build& b, int frames, bool default_scene) {
 
 int main(int argc, char** argv) {
     if (argc < 3 || argc > 5) {
-        std::fprintf(stderr, "usage: raycast_ab [m=N ]OPTIONS_A [m=N ]OPTIONS_B [FRAMES=20 [vtk|default]]\n");
+        std::fprintf(stderr, "usage: raycast_ab [m=N ]OPTIONS_A [m=N ]OPTIONS_B [FRAMES=20 [vtk|default|default-full]]\n");
         return 2;
     }
     int frames = 20;
@@ -120,8 +120,8 @@ int main(int argc, char** argv) {
         if (ec != std::errc() || end != f.data() + f.size()) frames = 0;  // refused below
     }
     const std::string scene = argc == 5 ? argv[4] : "vtk";
-    if (scene != "vtk" && scene != "default") {
-        std::fprintf(stderr, "raycast_ab: SCENE must be vtk or default, got '%s'\n", scene.c_str());
+    if (scene != "vtk" && scene != "default" && scene != "default-full") {
+        std::fprintf(stderr, "raycast_ab: SCENE must be vtk, default or default-full, got '%s'\n", scene.c_str());
         return 2;
     }
     if (frames < 1 || frames > 10000) {
@@ -138,7 +138,7 @@ int main(int argc, char** argv) {
         }
     }
     try {
-        return fracvol::run(builds[0], builds[1], frames, scene == "default");
+        return fracvol::run(builds[0], builds[1], frames, scene != "vtk", scene == "default-full");
     } catch (const std::exception& e) {
         std::fprintf(stderr, "raycast_ab: %s\n", e.what());
         return 1;

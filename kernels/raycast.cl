@@ -26,7 +26,8 @@ __kernel void fv_render(__constant FvRenderParams* P, __global const uint* lut,
                         __global const uint* pool_gradients, __global const uchar* pool_periods,
                         __global const uchar* slot_periodic,
                         __global const int* page_table, int brick_shift, __global uchar* touched,
-                        __global uint* status, __global const uchar* occupancy, __global float4* out_rgba, __global float* out_depth,
+                        __global uint* status, __global const uchar* occupancy,
+                        __global const uint* sub_masks, __global float4* out_rgba, __global float* out_depth,
                         __global uint* out_counts,
                         int tile_x, int tile_y, int tile_w, int tile_h) {
     const int bx = get_global_id(0) * FV_PACKET_W, by = get_global_id(1) * FV_PACKET_H;
@@ -53,6 +54,13 @@ __kernel void fv_render(__constant FvRenderParams* P, __global const uint* lut,
     V.coarse_cells_x = fv_macro_cells(P->dims_x, P->macro_shift + FV_MACRO_COARSE_SHIFT);
     V.coarse_cells_y = fv_macro_cells(P->dims_y, P->macro_shift + FV_MACRO_COARSE_SHIFT);
     V.coarse_offset = V.cells_x * V.cells_y * fv_macro_cells(P->dims_z, P->macro_shift);
+    V.distance_offset = V.coarse_offset + V.coarse_cells_x * V.coarse_cells_y *
+                                              fv_macro_cells(P->dims_z, P->macro_shift + FV_MACRO_COARSE_SHIFT);
+#ifdef FV_NO_SUB_CELLS
+    V.sub_masks = 0;  // A/B runs: no sub-cell tests
+#else
+    V.sub_masks = P->skip_empty && fv_sub_bits(P->macro_shift) > 0 ? sub_masks : 0;
+#endif
     const int w = min(FV_PACKET_W, min(tile_w - bx, P->width - tile_x - bx));
     const int h = min(FV_PACKET_H, min(tile_h - by, P->height - tile_y - by));
     if (fv_uses_packets(P)) {

@@ -18,11 +18,22 @@
 #include "host/render/macro_grid.h"
 #include "host/render/opencl_backend.h"
 #include "host/scene/scene_json.h"
+#include "kernels/shared/macro_grid.h"
 #include "kernels/shared/raycast.h"
 #include "tests/test_support.h"
 
 namespace fracvol {
 namespace {
+
+// A smooth field in [-2.5, 2.5] with a little noise: large regions on either
+// side of any level, as a scanner volume or a fractal field has.
+HostLattice smoothLattice(std::array<int, 3> dims, unsigned seed) {
+    std::mt19937 rng(seed);
+    std::uniform_real_distribution<float> noise(-0.05f, 0.05f);
+    return test::syntheticLattice(dims, [&](int x, int y, int z) {
+        return std::sin(0.31f * float(x)) + std::cos(0.23f * float(y)) + 0.5f * std::sin(0.37f * float(z)) + noise(rng);
+    });
+}
 
 HostLattice randomLattice(std::array<int, 3> dims, unsigned seed) {
     std::mt19937 rng(seed);
@@ -146,7 +157,9 @@ TEST(MacroGridTest, TransferFunctionChangeFlipsEmptiness) {
     s.transfer.points = {{0.0, {0, 0, 0, 0}}, {0.5, {1, 1, 1, 0}}, {0.6, {1, 1, 1, 0.5}}, {1.0, {1, 1, 1, 0.5}}};
     const auto p = makeRenderParams(s);
     auto occ_a = macroOccupancy(g, bakeTransferFunction(s.transfer), p);
-    for (auto o : occ_a) EXPECT_EQ(o, 0) << "opacity is zero below 0.5: everything empty";
+    // 64 fine cells, 1 coarse cell, then 64 distance bytes (SkipDistanceTest)
+    ASSERT_EQ(occ_a.size(), 64u + 1u + 64u);
+    for (std::size_t i = 0; i < 65; ++i) EXPECT_EQ(occ_a[i], 0) << "opacity is zero below 0.5: everything empty";
     s.transfer.points = {{0.0, {0, 0, 0, 0}}, {0.1, {1, 1, 1, 0}}, {0.25, {1, 1, 1, 0.5}}, {1.0, {1, 1, 1, 0}}};
     auto occ_b = macroOccupancy(g, bakeTransferFunction(s.transfer), p);
     for (int cz = 0; cz < 4; ++cz)
@@ -157,7 +170,6 @@ TEST(MacroGridTest, TransferFunctionChangeFlipsEmptiness) {
                 EXPECT_EQ(occ_b[cx + 4 * (cy + 4 * cz)], touches ? 1 : 0) << cx << "," << cy << "," << cz;
             }
     // the coarse level (one cell of 4^3 fine cells here) is the OR of its fine cells
-    ASSERT_EQ(occ_a.size(), 64u + 1u);
     EXPECT_EQ(occ_a[64], 0);
     EXPECT_EQ(occ_b[64], 1);
     // a NaN makes its cell non-empty whatever the transfer function
@@ -165,6 +177,133 @@ TEST(MacroGridTest, TransferFunctionChangeFlipsEmptiness) {
     nan_lattice.values[15 + 16 * (15 + 16 * 15)] = NAN;
     const auto gn = buildMacroGrid(nan_lattice.values, dims, 2);
     EXPECT_EQ(macroOccupancy(gn, bakeTransferFunction(s.transfer), p)[63], 1);
+}
+
+// Truth: the sub-cell level holds the exact min/max of cells of
+// 1 << fv_sub_shift voxels (the same function as every level), and each fine
+// cell's mask has bit sx + n (sy + n sz) set exactly when that sub-cell is
+// non-empty under the transfer function (brute force over the lattice's
+// voxels); a transfer-function change flips the bits.
+TEST(MacroGridTest, SubCellMasksFollowTheSubCellsVoxels) {
+    for (auto dims : {std::array<int, 3>{21, 13, 10}, {17, 17, 17}, {40, 9, 6}})
+        for (int shift = 1; shift <= 4; ++shift) {
+            const auto l = smoothLattice(dims, 3u + shift);
+            const auto g = buildMacroGrid(l.values, dims, shift);
+            const int bits = shared::fv_sub_bits(shift), sub = shared::fv_sub_shift(shift);
+            if (bits == 0) {
+                EXPECT_TRUE(g.sub_minmax.empty()) << "cells of 2 voxels have no sub-cells";
+                continue;
+            }
+            EXPECT_EQ(g.sub_minmax, buildMacroGrid(l.values, dims, sub).minmax) << "shift " << shift;
+            long long set = 0, clear = 0;
+            for (double threshold : {0.0, 1.5}) {
+                Scene s = test::syntheticScene(dims, 0.1);
+                s.transfer.domain = {-3, 3};
+                // opacity only above the threshold
+                s.transfer.points = {{-3.0, {1, 1, 1, 0}}, {threshold, {1, 1, 1, 0}}, {3.0, {1, 1, 1, 1}}};
+                const auto lut = bakeTransferFunction(s.transfer);
+                const auto p = makeRenderParams(s);
+                const LutRangeTable table(lut, p);
+                const auto masks = subCellMasks(g, lut, p);
+                ASSERT_EQ(masks.size(), FV_SUB_MASK_WORDS * g.size());
+                const int n = 1 << bits, m = 1 << sub;
+                for (int z = 0; z < g.sub_cells[2]; ++z)
+                    for (int y = 0; y < g.sub_cells[1]; ++y)
+                        for (int x = 0; x < g.sub_cells[0]; ++x) {
+                            float lo = INFINITY, hi = -INFINITY;
+                            for (int vz = z * m; vz <= std::min(z * m + m, dims[2] - 1); ++vz)
+                                for (int vy = y * m; vy <= std::min(y * m + m, dims[1] - 1); ++vy)
+                                    for (int vx = x * m; vx <= std::min(x * m + m, dims[0] - 1); ++vx) {
+                                        const float v = l.values[vx + std::size_t(dims[0]) * (vy + std::size_t(dims[1]) * vz)];
+                                        lo = std::min(lo, v);
+                                        hi = std::max(hi, v);
+                                    }
+                            const std::size_t fine =
+                                (x >> bits) + std::size_t(g.cells[0]) * ((y >> bits) + std::size_t(g.cells[1]) * (z >> bits));
+                            const int bit = (x % n) + n * ((y % n) + n * (z % n));
+                            const bool on = (masks[FV_SUB_MASK_WORDS * fine + bit / 32] >> (bit % 32)) & 1u;
+                            ASSERT_EQ(on, !table.empty(lo, hi))
+                                << "sub-cell " << x << "," << y << "," << z << " shift " << shift << " threshold " << threshold;
+                            (on ? set : clear)++;
+                        }
+            }
+            // both kinds of bit occur, so the comparison above decides something
+            EXPECT_GT(set, 0) << "shift " << shift;
+            EXPECT_GT(clear, 0) << "shift " << shift;
+        }
+}
+
+// Truth: a distance byte is the Chebyshev distance (in fine cells, capped) to
+// the nearest cell of the other class, plus 128 for a non-empty cell, checked
+// against brute force on random grids from all empty to all full; so the
+// cube of cells within distance - 1 is all of the cell's class.
+TEST(SkipDistanceTest, DistancesAreTheChebyshevDistanceToTheOtherClass) {
+    std::mt19937 rng(17);
+    for (auto n : {std::array<int, 3>{7, 5, 9}, {12, 12, 12}, {1, 1, 1}, {30, 3, 2}})
+        for (double density : {0.0, 0.02, 0.3, 0.9, 1.0}) {
+            std::bernoulli_distribution full(density);
+            std::vector<std::uint8_t> occ(static_cast<std::size_t>(n[0]) * n[1] * n[2]);
+            for (auto& o : occ) o = full(rng) ? 1 : 0;
+            const auto d = skipDistances(occ, n);
+            ASSERT_EQ(d.size(), occ.size());
+            for (int z = 0; z < n[2]; ++z)
+                for (int y = 0; y < n[1]; ++y)
+                    for (int x = 0; x < n[0]; ++x) {
+                        const std::size_t i = x + std::size_t(n[0]) * (y + std::size_t(n[1]) * z);
+                        int best = FV_DISTANCE_MAX;
+                        for (int qz = 0; qz < n[2]; ++qz)
+                            for (int qy = 0; qy < n[1]; ++qy)
+                                for (int qx = 0; qx < n[0]; ++qx) {
+                                    const std::size_t j = qx + std::size_t(n[0]) * (qy + std::size_t(n[1]) * qz);
+                                    if ((occ[j] != 0) == (occ[i] != 0)) continue;
+                                    best = std::min(best, std::max({std::abs(qx - x), std::abs(qy - y), std::abs(qz - z)}));
+                                }
+                        const int expected = (occ[i] ? FV_DISTANCE_NON_EMPTY : 0) + best;
+                        ASSERT_EQ(int(d[i]), expected) << "cell " << x << "," << y << "," << z << " density " << density;
+                    }
+        }
+}
+
+// Truth: a sample whose trilinear cell lies in a sub-cell with a clear bit
+// classifies to extinction 0, so not taking it cannot change the image;
+// random positions, borders included, on a lattice with a narrow visible band.
+TEST(MacroGridTest, SamplesInEmptySubCellsAreInvisible) {
+    const std::array<int, 3> dims{26, 19, 23};
+    auto l = smoothLattice(dims, 29);
+    l.gradients.assign(l.values.size(), float4{});
+    Scene s = test::syntheticScene(dims, 0.1);
+    s.transfer.domain = {-3, 3};
+    // a narrow visible band: most sub-cells hold none of it
+    s.transfer.points = {{-3.0, {1, 1, 1, 0}}, {0.9, {1, 1, 1, 0}}, {1.0, {1, 1, 1, 1}}, {1.1, {1, 1, 1, 0}}, {3.0, {1, 1, 1, 0}}};
+    const auto lut = bakeTransferFunction(s.transfer);
+    const auto p = makeRenderParams(s);
+    const auto words = packLut(lut);
+    const HostBrickPool pool = buildBrickPool(l, 8);
+    const shared::FvVolumeView v = brickedView(pool);
+    for (int shift = 2; shift <= 4; ++shift) {
+        const auto g = buildMacroGrid(l.values, dims, shift);
+        const auto masks = subCellMasks(g, lut, p);
+        const int bits = shared::fv_sub_bits(shift), sub = shared::fv_sub_shift(shift), n = 1 << bits;
+        std::mt19937 rng(5 + shift);
+        std::uniform_real_distribution<float> ux(-0.5f, 25.5f), uy(-0.5f, 18.5f), uz(-0.5f, 22.5f);
+        std::uniform_int_distribution<int> snap(0, 3);
+        long long in_empty = 0;
+        for (int i = 0; i < 30000; ++i) {
+            float4 q{ux(rng), uy(rng), uz(rng), 0};
+            if (snap(rng) == 0) q.y = float(int(q.y) & ~((1 << sub) - 1));  // on sub-cell borders
+            auto cell = [](float c, int size) { return std::min(int(std::clamp(c, 0.0f, float(size - 1))), size - 2); };
+            const int ix = cell(q.x, dims[0]) >> sub, iy = cell(q.y, dims[1]) >> sub, iz = cell(q.z, dims[2]) >> sub;
+            const std::size_t fine =
+                (ix >> bits) + std::size_t(g.cells[0]) * ((iy >> bits) + std::size_t(g.cells[1]) * (iz >> bits));
+            const int bit = (ix % n) + n * ((iy % n) + n * (iz % n));
+            if ((masks[FV_SUB_MASK_WORDS * fine + bit / 32] >> (bit % 32)) & 1u) continue;
+            ++in_empty;
+            const float value = shared::fv_sample_value(&v, q);
+            ASSERT_EQ(shared::fv_classify(&p, words.data(), value).w, 0.0f)
+                << q.x << " " << q.y << " " << q.z << " value " << value << " shift " << shift;
+        }
+        EXPECT_GT(in_empty, 1000) << "shift " << shift;
+    }
 }
 
 TEST(MacroGridTest, SceneKeysRoundTripAndAreValidated) {

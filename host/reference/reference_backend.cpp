@@ -160,11 +160,13 @@ FrameStats ReferenceBackend::render(const FvRenderParams& p, const std::vector<F
 
     // skip: occupancy of the macro cells under this transfer function
     std::vector<std::uint8_t> occupancy;  // empty: the frame does not skip (frameOccupancy)
+    std::vector<std::uint32_t> sub_masks;  // empty: no sub-cell tests
     double skip_setup = 0;
     if (p.skip_empty) {
         const auto ts = Clock::now();
         if (grid_.shift != p.macro_shift) grid_ = buildMacroGrid(lattice_.values, lattice_.dims, p.macro_shift);
         occupancy = frameOccupancy(grid_, lut, p);
+        if (!occupancy.empty()) sub_masks = subCellMasks(grid_, lut, p);
         skip_setup = secondsSince(ts);
     }
     const std::vector<std::uint32_t> lut_words = packLut(lut);
@@ -172,7 +174,7 @@ FrameStats ReferenceBackend::render(const FvRenderParams& p, const std::vector<F
     unsigned status = 0;
     shared::FvVolumeView view = brickedView(pool_, touched.data(), &status);
     // without occupancy in the view the march takes every sample (as the kernel with skip_empty 0)
-    if (!occupancy.empty()) view = skippingView(view, grid_, occupancy.data());
+    if (!occupancy.empty()) view = skippingView(view, grid_, occupancy.data(), sub_masks.empty() ? nullptr : sub_masks.data());
     const auto tiles = cutIntoTiles(p.width, p.height, 32);
     std::atomic<std::uint64_t> samples{0}, skipped{0}, visited{0};
     std::atomic<int> done{0};

@@ -20,18 +20,32 @@ std::array<int, 3> macroCells(const std::array<int, 3>& dims, int shift) {
             shared::fv_macro_cells(dims[2], shift)};
 }
 
+namespace {
+
+std::vector<float> minmaxAt(const std::vector<float>& values, const std::array<int, 3>& dims, int shift) {
+    const auto n = macroCells(dims, shift);
+    std::vector<float> minmax(2 * std::size_t(n[0]) * n[1] * n[2]);
+    for (int cz = 0; cz < n[2]; ++cz)
+        for (int cy = 0; cy < n[1]; ++cy)
+            for (int cx = 0; cx < n[0]; ++cx) {
+                const std::size_t i = cx + std::size_t(n[0]) * (cy + std::size_t(n[1]) * cz);
+                shared::fv_macro_minmax(values.data(), dims[0], dims[1], dims[2], shift, cx, cy, cz, &minmax[2 * i],
+                                        &minmax[2 * i + 1]);
+            }
+    return minmax;
+}
+
+}  // namespace
+
 MacroGrid buildMacroGrid(const std::vector<float>& values, const std::array<int, 3>& dims, int shift) {
     MacroGrid g;
     g.shift = shift;
     g.cells = macroCells(dims, shift);
-    g.minmax.resize(2 * g.size());
-    for (int cz = 0; cz < g.cells[2]; ++cz)
-        for (int cy = 0; cy < g.cells[1]; ++cy)
-            for (int cx = 0; cx < g.cells[0]; ++cx) {
-                const std::size_t i = cx + std::size_t(g.cells[0]) * (cy + std::size_t(g.cells[1]) * cz);
-                shared::fv_macro_minmax(values.data(), dims[0], dims[1], dims[2], shift, cx, cy, cz,
-                                        &g.minmax[2 * i], &g.minmax[2 * i + 1]);
-            }
+    g.minmax = minmaxAt(values, dims, shift);
+    if (shared::fv_sub_bits(shift) > 0) {
+        g.sub_cells = macroCells(dims, shared::fv_sub_shift(shift));
+        g.sub_minmax = minmaxAt(values, dims, shared::fv_sub_shift(shift));
+    }
     return g;
 }
 
@@ -78,13 +92,93 @@ bool isoOutside(float iso, float lo, float hi) {
     return double(iso) < double(lo) - m || double(iso) > double(hi) + m;
 }
 
+namespace {
+
+// The emptiness test of a cell's [min, max] for a frame: no opacity under the
+// transfer function, or in isosurface mode no iso value.
+class CellEmptiness {
+public:
+    CellEmptiness(const std::vector<shared::FvLutEntry>& lut, const shared::FvRenderParams& params)
+        : table_(lut, params), iso_(params.mode == FV_MODE_ISOSURFACE), iso_value_(params.iso_value) {}
+    bool operator()(float lo, float hi) const {
+        return iso_ ? isoOutside(iso_value_, lo, hi) : table_.empty(lo, hi);
+    }
+
+private:
+    LutRangeTable table_;
+    bool iso_;
+    float iso_value_;
+};
+
+}  // namespace
+
+std::vector<std::uint32_t> subCellMasks(const MacroGrid& grid, const std::vector<shared::FvLutEntry>& lut,
+                                        const shared::FvRenderParams& params) {
+    const int bits = shared::fv_sub_bits(grid.shift);
+    if (bits == 0 || grid.sub_minmax.empty()) return {};
+    const CellEmptiness empty(lut, params);
+    // a sub-cell's values lie within its fine cell's: an empty fine cell's
+    // mask is 0 without testing its sub-cells (most of them on sparse data)
+    std::vector<std::uint8_t> fine_empty(grid.size());
+    for (std::size_t i = 0; i < grid.size(); ++i) fine_empty[i] = empty(grid.minmax[2 * i], grid.minmax[2 * i + 1]);
+    const int per_axis_mask = (1 << bits) - 1;
+    const auto& n = grid.sub_cells;
+    std::vector<std::uint32_t> masks(FV_SUB_MASK_WORDS * grid.size(), 0);
+    for (int z = 0; z < n[2]; ++z)
+        for (int y = 0; y < n[1]; ++y)
+            for (int x = 0; x < n[0]; ++x) {
+                const std::size_t fine =
+                    (x >> bits) + std::size_t(grid.cells[0]) * ((y >> bits) + std::size_t(grid.cells[1]) * (z >> bits));
+                if (fine_empty[fine]) continue;
+                const std::size_t i = x + std::size_t(n[0]) * (y + std::size_t(n[1]) * z);
+                if (empty(grid.sub_minmax[2 * i], grid.sub_minmax[2 * i + 1])) continue;
+                const int bit =
+                    (x & per_axis_mask) | ((y & per_axis_mask) << bits) | ((z & per_axis_mask) << (2 * bits));
+                masks[FV_SUB_MASK_WORDS * fine + bit / 32] |= std::uint32_t(1) << (bit % 32);
+            }
+    return masks;
+}
+
+std::vector<std::uint8_t> skipDistances(const std::vector<std::uint8_t>& fine_occupancy, const std::array<int, 3>& n) {
+    const std::size_t size = std::size_t(n[0]) * n[1] * n[2];
+    auto index = [&](int x, int y, int z) { return x + std::size_t(n[0]) * (y + std::size_t(n[1]) * z); };
+    std::vector<std::uint8_t> out(size);
+    std::vector<int> d(size), next(size);
+    // per class, the distance of its cells to the other class's: separable, as
+    // max(|dx|, |dy|, |dz|) = max(|dz|, max(|dy|, |dx|)): along x to the
+    // nearest cell of the other class in the row, then along y to the best of
+    // max(|dy|, that), then along z
+    for (const bool non_empty : {false, true}) {
+        for (std::size_t i = 0; i < size; ++i)
+            d[i] = (fine_occupancy[i] != 0) == non_empty ? FV_DISTANCE_MAX : 0;
+        for (int axis = 0; axis < 3; ++axis) {
+            for (int z = 0; z < n[2]; ++z)
+                for (int y = 0; y < n[1]; ++y)
+                    for (int x = 0; x < n[0]; ++x) {
+                        int p[3] = {x, y, z};
+                        const int at = p[axis];
+                        int best = d[index(x, y, z)];
+                        // candidates r cells away can only do better while r < best
+                        for (int r = 1; r < best; ++r)
+                            for (const int q : {at - r, at + r}) {
+                                if (q < 0 || q >= n[axis]) continue;
+                                p[axis] = q;
+                                best = std::min(best, std::max(r, d[index(p[0], p[1], p[2])]));
+                            }
+                        next[index(x, y, z)] = best;
+                    }
+            d.swap(next);
+        }
+        for (std::size_t i = 0; i < size; ++i)
+            if ((fine_occupancy[i] != 0) == non_empty)
+                out[i] = std::uint8_t((non_empty ? FV_DISTANCE_NON_EMPTY : 0) + std::max(1, d[i]));
+    }
+    return out;
+}
+
 std::vector<std::uint8_t> macroOccupancy(const MacroGrid& grid, const std::vector<shared::FvLutEntry>& lut,
                                          const shared::FvRenderParams& params) {
-    const LutRangeTable table(lut, params);
-    const bool iso = params.mode == FV_MODE_ISOSURFACE;
-    auto empty = [&](float lo, float hi) {
-        return iso ? isoOutside(params.iso_value, lo, hi) : table.empty(lo, hi);
-    };
+    const CellEmptiness empty(lut, params);
     const auto& f = grid.cells;
     const auto c = coarseCells(grid);
     const std::size_t fine = grid.size();
@@ -106,6 +200,8 @@ std::vector<std::uint8_t> macroOccupancy(const MacroGrid& grid, const std::vecto
     // (then the ray caster needs no fine look-ups inside it: dense data stays cheap)
     for (std::size_t ci = 0; ci < present.size(); ++ci)
         occ[fine + ci] = occupied[ci] == 0 ? 0 : occupied[ci] == present[ci] ? 2 : 1;
+    const auto dist = skipDistances(std::vector<std::uint8_t>(occ.begin(), occ.begin() + std::ptrdiff_t(fine)), f);
+    occ.insert(occ.end(), dist.begin(), dist.end());
     return occ;
 }
 
@@ -123,7 +219,8 @@ std::array<int, 3> coarseCells(const MacroGrid& grid) {
     return {((grid.cells[0] - 1) >> s) + 1, ((grid.cells[1] - 1) >> s) + 1, ((grid.cells[2] - 1) >> s) + 1};
 }
 
-shared::FvVolumeView skippingView(shared::FvVolumeView v, const MacroGrid& grid, const std::uint8_t* occupancy) {
+shared::FvVolumeView skippingView(shared::FvVolumeView v, const MacroGrid& grid, const std::uint8_t* occupancy,
+                                  const std::uint32_t* sub_masks) {
     const auto c = coarseCells(grid);
     v.occupancy = occupancy;
     v.macro_shift = grid.shift;
@@ -132,6 +229,8 @@ shared::FvVolumeView skippingView(shared::FvVolumeView v, const MacroGrid& grid,
     v.coarse_cells_x = c[0];
     v.coarse_cells_y = c[1];
     v.coarse_offset = static_cast<int>(grid.size());
+    v.distance_offset = v.coarse_offset + c[0] * c[1] * c[2];
+    v.sub_masks = sub_masks;
     return v;
 }
 

@@ -13,6 +13,10 @@ struct MacroGrid {
     int shift = -1;                   // cells of 1 << shift voxels per axis; -1: not built
     std::array<int, 3> cells{0, 0, 0};
     std::vector<float> minmax;        // 2 per cell (min, max), x fastest
+    // the sub-cell level below (shared::fv_sub_shift), the same layout; empty
+    // when fv_sub_bits(shift) is 0
+    std::array<int, 3> sub_cells{0, 0, 0};
+    std::vector<float> sub_minmax;
     std::size_t size() const { return std::size_t(cells[0]) * cells[1] * cells[2]; }
 };
 
@@ -47,9 +51,16 @@ bool isoOutside(float iso, float lo, float hi);
 // does not: in composite mode, when it may have non-zero opacity under this
 // transfer function; in isosurface mode (params.mode), when it may hold the
 // iso value (isoOutside). The grid's cells first, then the coarse level's
-// (FvVolumeView::coarse_offset).
+// (FvVolumeView::coarse_offset), then the fine cells' distance bytes
+// (skipDistances; FvVolumeView::distance_offset).
 std::vector<std::uint8_t> macroOccupancy(const MacroGrid& grid, const std::vector<shared::FvLutEntry>& lut,
                                          const shared::FvRenderParams& params);
+
+// The sub-cell masks of the fine cells (FV_SUB_MASK_WORDS words per cell,
+// kernels/shared/macro_grid.h) under this transfer function, by the same
+// emptiness test as macroOccupancy; empty when the grid has no sub-cell level.
+std::vector<std::uint32_t> subCellMasks(const MacroGrid& grid, const std::vector<shared::FvLutEntry>& lut,
+                                        const shared::FvRenderParams& params);
 
 // Whether skipping can pass over anything: some fine cell is empty. When none
 // is, the backends march without the skipping lookups (their per-cell cost
@@ -63,10 +74,16 @@ bool anyEmptyCell(const std::vector<std::uint8_t>& occupancy, const MacroGrid& g
 std::vector<std::uint8_t> frameOccupancy(const MacroGrid& grid, const std::vector<shared::FvLutEntry>& lut,
                                          const shared::FvRenderParams& params);
 
+// The distance bytes of the fine cells (kernels/shared/macro_grid.h) from
+// their occupancy bytes (0: empty), `cells` per axis.
+std::vector<std::uint8_t> skipDistances(const std::vector<std::uint8_t>& fine_occupancy, const std::array<int, 3>& cells);
+
 // Cells of the coarse level (FV_MACRO_COARSE_SHIFT: 4^3 of the grid's cells).
 std::array<int, 3> coarseCells(const MacroGrid& grid);
 
 // v with the skipping fields set for this grid and occupancy table.
-shared::FvVolumeView skippingView(shared::FvVolumeView v, const MacroGrid& grid, const std::uint8_t* occupancy);
+// sub_masks: subCellMasks' words, or null (no sub-cell tests).
+shared::FvVolumeView skippingView(shared::FvVolumeView v, const MacroGrid& grid, const std::uint8_t* occupancy,
+                                  const std::uint32_t* sub_masks);
 
 }  // namespace fracvol

@@ -11,6 +11,7 @@
 #include "host/render/brick_pool.h"
 #include "host/render/macro_grid.h"
 #include "host/render/tiles.h"
+#include "kernels/shared/macro_grid.h"
 #include "kernels/sources.h"
 
 namespace fracvol {
@@ -54,26 +55,38 @@ struct OpenClBackend::State {
     cl::Buffer pool_values, pool_gradients, pool_periods, slot_periodic, page_table, touched, status;
     MacroGrid grid;  // host copy of the lattice's macro min/max; shift -1 after a lattice change
 
-    // Min/max per macro cell, computed on the device, read back (a few hundred KiB at most).
-    void buildMacroGrid(int shift) {
-        if (grid.shift == shift) return;
-        MacroGrid g;
-        g.shift = shift;
-        g.cells = macroCells(dims, shift);
-        g.minmax.resize(2 * g.size());
+    // Min/max per cell of 1 << shift voxels, computed on the device, read
+    // back (8 bytes per cell: a few MiB at most for the sub-cell level).
+    std::vector<float> minmaxAt(int shift) {
+        const auto cells = macroCells(dims, shift);
+        std::vector<float> minmax(2 * std::size_t(cells[0]) * cells[1] * cells[2]);
         try {
             cl::Kernel k(program(macro, kernels::kmacro_gridSource, "macro_grid.cl"), "fv_macro_minmax_cells");
-            cl::Buffer mm(context, CL_MEM_WRITE_ONLY, g.minmax.size() * sizeof(float));
+            cl::Buffer mm(context, CL_MEM_WRITE_ONLY, minmax.size() * sizeof(float));
             k.setArg(0, values);
             k.setArg(1, mm);
             k.setArg(2, dims[0]);
             k.setArg(3, dims[1]);
             k.setArg(4, dims[2]);
             k.setArg(5, shift);
-            queue.enqueueNDRangeKernel(k, cl::NullRange, cl::NDRange(g.cells[0], g.cells[1], g.cells[2]));
-            queue.enqueueReadBuffer(mm, CL_TRUE, 0, g.minmax.size() * sizeof(float), g.minmax.data());
+            queue.enqueueNDRangeKernel(k, cl::NullRange, cl::NDRange(cells[0], cells[1], cells[2]));
+            queue.enqueueReadBuffer(mm, CL_TRUE, 0, minmax.size() * sizeof(float), minmax.data());
         } catch (const cl::Error& e) {
             cl_util::rethrow(e, "kernel fv_macro_minmax_cells");
+        }
+        return minmax;
+    }
+
+    // The macro grid (fine cells and their sub-cells), as buildMacroGrid on the host.
+    void buildMacroGrid(int shift) {
+        if (grid.shift == shift) return;
+        MacroGrid g;
+        g.shift = shift;
+        g.cells = macroCells(dims, shift);
+        g.minmax = minmaxAt(shift);
+        if (shared::fv_sub_bits(shift) > 0) {
+            g.sub_cells = macroCells(dims, shared::fv_sub_shift(shift));
+            g.sub_minmax = minmaxAt(shared::fv_sub_shift(shift));
         }
         grid = std::move(g);
     }
@@ -333,7 +346,8 @@ FrameStats OpenClBackend::render(const FvRenderParams& p, const std::vector<FvLu
         cl::Kernel k(s_->program(s_->raycast, kernels::kraycastSource, "raycast.cl"), "fv_render");
         auto& ctx = s_->context;
         // skip: occupancy of the macro cells under this transfer function
-        std::vector<std::uint8_t> occupancy(1, 1);  // a valid buffer when the kernel reads none
+        std::vector<std::uint8_t> occupancy(1, 1);  // valid buffers when the kernel reads none
+        std::vector<std::uint32_t> sub_masks;
         FvRenderParams kp = p;  // skip_empty off unless the frame skips (frameOccupancy)
         kp.skip_empty = 0;
         if (p.skip_empty) {
@@ -343,11 +357,15 @@ FrameStats OpenClBackend::render(const FvRenderParams& p, const std::vector<FvLu
             if (!skipping.empty()) {
                 kp.skip_empty = 1;
                 occupancy = std::move(skipping);
+                sub_masks = subCellMasks(s_->grid, lut, p);  // the kernel reads them when fv_sub_bits > 0
             }
             stats.skip_setup_seconds = secondsSince(ts);
         }
         occupancy.resize(occupancy.size() + FV_BYTE_GATHER_PAD, 0);
+        sub_masks.resize(sub_masks.size() + FV_SUB_MASK_WORDS, 0);  // no empty buffer; pairs gathered
         cl::Buffer occ_buf(ctx, CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR, occupancy.size(), occupancy.data());
+        cl::Buffer sub_buf(ctx, CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR, sub_masks.size() * sizeof(std::uint32_t),
+                           sub_masks.data());
         cl::Buffer params(ctx, CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR, sizeof kp, &kp);
         std::vector<std::uint32_t> lut_words = packLut(lut);
         cl::Buffer lut_buf(ctx, CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR, lut_words.size() * sizeof(std::uint32_t),
@@ -367,7 +385,7 @@ FrameStats OpenClBackend::render(const FvRenderParams& p, const std::vector<FvLu
                                     &s_->pool_periods, &s_->slot_periodic, &s_->page_table})
             k.setArg(a++, *b);
         k.setArg(a++, s_->layout.shift);
-        for (const cl::Buffer* b : {&s_->touched, &s_->status, &occ_buf, &rgba_buf, &depth_buf, &counts_buf})
+        for (const cl::Buffer* b : {&s_->touched, &s_->status, &occ_buf, &sub_buf, &rgba_buf, &depth_buf, &counts_buf})
             k.setArg(a++, *b);
         s_->queue.finish();
         const auto t0 = Clock::now();

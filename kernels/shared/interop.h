@@ -321,6 +321,7 @@ inline float fv_powr(float x, float y) { return std::pow(x, y); }
 inline float4 fv_normalize(float4 v) { return v * (1.0f / std::sqrt(dot(v, v))); }
 inline float fv_length(float4 v) { return std::sqrt(dot(v, v)); }
 inline int select(int a, int b, int c) { return c ? b : a; }
+inline uint select(uint a, uint b, int c) { return c ? b : a; }
 // Packet lanes of the ray caster on the host: one ray.
 using fv_laneu = uint;
 #define FV_CONVERT_LANEI(x) (static_cast<int>(x))

@@ -81,6 +81,31 @@ FV_INLINE FvMacroCell fv_macro_cell(const FvVolumeView* V, float4 p) {
 // of theirs, because fv_macro_axis at shift + 2 is the fine index >> 2.
 #define FV_MACRO_COARSE_SHIFT 2
 
+// The sub-cell level, below the fine cells: sub-cells of 1 << fv_sub_shift
+// voxels per axis, 4^3 of them per fine cell (2^3 in cells of 4 voxels;
+// none in cells of 2). The same ownership rule as the other levels (a
+// trilinear cell with corner index i lies in sub-cell i >> fv_sub_shift), so
+// a sub-cell's voxels are [s*S, s*S + S] and its min/max bound every sample
+// in it. Per fine cell, the occupancy of its sub-cells under the transfer
+// function is a 64-bit mask in FV_SUB_MASK_WORDS 32-bit words, low word
+// first: bit sx + n * (sy + n * sz) for sub-cell (sx, sy, sz) within the
+// cell, n = 1 << fv_sub_bits. The packet ray caster takes no sample that
+// lies in an empty sub-cell: it would classify to alpha 0.
+FV_INLINE int fv_sub_shift(int macro_shift) { return max(macro_shift - 2, 1); }
+// log2 of the sub-cells per axis of a fine cell (0: the level is absent)
+FV_INLINE int fv_sub_bits(int macro_shift) { return macro_shift - fv_sub_shift(macro_shift); }
+#define FV_SUB_MASK_WORDS 2
+
+// The distance bytes, one per fine cell, after the coarse level
+// (FvVolumeView::distance_offset): d, the Chebyshev distance in fine cells
+// to the nearest cell of the other class (empty or not), capped at
+// FV_DISTANCE_MAX, plus FV_DISTANCE_NON_EMPTY for a non-empty cell. Every
+// cell within distance d - 1 of the cell, i.e. the cube of 2d - 1 cells per
+// axis around it, is of the cell's class: the packet ray caster takes a
+// whole run through that cube with one lookup.
+#define FV_DISTANCE_MAX 127
+#define FV_DISTANCE_NON_EMPTY 128
+
 FV_NAMESPACE_END
 
 #endif  // FV_SHARED_MACRO_GRID_H

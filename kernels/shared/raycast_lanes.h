@@ -8,9 +8,10 @@
 // memory reads are gathers, and masks say which lanes take the sample. The
 // math is that of kernels/shared/raycast.h step for step: the same anchored
 // sample grid, segment clipping, trilinear reconstruction, classification,
-// period colouring, shading and compositing, and the same sample-exact
-// skipping of empty macro cells (coarse level first, skipped runs verified
-// like fv_macro_run). The packet's sample index k is shared: each lane takes
+// period colouring, shading and compositing, and sample-exact skipping of
+// empty space: runs of empty fine cells found through the distance bytes
+// (skipped runs verified like fv_macro_run), and single samples in empty
+// sub-cells (kernels/shared/macro_grid.h). The packet's sample index k is shared: each lane takes
 // k only within its own [k0, k1], outside its own skipped interval, and while
 // it is not yet opaque; when no lane wants k the packet leaps to the next k
 // some lane does. Cells are classified a few voxels ahead of k
@@ -150,41 +151,6 @@ FV_INLINE fv_lanei fv_macro_cell_index_lanes(fv_lanei cx, fv_lanei cy, fv_lanei 
     return cx + cells_x * (cy + cells_y * cz);
 }
 
-// The cell of each lane's position at a level of cells of 1 << shift voxels.
-FV_INLINE fv_lanei fv_macro_index_lanes(const FvVolumeView* V, fv_lanef x, fv_lanef y, fv_lanef z, int shift,
-                                        int cells_x, int cells_y) {
-    const FvVoxelLanes v = fv_voxel_cell_lanes(V, x, y, z);
-    return fv_macro_cell_index_lanes(v.x >> shift, v.y >> shift, v.z >> shift, cells_x, cells_y);
-}
-
-// The exit of cell c's interior (shrunk by FV_MACRO_MARGIN) along one axis,
-// as a bound on t: the cell's far plane in the ray's direction, so one
-// product per axis (`far_side` = m - FV_MACRO_MARGIN; the plane is within an
-// ulp of fv_macro_run's, which is enough for a prediction).
-FV_INLINE fv_lanef fv_cell_exit_lanes(fv_lanef t_lim, fv_lanei c, int m, float far_side, fv_lanef o, fv_lanef inv) {
-    const fv_lanef plane = FV_CONVERT_LANEF(c * m) + select(FV_LANEF(FV_MACRO_MARGIN), FV_LANEF(far_side), inv > 0.0f);
-    return select(fmin(t_lim, (plane - o) * inv), t_lim, inv == 0.0f);
-}
-
-// fv_macro_run (growing t) for the cell (cx, cy, cz) of level `shift` that
-// holds each lane's sample k, unverified: the last sample predicted inside
-// the cell shrunk by FV_MACRO_MARGIN. Good enough for a non-empty cell: a
-// sample taken past its end lies in a neighbour, and if that is empty it
-// classifies to alpha 0, so the image cannot change. A run that is skipped must be verified
-// (fv_verify_run_lanes).
-FV_HOT_INLINE fv_lanei fv_predict_run_lanes(const FvRayLanes* r, float step, fv_lanei k, fv_lanei cx, fv_lanei cy,
-                                            fv_lanei cz, int shift) {
-    const int m = 1 << shift;
-    const float far_side = (float)m - FV_MACRO_MARGIN;
-    fv_lanef t_lim = FV_LANEF(FV_INFINITY);
-    t_lim = fv_cell_exit_lanes(t_lim, cx, m, far_side, r->ox, r->ix);
-    t_lim = fv_cell_exit_lanes(t_lim, cy, m, far_side, r->oy, r->iy);
-    t_lim = fv_cell_exit_lanes(t_lim, cz, m, far_side, r->oz, r->iz);
-    // a product, not a quotient: the prediction need not be exact (above)
-    const fv_lanef u = clamp(t_lim * (1.0f / step) - r->jitter, FV_CONVERT_LANEF(k), FV_CONVERT_LANEF(r->k1));
-    return FV_CONVERT_LANEI(floor(u));
-}
-
 // The position parameter t of each lane's sample k (fv_sample_t_in): the
 // grid's, clamped into the box for the first and last sample.
 FV_INLINE fv_lanef fv_sample_t_lanes(const FvRayLanes* r, fv_lanei k, float step) {
@@ -192,15 +158,16 @@ FV_INLINE fv_lanef fv_sample_t_lanes(const FvRayLanes* r, fv_lanei k, float step
     return select(clamp(t_grid, r->t_in, r->t_out), t_grid, (k > r->k0) & (k < r->k1));
 }
 
-// The predicted end k_end if sample k_end lies in `cell` (then every sample
-// between does, as fv_macro_run explains), else k.
-FV_INLINE fv_lanei fv_verify_run_lanes(const FvVolumeView* V, const FvRayLanes* r, float step, fv_lanei k,
-                                       fv_lanei k_end, fv_lanei cell, int shift, int cells_x, int cells_y) {
-    const fv_lanef t_end = fv_sample_t_lanes(r, k_end, step);  // the position the march samples at
-    const fv_lanei same = fv_macro_index_lanes(V, r->ox + r->dx * t_end, r->oy + r->dy * t_end, r->oz + r->dz * t_end,
-                                               shift, cells_x, cells_y) == cell;
-    return select(k, k_end, same);
+// The exit, as a bound on t along one axis, of the cube of fine cells c - rad
+// .. c + rad (cells of m voxels) shrunk by FV_MACRO_MARGIN: its far plane in
+// the ray's direction, one product per axis.
+FV_INLINE fv_lanef fv_cube_exit_lanes(fv_lanef t_lim, fv_lanei c, fv_lanei rad, int m, fv_lanef o, fv_lanef inv) {
+    const fv_lanef plane = select(FV_CONVERT_LANEF((c - rad) * m) + FV_MACRO_MARGIN,
+                                  FV_CONVERT_LANEF((c + rad + 1) * m) - FV_MACRO_MARGIN, inv > 0.0f);
+    return select(fmin(t_lim, (plane - o) * inv), t_lim, inv == 0.0f);
 }
+
+FV_INLINE fv_lanei fv_abs_lanes(fv_lanei a) { return max(a, -a); }
 
 // How far ahead of the packet's sample a lane's cells are classified when some
 // lane needs a lookup, and in how many lookups at most (see the march).
@@ -216,67 +183,89 @@ FV_INLINE fv_lanei fv_verify_run_lanes(const FvVolumeView* V, const FvRayLanes* 
 
 // Skipping state of a packet, per lane. The lane's samples from the packet's
 // k up to `horizon` are classified: those in [skip_from, skip_to] lie in
-// empty macro cells, the others in non-empty ones (empty runs behind the lane
-// are forgotten). Samples up to known_coarse lie in a coarse cell known to be
-// non-empty: a mixed one, where only the fine level is looked up, or a full
-// one, whose run the horizon already covers.
+// empty fine cells, the others in non-empty ones (empty runs behind the lane
+// are forgotten).
 typedef struct {
-    fv_lanei horizon, skip_from, skip_to, known_coarse;
+    fv_lanei horizon, skip_from, skip_to;
 } FvSkipLanes;
 
-// The run of one lane's sample j in the cell of level `shift` it lies in
-// (fv_macro_run): its occupancy byte in *occupied, and the run's end, verified
-// where the cell is empty (*empty set) and predicted where it is not.
-FV_HOT_INLINE fv_lanei fv_cell_run_lanes(const FvVolumeView* V, const FvRayLanes* r, float step, fv_lanei j,
-                                         const FvVoxelLanes* voxel, fv_lanei lookup, int shift, int cells_x,
-                                         int cells_y, FV_GLOBAL const uchar* occupancy, FvPixelLanes* out,
-                                         fv_lanei* occupied, fv_lanei* empty) {
-    const fv_lanei cx = voxel->x >> shift, cy = voxel->y >> shift, cz = voxel->z >> shift;
-    const fv_lanei cell = select(FV_LANEI(0), fv_macro_cell_index_lanes(cx, cy, cz, cells_x, cells_y), lookup);
-    out->cells += select(FV_LANEI(0), FV_LANEI(1), lookup);
-    fv_lanei e = fv_predict_run_lanes(r, step, j, cx, cy, cz, shift);
-    *occupied = FV_GATHER_BYTES(occupancy, cell);
-    *empty = lookup & (*occupied == 0);
-    if (FV_ANY(*empty)) e = select(e, fv_verify_run_lanes(V, r, step, j, e, cell, shift, cells_x, cells_y), *empty);
-    return e;
-}
-
-// fv_skip_empty, lane-wise and ahead of the march: for the lanes in
-// `lookup`, classifies the run of cells that holds their first unclassified
-// sample j = horizon + 1 (the coarse level first, the fine one inside a mixed
-// coarse cell) and moves the horizon to its end. An empty run extends the
-// lane's skipped interval when it follows on from it, else replaces it; the
-// caller only asks for that when the old interval is behind the lane.
+// For the lanes in `lookup`, classifies the run of samples from their first
+// unclassified one, j = horizon + 1, and moves the horizon to its end. The
+// run is the ray's part in the cube of fine cells that the distance byte of
+// j's cell guarantees to be of that cell's class (kernels/shared/macro_grid.h):
+// predicted from the cube's planes, and, where the cube is empty, verified:
+// the run's last sample must lie in the cube, else the run is j alone (the
+// samples between lie in the cube too, as fv_macro_run explains, since the
+// cube is convex). A non-empty run need not be exact: a sample taken past its
+// end lies in an empty cell and classifies to alpha 0. An empty run extends
+// the lane's skipped interval when it follows on from it, else replaces it;
+// the caller only asks for that when the old interval is behind the lane.
+// Why a distance, not the coarse level that fv_skip_empty looks up first: one
+// lookup instead of two where a lane enters a mixed coarse cell, and runs
+// longer than a cell both far from the set and inside it (0.97x frame time on
+// the default scene, bench/README.md).
 FV_HOT_INLINE void fv_classify_next_run_lanes(const FvVolumeView* V, const FvRayLanes* r, float step, fv_lanei lookup,
                                               FvSkipLanes* s, FvPixelLanes* out) {
     const fv_lanei j = s->horizon + 1;
     const fv_lanef t = fv_sample_t_lanes(r, j, step);
     const FvVoxelLanes voxel = fv_voxel_cell_lanes(V, r->ox + r->dx * t, r->oy + r->dy * t, r->oz + r->dz * t);
-    fv_lanei occupied, empty_here, end = s->horizon, empty = FV_LANEI(0);
-    const fv_lanei coarse = lookup & (j > s->known_coarse);
-    fv_lanei fine = lookup & !coarse;
-    if (FV_ANY(coarse)) {
-        const fv_lanei e =
-            fv_cell_run_lanes(V, r, step, j, &voxel, coarse, V->macro_shift + FV_MACRO_COARSE_SHIFT, V->coarse_cells_x,
-                              V->coarse_cells_y, V->occupancy + V->coarse_offset, out, &occupied, &empty_here);
-        s->known_coarse = select(s->known_coarse, e, coarse & (occupied != 0));
-        // empty, or every fine cell of it non-empty: the coarse run decides
-        end = select(end, e, coarse & (occupied != 1));
-        empty = empty | empty_here;
-        fine = fine | (coarse & (occupied == 1));
-    }
-    if (FV_ANY(fine)) {
-        const fv_lanei e = fv_cell_run_lanes(V, r, step, j, &voxel, fine, V->macro_shift, V->cells_x, V->cells_y,
-                                             V->occupancy, out, &occupied, &empty_here);
-        end = select(end, e, fine);
-        empty = empty | empty_here;
-    }
+    const int shift = V->macro_shift, m = 1 << shift;
+    const fv_lanei cx = voxel.x >> shift, cy = voxel.y >> shift, cz = voxel.z >> shift;
+    const fv_lanei cell = select(FV_LANEI(0), fv_macro_cell_index_lanes(cx, cy, cz, V->cells_x, V->cells_y), lookup);
+    out->cells += select(FV_LANEI(0), FV_LANEI(1), lookup);
+    const fv_lanei distance = FV_GATHER_BYTES(V->occupancy + V->distance_offset, cell);
+    const fv_lanei rad = (distance & FV_DISTANCE_MAX) - 1;
+    fv_lanef t_lim = FV_LANEF(FV_INFINITY);
+    t_lim = fv_cube_exit_lanes(t_lim, cx, rad, m, r->ox, r->ix);
+    t_lim = fv_cube_exit_lanes(t_lim, cy, rad, m, r->oy, r->iy);
+    t_lim = fv_cube_exit_lanes(t_lim, cz, rad, m, r->oz, r->iz);
+    // a product, not a quotient: the prediction need not be exact (above)
+    const fv_lanef u = clamp(t_lim * (1.0f / step) - r->jitter, FV_CONVERT_LANEF(j), FV_CONVERT_LANEF(r->k1));
+    fv_lanei end = FV_CONVERT_LANEI(floor(u));
+    const fv_lanei empty = lookup & (distance < FV_DISTANCE_NON_EMPTY);
     if (FV_ANY(empty)) {
+        const fv_lanef t_end = fv_sample_t_lanes(r, end, step);  // the position the march samples at
+        const FvVoxelLanes e =
+            fv_voxel_cell_lanes(V, r->ox + r->dx * t_end, r->oy + r->dy * t_end, r->oz + r->dz * t_end);
+        const fv_lanei inside = (fv_abs_lanes((e.x >> shift) - cx) <= rad) & (fv_abs_lanes((e.y >> shift) - cy) <= rad) &
+                                (fv_abs_lanes((e.z >> shift) - cz) <= rad);
+        end = select(end, j, empty & !inside);
         s->skip_from = select(s->skip_from, j, empty & (s->skip_to != s->horizon));
         s->skip_to = select(s->skip_to, end, empty);
         out->skipped += select(FV_LANEI(0), end - j + 1, empty);
     }
     s->horizon = select(s->horizon, end, lookup);
+}
+
+// The sub-cell masks (kernels/shared/macro_grid.h) of each lane's current
+// fine cell: a lane stays in one for several samples, and a gather costs as
+// much as a dozen vector operations.
+typedef struct {
+    fv_lanei cell;  // fine cell index; -1: none yet
+    fv_laneu lo, hi;
+} FvSubMaskLanes;
+
+// The lanes in `take` whose sample, in trilinear cell `voxel`, lies in an
+// empty sub-cell: it would classify to alpha 0, so it is not taken. Why: on
+// the default scene 30 % of the samples in non-empty fine cells lie in
+// empty sub-cells, and the test costs a few vector operations (and a gather
+// when a lane enters a fine cell) where a sample costs a dozen gathers.
+FV_HOT_INLINE fv_lanei fv_empty_sub_cell_lanes(const FvVolumeView* V, const FvVoxelLanes* voxel, fv_lanei take,
+                                               FvSubMaskLanes* cache) {
+    const int ms = V->macro_shift, ss = fv_sub_shift(ms), bits = ms - ss, low = (1 << bits) - 1;
+    const FvVoxelLanes v = *voxel;
+    const fv_lanei cell = fv_macro_cell_index_lanes(v.x >> ms, v.y >> ms, v.z >> ms, V->cells_x, V->cells_y);
+    const fv_lanei refill = take & (cell != cache->cell);
+    if (FV_ANY(refill)) {
+        fv_laneu lo, hi;
+        fv_gather_pair_u(V->sub_masks, select(FV_LANEI(0), cell, refill) * FV_SUB_MASK_WORDS, &lo, &hi);
+        cache->lo = select(cache->lo, lo, refill);
+        cache->hi = select(cache->hi, hi, refill);
+        cache->cell = select(cache->cell, cell, refill);
+    }
+    const fv_lanei bit = ((v.x >> ss) & low) | (((v.y >> ss) & low) << bits) | (((v.z >> ss) & low) << (2 * bits));
+    const fv_laneu word = select(cache->lo, cache->hi, bit >= 32);
+    return take & (((word >> FV_AS_LANEU(bit & 31)) & 1u) == 0u);
 }
 
 // Lanes whose classification may be extended now, at the packet's sample K:
@@ -568,7 +557,9 @@ FV_INLINE FvPixelLanes fv_march_front_to_back_lanes(FV_CONSTANT const FvRenderPa
     // several lanes (0.88x frame time on the default scene; bench/README.md).
     const int ahead = (int)(FV_CLASSIFY_AHEAD_VOXELS / step);
     FvSkipLanes sk;
-    sk.known_coarse = r.k0 - 1;
+    FvSubMaskLanes subs;
+    subs.cell = FV_LANEI(-1);
+    subs.lo = subs.hi = (fv_laneu)(0u);
     // no skipped interval yet: an empty one far behind every sample index
     // (|k| < 2^30; far enough that a lane starting after the packet may
     // classify ahead before it starts, near enough that k - skip_to cannot
@@ -616,6 +607,19 @@ FV_INLINE FvPixelLanes fv_march_front_to_back_lanes(FV_CONSTANT const FvRenderPa
         if (!FV_ANY(take)) {
             ++k;
             continue;
+        }
+        // before the test, so that fv_locate_lanes reuses it
+        const FvVoxelLanes voxel = fv_voxel_cell_lanes(V, x, y, z);
+        if (V->sub_masks) {
+            const fv_lanei empty_sub = fv_empty_sub_cell_lanes(V, &voxel, take, &subs);
+            if (FV_ANY(empty_sub)) {
+                out.skipped += select(FV_LANEI(0), FV_LANEI(1), empty_sub);
+                take = take & !empty_sub;
+                if (!FV_ANY(take)) {
+                    ++k;
+                    continue;
+                }
+            }
         }
         out.samples += select(FV_LANEI(0), FV_LANEI(1), take);
         const FvCellLanes c = fv_locate_lanes(V, x, y, z, take, &slots);

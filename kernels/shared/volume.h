@@ -34,7 +34,8 @@ typedef struct {
     // Empty-space skipping (kernels/shared/macro_grid.h); occupancy 0 (null)
     // turns it off. One byte per cell, 0 = empty under the current transfer
     // function: the fine cells (x fastest), then from coarse_offset the
-    // coarse cells (FV_MACRO_COARSE fine cells per axis).
+    // coarse cells (FV_MACRO_COARSE fine cells per axis), then from
+    // distance_offset the fine cells' distance bytes (the packets' lookups).
     FV_GLOBAL const uchar* occupancy;
     int macro_shift;  // fine cells of 1 << macro_shift voxels per axis
     int cells_x;      // fine cells along x and y
@@ -42,6 +43,10 @@ typedef struct {
     int coarse_cells_x;
     int coarse_cells_y;
     int coarse_offset;
+    int distance_offset;
+    // per fine cell, the occupancy mask of its sub-cells (fv_sub_shift,
+    // FV_SUB_MASK_WORDS words); null: no sub-cell tests
+    FV_GLOBAL const uint* sub_masks;
 } FvVolumeView;
 
 FV_INLINE float fv_lerp(float a, float b, float t) { return a + (b - a) * t; }
