@@ -143,41 +143,47 @@ std::vector<std::uint8_t> skipDistances(const std::vector<std::uint8_t>& fine_oc
     const std::size_t size = std::size_t(n[0]) * n[1] * n[2];
     auto index = [&](int x, int y, int z) { return x + std::size_t(n[0]) * (y + std::size_t(n[1]) * z); };
     std::vector<std::uint8_t> out(size);
-    std::vector<int> d(size), next(size);
-    // per class, the distance of its cells to the other class's: separable, as
-    // max(|dx|, |dy|, |dz|) = max(|dz|, max(|dy|, |dx|)): along x to the
-    // nearest cell of the other class in the row, then along y to the best of
-    // max(|dy|, that), then along z
+    std::vector<std::uint8_t> d(size);
+    // Per class, the chessboard distance of its cells to the other class's:
+    // two raster passes over the 26 neighbours with unit steps (forward: the
+    // 13 neighbours before a cell, backward: the 13 after), exact for this
+    // metric and O(26) per cell whatever the distances.
     for (const bool non_empty : {false, true}) {
         for (std::size_t i = 0; i < size; ++i)
             d[i] = (fine_occupancy[i] != 0) == non_empty ? FV_DISTANCE_MAX : 0;
-        for (int axis = 0; axis < 3; ++axis) {
-            for (int z = 0; z < n[2]; ++z)
-                for (int y = 0; y < n[1]; ++y)
-                    for (int x = 0; x < n[0]; ++x) {
-                        int p[3] = {x, y, z};
-                        const int at = p[axis];
-                        int best = d[index(x, y, z)];
-                        // candidates r cells away can only do better while r < best
-                        for (int r = 1; r < best; ++r)
-                            for (const int q : {at - r, at + r}) {
-                                if (q < 0 || q >= n[axis]) continue;
-                                p[axis] = q;
-                                best = std::min(best, std::max(r, d[index(p[0], p[1], p[2])]));
-                            }
-                        next[index(x, y, z)] = best;
+        for (const int dir : {1, -1}) {
+            const int z0 = dir > 0 ? 0 : n[2] - 1, y0 = dir > 0 ? 0 : n[1] - 1, x0 = dir > 0 ? 0 : n[0] - 1;
+            for (int z = z0; z >= 0 && z < n[2]; z += dir)
+                for (int y = y0; y >= 0 && y < n[1]; y += dir)
+                    for (int x = x0; x >= 0 && x < n[0]; x += dir) {
+                        std::uint8_t& here = d[index(x, y, z)];
+                        if (here == 0) continue;
+                        int best = here;
+                        // the 13 neighbours already visited in this pass: the 9 of the previous
+                        // plane, the 3 of the previous row, the previous cell of this row
+                        for (int dz = 0; dz <= 1; ++dz)
+                            for (int dy = -1; dy <= 1; ++dy)
+                                for (int dx = -1; dx <= 1; ++dx) {
+                                    if (dz == 0 && !(dy == 1 || (dy == 0 && dx == 1))) continue;
+                                    const int qx = x - dir * dx, qy = y - dir * dy, qz = z - dir * dz;
+                                    if (qx < 0 || qx >= n[0] || qy < 0 || qy >= n[1] || qz < 0 || qz >= n[2]) continue;
+                                    best = std::min(best, d[index(qx, qy, qz)] + 1);
+                                }
+                        here = std::uint8_t(best);
                     }
-            d.swap(next);
         }
         for (std::size_t i = 0; i < size; ++i)
             if ((fine_occupancy[i] != 0) == non_empty)
-                out[i] = std::uint8_t((non_empty ? FV_DISTANCE_NON_EMPTY : 0) + std::max(1, d[i]));
+                out[i] = std::uint8_t((non_empty ? FV_DISTANCE_NON_EMPTY : 0) + std::max<int>(1, d[i]));
     }
     return out;
 }
 
-std::vector<std::uint8_t> macroOccupancy(const MacroGrid& grid, const std::vector<shared::FvLutEntry>& lut,
-                                         const shared::FvRenderParams& params) {
+namespace {
+
+// macroOccupancy without the distance bytes
+std::vector<std::uint8_t> cellOccupancy(const MacroGrid& grid, const std::vector<shared::FvLutEntry>& lut,
+                                        const shared::FvRenderParams& params) {
     const CellEmptiness empty(lut, params);
     const auto& f = grid.cells;
     const auto c = coarseCells(grid);
@@ -200,16 +206,30 @@ std::vector<std::uint8_t> macroOccupancy(const MacroGrid& grid, const std::vecto
     // (then the ray caster needs no fine look-ups inside it: dense data stays cheap)
     for (std::size_t ci = 0; ci < present.size(); ++ci)
         occ[fine + ci] = occupied[ci] == 0 ? 0 : occupied[ci] == present[ci] ? 2 : 1;
-    const auto dist = skipDistances(std::vector<std::uint8_t>(occ.begin(), occ.begin() + std::ptrdiff_t(fine)), f);
-    occ.insert(occ.end(), dist.begin(), dist.end());
     return occ;
+}
+
+void appendDistances(std::vector<std::uint8_t>& occupancy, const MacroGrid& grid) {
+    const auto fine_end = occupancy.begin() + std::ptrdiff_t(grid.size());
+    const auto distances = skipDistances(std::vector<std::uint8_t>(occupancy.begin(), fine_end), grid.cells);
+    occupancy.insert(occupancy.end(), distances.begin(), distances.end());
+}
+
+}  // namespace
+
+std::vector<std::uint8_t> macroOccupancy(const MacroGrid& grid, const std::vector<shared::FvLutEntry>& lut,
+                                         const shared::FvRenderParams& params) {
+    std::vector<std::uint8_t> occupancy = cellOccupancy(grid, lut, params);
+    appendDistances(occupancy, grid);
+    return occupancy;
 }
 
 std::vector<std::uint8_t> frameOccupancy(const MacroGrid& grid, const std::vector<shared::FvLutEntry>& lut,
                                          const shared::FvRenderParams& params) {
     if (!params.skip_empty) return {};
-    std::vector<std::uint8_t> occupancy = macroOccupancy(grid, lut, params);
-    if (!anyEmptyCell(occupancy, grid)) return {};
+    std::vector<std::uint8_t> occupancy = cellOccupancy(grid, lut, params);
+    if (!anyEmptyCell(occupancy, grid)) return {};  // and no distances computed for nothing
+    appendDistances(occupancy, grid);
     return occupancy;
 }
 

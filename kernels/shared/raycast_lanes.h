@@ -170,12 +170,14 @@ FV_INLINE fv_lanef fv_cube_exit_lanes(fv_lanef t_lim, fv_lanei c, fv_lanei rad, 
 FV_INLINE fv_lanei fv_abs_lanes(fv_lanei a) { return max(a, -a); }
 
 // How far ahead of the packet's sample a lane's cells are classified when some
-// lane needs a lookup, and in how many lookups at most (see the march).
+// lane needs a lookup, and in how many lookups at most (see the march). One:
+// since a lookup's run spans a cube of cells, a second round classified
+// little (0.987x frame time with one, bench/README.md).
 #ifndef FV_CLASSIFY_AHEAD_VOXELS
 #define FV_CLASSIFY_AHEAD_VOXELS 4.0f
 #endif
 #ifndef FV_CLASSIFY_AHEAD_ROUNDS
-#define FV_CLASSIFY_AHEAD_ROUNDS 2
+#define FV_CLASSIFY_AHEAD_ROUNDS 1
 #endif
 #if FV_CLASSIFY_AHEAD_ROUNDS < 1
 #error "the first round serves the lanes that need a lookup now"
