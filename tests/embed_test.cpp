@@ -4,7 +4,6 @@
 #include <gtest/gtest.h>
 
 #include <fstream>
-#include <regex>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -22,14 +21,18 @@ std::vector<std::string> linesOf(const std::string& path) {
 
 // Checks the markers of one embedded source; returns how many it checked.
 int checkMarkers(const char* name, const std::string& source) {
-    const std::regex marker(R"re(^#line (\d+) "([^"]+)"$)re");
+    // (parsed by hand: std::regex trips GCC 12's -Wmaybe-uninitialized under ASan)
+    const std::string prefix = "#line ";
     std::istringstream in(source);
     int checked = 0;
     for (std::string l; std::getline(in, l);) {
-        std::smatch m;
-        if (!std::regex_match(l, m, marker)) continue;
-        const int line = std::stoi(m[1]);
-        const std::string file = m[2];
+        if (l.rfind(prefix, 0) != 0) continue;
+        const auto open = l.find(" \"", prefix.size()), close = l.rfind('"');
+        const bool well_formed = open != std::string::npos && close > open + 1;
+        EXPECT_TRUE(well_formed) << name << ": malformed marker '" << l << "'";
+        if (!well_formed) continue;
+        const int line = std::stoi(l.substr(prefix.size(), open - prefix.size()));
+        const std::string file = l.substr(open + 2, close - open - 2);
         const auto real = linesOf(std::string(FRACVOL_SOURCE_DIR) + "/kernels/" + file);
         EXPECT_FALSE(real.empty()) << name << ": #line names " << file << ", which does not exist";
         if (real.empty()) continue;

@@ -20,6 +20,7 @@
 #include "host/scene/scene_json.h"
 #include "kernels/shared/macro_grid.h"
 #include "kernels/shared/raycast.h"
+#include "kernels/shared/raycast_lanes.h"
 #include "tests/test_support.h"
 
 namespace fracvol {
@@ -140,6 +141,57 @@ TEST(MacroGridTest, RunsNeverLeaveTheirCell) {
                     }
             }
         EXPECT_GT(double(longer), 0.5 * runs) << "shift " << shift;
+    }
+}
+
+// Truth: every run the packets skip (fv_classify_next_run_lanes, here with the
+// twin's one lane per packet) holds only samples whose positions, as the march
+// computes them, lie in empty fine cells, checked sample by sample; and some
+// runs through cubes of empty cells reach past the first cell.
+TEST(MacroGridTest, PacketRunsSkipOnlySamplesInEmptyCells) {
+    const int n = 37;
+    const HostLattice l = test::sparseSpheresLattice(n);
+    Scene s = test::sparseSpheresScene(n, 23);
+    s.render.jitter = true;
+    for (int shift = 1; shift <= 3; ++shift) {
+        s.render.macro_cell = 1 << shift;
+        const FvRenderParams P = makeRenderParams(s);
+        const MacroGrid g = buildMacroGrid(l.values, l.dims, shift);
+        const auto occ = macroOccupancy(g, bakeTransferFunction(s.transfer), P);
+        shared::FvVolumeView base{};
+        base.dims_x = base.dims_y = base.dims_z = n;
+        const shared::FvVolumeView v = skippingView(base, g, occ.data(), nullptr);
+        auto cell = [&](const shared::FvRayLanes& r, int k) {
+            const float t = shared::fv_sample_t_lanes(&r, k, P.step);
+            const auto c = shared::fv_voxel_cell_lanes(&v, r.ox + r.dx * t, r.oy + r.dy * t, r.oz + r.dz * t);
+            return (c.x >> shift) + g.cells[0] * ((c.y >> shift) + g.cells[1] * (c.z >> shift));
+        };
+        long long empty_runs = 0, past_one_cell = 0;
+        for (int py = 0; py < P.height; ++py)
+            for (int px = 0; px < P.width; ++px) {
+                const shared::FvRayLanes r = shared::fv_camera_ray_lanes(&P, px, py, 1);
+                if (!r.hit) continue;
+                shared::FvSkipLanes sk{};
+                sk.skip_to = -(1 << 30);
+                sk.skip_from = sk.skip_to + 1;
+                sk.horizon = r.k0 - 1;
+                shared::FvPixelLanes out{};
+                while (sk.horizon < r.k1) {
+                    const int j = sk.horizon + 1;
+                    shared::fv_classify_next_run_lanes(&v, &r, P.step, 1, &sk, &out);
+                    ASSERT_GE(sk.horizon, j) << "pixel " << px << "," << py;
+                    ASSERT_LE(sk.horizon, r.k1);
+                    if (sk.skip_to != sk.horizon || sk.skip_to < j) continue;  // a non-empty run
+                    ++empty_runs;
+                    for (int k = j; k <= sk.horizon; ++k)
+                        ASSERT_EQ(occ[cell(r, k)], 0) << "pixel " << px << "," << py << " run " << j << ".."
+                                                      << sk.horizon << " sample " << k << " shift " << shift;
+                    past_one_cell += cell(r, j) != cell(r, sk.horizon);
+                }
+            }
+        EXPECT_GT(empty_runs, 1000) << "shift " << shift;
+        // a run confined to one cell never passes its border; a cube's run may
+        EXPECT_GT(double(past_one_cell), 0.05 * empty_runs) << "shift " << shift;
     }
 }
 

@@ -6,6 +6,7 @@
 
 #include "host/common/error.h"
 #include "kernels/shared/macro_grid.h"
+#include "kernels/shared/raycast_lanes.h"
 
 namespace fracvol {
 
@@ -115,7 +116,8 @@ private:
 std::vector<std::uint32_t> subCellMasks(const MacroGrid& grid, const std::vector<shared::FvLutEntry>& lut,
                                         const shared::FvRenderParams& params) {
     const int bits = shared::fv_sub_bits(grid.shift);
-    if (bits == 0 || grid.sub_minmax.empty()) return {};
+    // only the packets test sub-cells
+    if (bits == 0 || grid.sub_minmax.empty() || !shared::fv_uses_packets(&params)) return {};
     const CellEmptiness empty(lut, params);
     // a sub-cell's values lie within its fine cell's: an empty fine cell's
     // mask is 0 without testing its sub-cells (most of them on sparse data)

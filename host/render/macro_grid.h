@@ -58,7 +58,8 @@ std::vector<std::uint8_t> macroOccupancy(const MacroGrid& grid, const std::vecto
 
 // The sub-cell masks of the fine cells (FV_SUB_MASK_WORDS words per cell,
 // kernels/shared/macro_grid.h) under this transfer function, by the same
-// emptiness test as macroOccupancy; empty when the grid has no sub-cell level.
+// emptiness test as macroOccupancy; empty when the grid has no sub-cell level
+// or the frame's pixels do not go through the packets (which alone test them).
 std::vector<std::uint32_t> subCellMasks(const MacroGrid& grid, const std::vector<shared::FvLutEntry>& lut,
                                         const shared::FvRenderParams& params);
 

@@ -56,7 +56,8 @@ struct OpenClBackend::State {
     MacroGrid grid;  // host copy of the lattice's macro min/max; shift -1 after a lattice change
 
     // Min/max per cell of 1 << shift voxels, computed on the device, read
-    // back (8 bytes per cell: a few MiB at most for the sub-cell level).
+    // back: 8 bytes per cell, about one byte per voxel for the sub-cells
+    // (7 MiB at 192^3; not counted by checkLatticeFitsMemory).
     std::vector<float> minmaxAt(int shift) {
         const auto cells = macroCells(dims, shift);
         std::vector<float> minmax(2 * std::size_t(cells[0]) * cells[1] * cells[2]);

@@ -131,8 +131,8 @@ FV_INLINE fv_lanei fv_voxel_axis_lanes(fv_lanef p, int n) {
     return min(FV_CONVERT_LANEI(clamp(p, 0.0f, (float)(n - 1))), n - 2);
 }
 
-// Each lane's trilinear cell per axis, so that a lookup of both macro levels
-// converts the position once.
+// Each lane's trilinear cell per axis: what a lookup, the sub-cell test and
+// the locate all derive their cells from.
 typedef struct {
     fv_lanei x, y, z;
 } FvVoxelLanes;
@@ -199,7 +199,8 @@ typedef struct {
 // the run's last sample must lie in the cube, else the run is j alone (the
 // samples between lie in the cube too, as fv_macro_run explains, since the
 // cube is convex). A non-empty run need not be exact: a sample taken past its
-// end lies in an empty cell and classifies to alpha 0. An empty run extends
+// end is taken like any other (if its cell is empty it classifies to alpha 0),
+// and the lane's next lookup starts after the predicted end. An empty run extends
 // the lane's skipped interval when it follows on from it, else replaces it;
 // the caller only asks for that when the old interval is behind the lane.
 // Why a distance, not the coarse level that fv_skip_empty looks up first: one
@@ -610,7 +611,9 @@ FV_INLINE FvPixelLanes fv_march_front_to_back_lanes(FV_CONSTANT const FvRenderPa
             ++k;
             continue;
         }
-        // before the test, so that fv_locate_lanes reuses it
+        // before the test and outside its branch, so that LLVM shares it with the
+        // identical conversion in fv_locate_lanes (inside the branch it could not:
+        // 0.97 -> 0.95x frame time, bench/README.md)
         const FvVoxelLanes voxel = fv_voxel_cell_lanes(V, x, y, z);
         if (V->sub_masks) {
             const fv_lanei empty_sub = fv_empty_sub_cell_lanes(V, &voxel, take, &subs);

@@ -34,7 +34,7 @@ typedef struct {
     // Empty-space skipping (kernels/shared/macro_grid.h); occupancy 0 (null)
     // turns it off. One byte per cell, 0 = empty under the current transfer
     // function: the fine cells (x fastest), then from coarse_offset the
-    // coarse cells (FV_MACRO_COARSE fine cells per axis), then from
+    // coarse cells (1 << FV_MACRO_COARSE_SHIFT fine cells per axis), then from
     // distance_offset the fine cells' distance bytes (the packets' lookups).
     FV_GLOBAL const uchar* occupancy;
     int macro_shift;  // fine cells of 1 << macro_shift voxels per axis
