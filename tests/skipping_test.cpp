@@ -508,6 +508,48 @@ TEST_P(SkippingTest, DenseVolumeMarchesWithoutLookups) {
 
 // The one decision both backends take: skip only with skip_empty and some
 // empty fine cell, and hand over the occupancy only then.
+// The skipping tables are derived once per transfer function: the cache gives
+// the same tables as deriving them afresh, keeps them while only the camera
+// moves, and derives them again when the transfer function or the mode changes.
+TEST(MacroGridTest, SkippingTablesAreReusedUntilTheTransferFunctionChanges) {
+    const int n = 24;
+    const auto corner = test::denseLatticeWithEmptyCorner(n);
+    Scene s = test::denseSceneWithEmptyCorner(n, 8);
+    auto p = makeRenderParams(s);
+    auto lut = bakeTransferFunction(s.transfer);
+    MacroGrid g = buildMacroGrid(corner.values, corner.dims, p.macro_shift);
+    auto fresh = [&](const std::vector<FvLutEntry>& l, const FvRenderParams& q) {
+        const auto occ = frameOccupancy(g, l, q);
+        return FrameSkipping{occ, occ.empty() ? std::vector<std::uint32_t>{} : subCellMasks(g, l, q)};
+    };
+    auto expect_fresh = [&](const FrameSkipping& t, const char* what) {
+        const FrameSkipping f = fresh(lut, p);
+        EXPECT_EQ(t.occupancy, f.occupancy) << what;
+        EXPECT_EQ(t.sub_masks, f.sub_masks) << what;
+    };
+    expect_fresh(g.skipping.get(g, lut, p), "first frame");
+    EXPECT_FALSE(g.skipping.get(g, lut, p).sub_masks.empty());
+    EXPECT_EQ(g.skipping.computed(), 1);
+    p.eye.x += 3.0f;  // the camera moves: the same tables
+    g.skipping.get(g, lut, p);
+    EXPECT_EQ(g.skipping.computed(), 1);
+    // a transfer function with no opacity at all: everything empty now
+    for (auto& e : lut) e.w = 0.0f;
+    const FrameSkipping& dark = g.skipping.get(g, lut, p);
+    EXPECT_EQ(g.skipping.computed(), 2);
+    expect_fresh(dark, "transfer function changed");
+    EXPECT_EQ(dark.occupancy[0], 0);
+    lut = bakeTransferFunction(s.transfer);
+    p.mode = FV_MODE_ISOSURFACE;  // another mode: its own occupancy, no masks (per pixel)
+    const FrameSkipping& iso = g.skipping.get(g, lut, p);
+    EXPECT_EQ(g.skipping.computed(), 3);
+    expect_fresh(iso, "mode changed");
+    EXPECT_TRUE(iso.sub_masks.empty());
+    p.skip_empty = 0;
+    EXPECT_TRUE(g.skipping.get(g, lut, p).occupancy.empty());
+    EXPECT_EQ(g.skipping.computed(), 4);
+}
+
 TEST(MacroGridTest, FrameSkipsOnlyWithAnEmptyCell) {
     const int n = 24;
     const auto dense = test::denseLattice(n), corner = test::denseLatticeWithEmptyCorner(n);

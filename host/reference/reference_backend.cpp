@@ -159,16 +159,17 @@ FrameStats ReferenceBackend::render(const FvRenderParams& p, const std::vector<F
     out.depth.assign(std::size_t(p.width) * p.height, 0.0f);
 
     // skip: occupancy of the macro cells under this transfer function
-    std::vector<std::uint8_t> occupancy;  // empty: the frame does not skip (frameOccupancy)
-    std::vector<std::uint32_t> sub_masks;  // empty: no sub-cell tests
+    const FrameSkipping none;
+    const FrameSkipping* skipping = &none;  // empty tables: the frame does not skip
     double skip_setup = 0;
     if (p.skip_empty) {
         const auto ts = Clock::now();
         if (grid_.shift != p.macro_shift) grid_ = buildMacroGrid(lattice_.values, lattice_.dims, p.macro_shift);
-        occupancy = frameOccupancy(grid_, lut, p);
-        if (!occupancy.empty()) sub_masks = subCellMasks(grid_, lut, p);
+        skipping = &grid_.skipping.get(grid_, lut, p);
         skip_setup = secondsSince(ts);
     }
+    const std::vector<std::uint8_t>& occupancy = skipping->occupancy;
+    const std::vector<std::uint32_t>& sub_masks = skipping->sub_masks;
     const std::vector<std::uint32_t> lut_words = packLut(lut);
     std::vector<std::uint8_t> touched(std::size_t(pool_.layout.count()), 0);
     unsigned status = 0;

@@ -235,6 +235,29 @@ std::vector<std::uint8_t> frameOccupancy(const MacroGrid& grid, const std::vecto
     return occupancy;
 }
 
+const FrameSkipping& FrameSkippingCache::get(const MacroGrid& grid, const std::vector<shared::FvLutEntry>& lut,
+                                             const shared::FvRenderParams& p) {
+    auto same_entry = [](const shared::FvLutEntry& a, const shared::FvLutEntry& b) {
+        return a.x == b.x && a.y == b.y && a.z == b.z && a.w == b.w;
+    };
+    const bool same = valid_ && skip_empty_ == p.skip_empty && mode_ == p.mode && order_ == p.order &&
+                      iso_value_ == p.iso_value && lut_min_ == p.lut_min && lut_scale_ == p.lut_scale &&
+                      std::equal(lut_.begin(), lut_.end(), lut.begin(), lut.end(), same_entry);
+    if (same) return tables_;
+    tables_.occupancy = frameOccupancy(grid, lut, p);
+    tables_.sub_masks = tables_.occupancy.empty() ? std::vector<std::uint32_t>{} : subCellMasks(grid, lut, p);
+    lut_ = lut;
+    skip_empty_ = p.skip_empty;
+    mode_ = p.mode;
+    order_ = p.order;
+    iso_value_ = p.iso_value;
+    lut_min_ = p.lut_min;
+    lut_scale_ = p.lut_scale;
+    valid_ = true;
+    ++computed_;
+    return tables_;
+}
+
 std::array<int, 3> coarseCells(const MacroGrid& grid) {
     // fv_macro_cells(n, shift + 2) == ((fine cells - 1) >> 2) + 1
     const int s = FV_MACRO_COARSE_SHIFT;

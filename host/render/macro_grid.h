@@ -9,6 +9,34 @@
 
 namespace fracvol {
 
+struct MacroGrid;
+
+// A frame's skipping tables: frameOccupancy's and subCellMasks'.
+struct FrameSkipping {
+    std::vector<std::uint8_t> occupancy;   // empty: the frame does not skip
+    std::vector<std::uint32_t> sub_masks;  // empty: no sub-cell tests
+};
+
+// The skipping tables of the last frame, re-used while the transfer function
+// and the parameters they depend on stay the same (a moving camera), so that
+// only the first frame pays for them (a few ms on the default scene, 17 ms on
+// a dense volume with an empty corner). Lives in its MacroGrid: a new grid
+// (new lattice or cell size) starts with an empty cache.
+class FrameSkippingCache {
+public:
+    const FrameSkipping& get(const MacroGrid& grid, const std::vector<shared::FvLutEntry>& lut,
+                             const shared::FvRenderParams& params);
+    int computed() const { return computed_; }  // how often the tables were derived (tests)
+
+private:
+    bool valid_ = false;
+    std::vector<shared::FvLutEntry> lut_;
+    int skip_empty_ = 0, mode_ = 0, order_ = 0;
+    float iso_value_ = 0, lut_min_ = 0, lut_scale_ = 0;
+    FrameSkipping tables_;
+    int computed_ = 0;
+};
+
 struct MacroGrid {
     int shift = -1;                   // cells of 1 << shift voxels per axis; -1: not built
     std::array<int, 3> cells{0, 0, 0};
@@ -17,6 +45,7 @@ struct MacroGrid {
     // when fv_sub_bits(shift) is 0
     std::array<int, 3> sub_cells{0, 0, 0};
     std::vector<float> sub_minmax;
+    FrameSkippingCache skipping;  // this grid's tables for the last frame's transfer function
     std::size_t size() const { return std::size_t(cells[0]) * cells[1] * cells[2]; }
 };
 

@@ -354,11 +354,11 @@ FrameStats OpenClBackend::render(const FvRenderParams& p, const std::vector<FvLu
         if (p.skip_empty) {
             const auto ts = Clock::now();
             s_->buildMacroGrid(p.macro_shift);
-            std::vector<std::uint8_t> skipping = frameOccupancy(s_->grid, lut, p);
-            if (!skipping.empty()) {
+            const FrameSkipping& skipping = s_->grid.skipping.get(s_->grid, lut, p);
+            if (!skipping.occupancy.empty()) {
                 kp.skip_empty = 1;
-                occupancy = std::move(skipping);
-                sub_masks = subCellMasks(s_->grid, lut, p);  // the kernel reads them when fv_sub_bits > 0
+                occupancy = skipping.occupancy;
+                sub_masks = skipping.sub_masks;  // the kernel reads them when fv_sub_bits > 0
             }
             stats.skip_setup_seconds = secondsSince(ts);
         }
