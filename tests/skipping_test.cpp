@@ -10,6 +10,7 @@
 #include <limits>
 #include <nlohmann/json.hpp>
 #include <random>
+#include <utility>
 
 #include "host/common/error.h"
 #include "host/image/image_io.h"
@@ -42,6 +43,29 @@ HostLattice randomLattice(std::array<int, 3> dims, unsigned seed) {
     return test::syntheticLattice(dims, [&](int, int, int) { return u(rng); });
 }
 
+// Brute force: min and max over voxels [c*m, c*m + m] per axis of cell
+// (cx, cy, cz), clipped to the lattice (the truth for every level).
+std::pair<float, float> voxelRange(const HostLattice& l, int m, int cx, int cy, int cz) {
+    const auto& d = l.dims;
+    float lo = INFINITY, hi = -INFINITY;
+    for (int z = cz * m; z <= std::min(cz * m + m, d[2] - 1); ++z)
+        for (int y = cy * m; y <= std::min(cy * m + m, d[1] - 1); ++y)
+            for (int x = cx * m; x <= std::min(cx * m + m, d[0] - 1); ++x) {
+                const float v = l.values[x + std::size_t(d[0]) * (y + std::size_t(d[1]) * z)];
+                lo = std::min(lo, v);
+                hi = std::max(hi, v);
+            }
+    return {lo, hi};
+}
+
+// The run tests' fixture: sparse spheres in 37^3, 23^2 jittered rays.
+constexpr int kRunTestN = 37;
+Scene runTestScene() {
+    Scene s = test::sparseSpheresScene(kRunTestN, 23);
+    s.render.jitter = true;
+    return s;
+}
+
 // Truth: min/max of cell c are the min/max over voxels [c*M, c*M + M] (clipped
 // to the lattice), exhaustively; every voxel lies in some cell's range.
 TEST(MacroGridTest, MinMaxAreExactBoundsOfTheCellsVoxels) {
@@ -54,14 +78,7 @@ TEST(MacroGridTest, MinMaxAreExactBoundsOfTheCellsVoxels) {
                 for (int cy = 0; cy < g.cells[1]; ++cy)
                     for (int cx = 0; cx < g.cells[0]; ++cx) {
                         const std::size_t i = cx + std::size_t(g.cells[0]) * (cy + std::size_t(g.cells[1]) * cz);
-                        float lo = INFINITY, hi = -INFINITY;
-                        for (int z = cz * m; z <= std::min(cz * m + m, dims[2] - 1); ++z)
-                            for (int y = cy * m; y <= std::min(cy * m + m, dims[1] - 1); ++y)
-                                for (int x = cx * m; x <= std::min(cx * m + m, dims[0] - 1); ++x) {
-                                    const float v = l.values[x + std::size_t(dims[0]) * (y + std::size_t(dims[1]) * z)];
-                                    lo = std::min(lo, v);
-                                    hi = std::max(hi, v);
-                                }
+                        const auto [lo, hi] = voxelRange(l, m, cx, cy, cz);
                         ASSERT_EQ(g.minmax[2 * i], lo) << "cell " << cx << "," << cy << "," << cz << " shift " << shift;
                         ASSERT_EQ(g.minmax[2 * i + 1], hi) << "cell " << cx << "," << cy << "," << cz << " shift " << shift;
                     }
@@ -102,10 +119,9 @@ TEST(MacroGridTest, EverySampleLiesWithinItsCellsBounds) {
 // either direction, is in the cell of sample k (checked sample by sample), and
 // it usually reaches beyond k (the skip is worth something).
 TEST(MacroGridTest, RunsNeverLeaveTheirCell) {
-    const int n = 37;
+    const int n = kRunTestN;
     const HostLattice l = test::sparseSpheresLattice(n);
-    Scene s = test::sparseSpheresScene(n, 23);
-    s.render.jitter = true;
+    Scene s = runTestScene();
     // shifts 4 and 5 are the coarse levels of 4 and 8 voxel cells
     for (int shift = 1; shift <= 5; ++shift) {
         s.render.macro_cell = 1 << shift;
@@ -149,10 +165,9 @@ TEST(MacroGridTest, RunsNeverLeaveTheirCell) {
 // computes them, lie in empty fine cells, checked sample by sample; and some
 // runs through cubes of empty cells reach past the first cell.
 TEST(MacroGridTest, PacketRunsSkipOnlySamplesInEmptyCells) {
-    const int n = 37;
+    const int n = kRunTestN;
     const HostLattice l = test::sparseSpheresLattice(n);
-    Scene s = test::sparseSpheresScene(n, 23);
-    s.render.jitter = true;
+    Scene s = runTestScene();
     for (int shift = 1; shift <= 3; ++shift) {
         s.render.macro_cell = 1 << shift;
         const FvRenderParams P = makeRenderParams(s);
@@ -262,14 +277,7 @@ TEST(MacroGridTest, SubCellMasksFollowTheSubCellsVoxels) {
                 for (int z = 0; z < g.sub_cells[2]; ++z)
                     for (int y = 0; y < g.sub_cells[1]; ++y)
                         for (int x = 0; x < g.sub_cells[0]; ++x) {
-                            float lo = INFINITY, hi = -INFINITY;
-                            for (int vz = z * m; vz <= std::min(z * m + m, dims[2] - 1); ++vz)
-                                for (int vy = y * m; vy <= std::min(y * m + m, dims[1] - 1); ++vy)
-                                    for (int vx = x * m; vx <= std::min(x * m + m, dims[0] - 1); ++vx) {
-                                        const float v = l.values[vx + std::size_t(dims[0]) * (vy + std::size_t(dims[1]) * vz)];
-                                        lo = std::min(lo, v);
-                                        hi = std::max(hi, v);
-                                    }
+                            const auto [lo, hi] = voxelRange(l, m, x, y, z);
                             const std::size_t fine =
                                 (x >> bits) + std::size_t(g.cells[0]) * ((y >> bits) + std::size_t(g.cells[1]) * (z >> bits));
                             const int bit = (x % n) + n * ((y % n) + n * (z % n));

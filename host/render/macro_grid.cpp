@@ -38,16 +38,21 @@ std::vector<float> minmaxAt(const std::vector<float>& values, const std::array<i
 
 }  // namespace
 
-MacroGrid buildMacroGrid(const std::vector<float>& values, const std::array<int, 3>& dims, int shift) {
+MacroGrid assembleMacroGrid(const std::array<int, 3>& dims, int shift,
+                            const std::function<std::vector<float>(int shift)>& minmax_at) {
     MacroGrid g;
     g.shift = shift;
     g.cells = macroCells(dims, shift);
-    g.minmax = minmaxAt(values, dims, shift);
+    g.minmax = minmax_at(shift);
     if (shared::fv_sub_bits(shift) > 0) {
         g.sub_cells = macroCells(dims, shared::fv_sub_shift(shift));
-        g.sub_minmax = minmaxAt(values, dims, shared::fv_sub_shift(shift));
+        g.sub_minmax = minmax_at(shared::fv_sub_shift(shift));
     }
     return g;
+}
+
+MacroGrid buildMacroGrid(const std::vector<float>& values, const std::array<int, 3>& dims, int shift) {
+    return assembleMacroGrid(dims, shift, [&](int s) { return minmaxAt(values, dims, s); });
 }
 
 namespace {

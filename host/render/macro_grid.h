@@ -3,6 +3,7 @@
 // occupancy (see kernels/shared/macro_grid.h for the cell layout).
 #include <array>
 #include <cstdint>
+#include <functional>
 #include <vector>
 
 #include "kernels/shared/volume.h"
@@ -58,6 +59,12 @@ std::array<int, 3> macroCells(const std::array<int, 3>& dims, int shift);
 // Min/max over every cell, on the host with the shared per-cell function (the
 // twin and tests; the OpenCL backend runs the same function in a kernel).
 MacroGrid buildMacroGrid(const std::vector<float>& values, const std::array<int, 3>& dims, int shift);
+
+// The grid of cells of 1 << shift voxels and its sub-cell level, each level's
+// min/max from minmax_at(level shift): the host loop of buildMacroGrid or the
+// OpenCL backend's kernel.
+MacroGrid assembleMacroGrid(const std::array<int, 3>& dims, int shift,
+                            const std::function<std::vector<float>(int shift)>& minmax_at);
 
 // Answers "is extinction zero for every LUT entry a value in [lo, hi] can
 // interpolate?" in O(1): a prefix count of entries with extinction > 0.

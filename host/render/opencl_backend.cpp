@@ -81,15 +81,7 @@ struct OpenClBackend::State {
     // The macro grid (fine cells and their sub-cells), as buildMacroGrid on the host.
     void buildMacroGrid(int shift) {
         if (grid.shift == shift) return;
-        MacroGrid g;
-        g.shift = shift;
-        g.cells = macroCells(dims, shift);
-        g.minmax = minmaxAt(shift);
-        if (shared::fv_sub_bits(shift) > 0) {
-            g.sub_cells = macroCells(dims, shared::fv_sub_shift(shift));
-            g.sub_minmax = minmaxAt(shared::fv_sub_shift(shift));
-        }
-        grid = std::move(g);
+        grid = assembleMacroGrid(dims, shift, [&](int s) { return minmaxAt(s); });
     }
 
     // (Re)builds the pool from the staging lattice: all bricks resident. Returns seconds.

@@ -281,9 +281,14 @@ FV_INLINE fv_lanei fv_may_classify_lanes(const FvRayLanes* r, const FvSkipLanes*
 }
 
 // fv_cell_axis, lane-wise
+// The fractional offset of position p in its trilinear cell i (fv_voxel_axis_lanes).
+FV_INLINE fv_lanef fv_cell_offset_lanes(fv_lanef p, int n, fv_lanei i) {
+    return clamp(p, 0.0f, (float)(n - 1)) - FV_CONVERT_LANEF(i);
+}
+
 FV_INLINE fv_lanei fv_cell_axis_lanes(fv_lanef p, int n, fv_lanef* t) {
     const fv_lanei i = fv_voxel_axis_lanes(p, n);
-    *t = clamp(p, 0.0f, (float)(n - 1)) - FV_CONVERT_LANEF(i);
+    *t = fv_cell_offset_lanes(p, n, i);
     return i;
 }
 
@@ -316,14 +321,16 @@ typedef struct {
     fv_lanei periodic;  // the slot's slot_periodic byte (0 for a brick not resident)
 } FvSlotCacheLanes;
 
-// fv_locate, lane-wise; lanes outside `take` keep the cached brick and read
+// fv_locate, lane-wise, for positions whose trilinear cells are `voxel`
+// (fv_voxel_cell_lanes); lanes outside `take` keep the cached brick and read
 // a cell of its slot (or of slot 0 before any).
-FV_HOT_INLINE FvCellLanes fv_locate_lanes(const FvVolumeView* V, fv_lanef x, fv_lanef y, fv_lanef z, fv_lanei take,
-                                          FvSlotCacheLanes* cache) {
+FV_HOT_INLINE FvCellLanes fv_locate_lanes(const FvVolumeView* V, fv_lanef x, fv_lanef y, fv_lanef z,
+                                          const FvVoxelLanes* voxel, fv_lanei take, FvSlotCacheLanes* cache) {
     FvCellLanes c;
-    const fv_lanei ix = fv_cell_axis_lanes(x, V->dims_x, &c.tx);
-    const fv_lanei iy = fv_cell_axis_lanes(y, V->dims_y, &c.ty);
-    const fv_lanei iz = fv_cell_axis_lanes(z, V->dims_z, &c.tz);
+    const fv_lanei ix = voxel->x, iy = voxel->y, iz = voxel->z;
+    c.tx = fv_cell_offset_lanes(x, V->dims_x, ix);
+    c.ty = fv_cell_offset_lanes(y, V->dims_y, iy);
+    c.tz = fv_cell_offset_lanes(z, V->dims_z, iz);
     c.brick = select(cache->brick, fv_brick_of_cell_lanes(V, ix, iy, iz), take);
     if (FV_ANY(c.brick != cache->brick)) {
         cache->slot = FV_GATHERI(V->page_table, max(c.brick, 0));
@@ -611,9 +618,8 @@ FV_INLINE FvPixelLanes fv_march_front_to_back_lanes(FV_CONSTANT const FvRenderPa
             ++k;
             continue;
         }
-        // before the test and outside its branch, so that LLVM shares it with the
-        // identical conversion in fv_locate_lanes (inside the branch it could not:
-        // 0.97 -> 0.95x frame time, bench/README.md)
+        // once, for the sub-cell test and the locate (converting it in the test's
+        // branch and again in the locate cost 2 % of the frame, bench/README.md)
         const FvVoxelLanes voxel = fv_voxel_cell_lanes(V, x, y, z);
         if (V->sub_masks) {
             const fv_lanei empty_sub = fv_empty_sub_cell_lanes(V, &voxel, take, &subs);
@@ -627,7 +633,7 @@ FV_INLINE FvPixelLanes fv_march_front_to_back_lanes(FV_CONSTANT const FvRenderPa
             }
         }
         out.samples += select(FV_LANEI(0), FV_LANEI(1), take);
-        const FvCellLanes c = fv_locate_lanes(V, x, y, z, take, &slots);
+        const FvCellLanes c = fv_locate_lanes(V, x, y, z, &voxel, take, &slots);
         fv_touch_lanes(V, c.brick, take, &last_brick);
         if (k >= next_prefetch) {
             fv_prefetch_ahead_lanes(V, &r, t, take, &slots, P->shading != FV_SHADING_NONE,
