@@ -1,6 +1,6 @@
 # Device code only. Each .cl file becomes a C++ string in fracvol_kernels, with
 # the shared headers inlined, so the binary runs from any directory.
-set(FRACVOL_KERNEL_SOURCES fractal gradient raycast layout_probe macro_grid brick)
+set(FRACVOL_KERNEL_SOURCES fractal gradient raycast layout_probe macro_grid brick kernel_path)
 file(GLOB FRACVOL_SHARED_HEADERS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/shared/*.h)
 
 set(generated)
@@ -21,27 +21,32 @@ endforeach()
 add_library(fracvol_kernels STATIC ${generated} sources.h)
 target_include_directories(fracvol_kernels PUBLIC ${PROJECT_SOURCE_DIR})
 
-# Optional compile-time check of every kernel with clang's OpenCL front end, so
-# a kernel typo fails the build instead of a user's first render: once as a
-# device without AVX-512 compiles it (the portable gathers and lane tests),
-# once with the AVX-512 branches that PoCL takes on this project's machines.
+# Compile-time check of every kernel for each target of the ISA matrix (x86-64
+# SSE2, AVX2, AVX-512) through code generation, and for a generic device
+# (spir64), with warnings as errors: see cmake/check_kernel.cmake. Optional
+# only where clang is missing; tools/packages.txt installs it.
 find_program(FRACVOL_CLANG NAMES clang-14 clang)
-if(FRACVOL_CLANG)
+find_program(FRACVOL_NM NAMES nm llvm-nm)
+# the option sets each kernel is built with at run time, and its A/B knobs
+set(FRACVOL_KERNEL_VARIANTS_fractal "-DFV_LANES=16 -DFV_LATTICE_PAIRS=1|-DFV_LANES=8|-DFV_PORTABLE")
+set(FRACVOL_KERNEL_VARIANTS_raycast " |-DFV_PORTABLE|-DFV_NO_SUB_CELLS")
+if(FRACVOL_CLANG AND FRACVOL_NM)
   foreach(name IN LISTS FRACVOL_KERNEL_SOURCES)
     set(stamp ${CMAKE_CURRENT_BINARY_DIR}/${name}.checked)
     add_custom_command(
       OUTPUT ${stamp}
-      COMMAND ${FRACVOL_CLANG} -x cl -cl-std=CL1.2 -Xclang -finclude-default-header -fsyntax-only
-              -Werror -I${CMAKE_CURRENT_SOURCE_DIR} ${CMAKE_CURRENT_SOURCE_DIR}/${name}.cl
-      COMMAND ${FRACVOL_CLANG} -x cl -cl-std=CL1.2 -Xclang -finclude-default-header -fsyntax-only
-              -Werror -target x86_64-unknown-linux-gnu -mavx512f -mavx512dq -I${CMAKE_CURRENT_SOURCE_DIR}
-              ${CMAKE_CURRENT_SOURCE_DIR}/${name}.cl
-      COMMAND ${CMAKE_COMMAND} -E touch ${stamp}
+      COMMAND ${CMAKE_COMMAND} -DCLANG=${FRACVOL_CLANG} -DNM=${FRACVOL_NM}
+              -DSOURCE=${CMAKE_CURRENT_SOURCE_DIR}/${name}.cl -DINCLUDE=${CMAKE_CURRENT_SOURCE_DIR}
+              -DSTAMP=${stamp} "-DVARIANTS=${FRACVOL_KERNEL_VARIANTS_${name}}"
+              -P ${PROJECT_SOURCE_DIR}/cmake/check_kernel.cmake
       DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${name}.cl ${FRACVOL_SHARED_HEADERS}
-      COMMENT "Checking kernel ${name}.cl with clang"
+              ${PROJECT_SOURCE_DIR}/cmake/check_kernel.cmake
+      COMMENT "Checking kernel ${name}.cl for x86-64, haswell, skylake-avx512 and spir64"
       VERBATIM)
     list(APPEND stamps ${stamp})
   endforeach()
   add_custom_target(fracvol_kernel_check ALL DEPENDS ${stamps})
   add_dependencies(fracvol_kernels fracvol_kernel_check)
+else()
+  message(WARNING "clang or nm not found: the kernels are not checked at build time")
 endif()

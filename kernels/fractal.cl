@@ -17,7 +17,7 @@ typedef uchar16 fv_uchar16_unaligned __attribute__((aligned(1)));
 
 // Stores one packet's results (the last packets of a row may be partial or
 // beyond the row) and returns its useful iterations.
-inline uint fv_store_packet(__constant FvFractalParams* P, FvFractalLanes f, int x0, int y, int z,
+FV_INLINE uint fv_store_packet(__constant FvFractalParams* P, FvFractalLanes f, int x0, int y, int z,
                             __global float* values, __global uchar* periods) {
     const int first = x0 + P->dims_x * (y + P->dims_y * z);
     fv_lanei its = f.iterations;

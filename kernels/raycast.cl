@@ -11,7 +11,7 @@
 #error "a ray-casting packet is one block of pixels"
 #endif
 
-inline void fv_store_pixel(__global float4* out_rgba, __global float* out_depth, __global uint* out_counts, int i,
+FV_INLINE void fv_store_pixel(__global float4* out_rgba, __global float* out_depth, __global uint* out_counts, int i,
                            FvPixel pix) {
     out_rgba[i] = pix.rgba;
     out_depth[i] = pix.depth;

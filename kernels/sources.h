@@ -7,4 +7,5 @@ extern const char* const kraycastSource;
 extern const char* const klayout_probeSource;
 extern const char* const kmacro_gridSource;
 extern const char* const kbrickSource;
+extern const char* const kkernel_pathSource;
 }  // namespace fracvol::kernels

@@ -5,8 +5,10 @@
 #include <unistd.h>
 
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <nlohmann/json.hpp>
 
 #include "host/image/image_io.h"
 
@@ -67,6 +69,14 @@ TEST_F(CliTest, RendersTheDefaultSceneToPngAndExrWithStats) {
     std::ifstream s(path("s.json"));
     std::string text((std::istreambuf_iterator<char>(s)), {});
     EXPECT_NE(text.find("\"samples_per_second\""), std::string::npos) << text;
+    // the kernel path that ran, as the device reported it
+    const auto stats = nlohmann::json::parse(text);
+    const std::string kernel_path = stats.at("kernel_path");
+    EXPECT_TRUE(kernel_path == "avx512" || kernel_path == "avx2" || kernel_path == "portable") << kernel_path;
+    if (const char* expected = std::getenv("FRACVOL_EXPECT_KERNEL_PATH")) {
+        EXPECT_EQ(kernel_path, expected);
+    }
+    EXPECT_NE(r.output.find("(kernel path " + kernel_path + ")"), std::string::npos) << r.output;
     r = run(std::string("render ") + kSmall + " -q -o " + path("a.exr"));
     ASSERT_EQ(r.code, 0) << r.output;
     const auto img = fracvol::readExr(path("a.exr"));
@@ -81,6 +91,13 @@ TEST_F(CliTest, SceneFileAfterSetIsTheScene) {
                        path("m.png") + " --stats-json " + path("m.json"));
     EXPECT_EQ(r.code, 0) << r.output;
     EXPECT_TRUE(fs::exists(path("m.png")));
+}
+
+TEST_F(CliTest, DevicesNamesEachDevicesKernelPath) {
+    const auto r = run("devices");
+    ASSERT_EQ(r.code, 0) << r.output;
+    const std::string expected = std::getenv("FRACVOL_EXPECT_KERNEL_PATH") ? std::getenv("FRACVOL_EXPECT_KERNEL_PATH") : "";
+    EXPECT_NE(r.output.find("kernel path: " + expected), std::string::npos) << r.output;
 }
 
 TEST_F(CliTest, ReferenceBackendRenders) {

@@ -2,6 +2,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <cstdio>
 
 #include "host/render/frame_params.h"
 #include "host/render/opencl_backend.h"
@@ -46,11 +47,23 @@ TEST_P(TwinTest, KernelMatchesTwin) {
     EXPECT_GT(alpha, 10.0) << "the scene must show something";
 }
 
-// The element-wise gathers and the or-tree lane test (fv_any) that OpenCL
-// devices without AVX-512 run, with the per-step helpers left to the
-// compiler's inlining: the same tolerance on the default scene and on Phong
-// with partial blocks.
+// Says so where the default build of this device takes the portable path
+// too, so that an A/B test of the two is known to compare a build with itself
+// (the ISA matrix of tools/test.sh runs the fast paths that exist).
+void noteWhenNoFastPath(const std::string& default_path, const char* test) {
+    if (default_path != "portable") return;
+    std::printf("note: %s: this device's default kernel path is portable too, so the comparison is of a build "
+                "with itself here\n", test);
+    ::testing::Test::RecordProperty("compares_build_with_itself", "true");
+}
+
+// The portable path (-DFV_PORTABLE: element-wise gathers, the or-tree lane
+// test) that OpenCL devices without AVX2 or AVX-512 run: the same tolerance
+// on the default scene and on Phong with partial blocks.
 TEST(PortableGathersTest, KernelMatchesTwin) {
+    OpenClBackend cl("", "-DFV_PORTABLE"), fast("");
+    ASSERT_EQ(cl.kernelPath(), "portable");
+    noteWhenNoFastPath(fast.kernelPath(), "PortableGathersTest");
     for (bool phong : {false, true}) {
         Scene s = test::smallDefaultScene(64, 64);
         if (phong) {
@@ -58,7 +71,6 @@ TEST(PortableGathersTest, KernelMatchesTwin) {
             s.render.height = 38;
             s.shading.model = ShadingModel::Phong;
         }
-        OpenClBackend cl("", "-DFV_NO_HW_GATHER -DFV_ANY_OR_TREE -DFV_NO_HOT_INLINE");
         auto ref = test::referenceBackend();
         ref->generateFractal(makeFractalParams(s.fractal, s.lattice));
         cl.setLattice(ref->readLattice());
@@ -74,12 +86,14 @@ TEST(PortableGathersTest, KernelMatchesTwin) {
     }
 }
 
-// The lattice kernel's escape loop with the or-tree lane test (fv_any), which
-// devices without AVX-512DQ run, gives the same lattice, bit for bit, as the
-// default build (which on this project's machines takes the mask register).
+// The lattice kernel's escape loop with the portable lane test (fv_any) gives
+// the same lattice, bit for bit, as the default build (which takes the mask
+// register on AVX-512 and vmovmskps on AVX2).
 TEST(PortableLaneTestTest, LatticeMatchesDefaultBuild) {
     const Scene s = test::smallDefaultScene(40, 8);
-    OpenClBackend portable("", "-DFV_ANY_OR_TREE"), plain("", "");
+    OpenClBackend portable("", "-DFV_PORTABLE"), plain("", "");
+    ASSERT_EQ(portable.kernelPath(), "portable");
+    noteWhenNoFastPath(plain.kernelPath(), "PortableLaneTestTest");
     portable.generateFractal(makeFractalParams(s.fractal, s.lattice));
     plain.generateFractal(makeFractalParams(s.fractal, s.lattice));
     const HostLattice a = portable.readLattice(), b = plain.readLattice();

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cctype>
+#include <cstdio>
 
 #include "host/cl/cl_error.h"
 #include "host/common/error.h"
@@ -57,6 +58,7 @@ std::vector<DeviceInfo> listDevices() {
             info.compute_units = static_cast<int>(d.getInfo<CL_DEVICE_MAX_COMPUTE_UNITS>());
             info.global_mem_bytes = d.getInfo<CL_DEVICE_GLOBAL_MEM_SIZE>();
             info.max_alloc_bytes = d.getInfo<CL_DEVICE_MAX_MEM_ALLOC_SIZE>();
+            info.compiler_available = d.getInfo<CL_DEVICE_COMPILER_AVAILABLE>() != CL_FALSE;
             info.device = d;
             out.push_back(std::move(info));
         }
@@ -79,6 +81,26 @@ DeviceInfo selectDevice(const std::string& selector) {
     for (const auto& d : devices)
         if (lower(d.platform + " / " + d.name).find(lower(selector)) != std::string::npos) return d;
     throw InputError("--device '" + selector + "': no device matches; devices are:" + deviceList(devices));
+}
+
+std::string deviceUnfitReason(const std::string& version, bool compiler_available) {
+    int major = 0, minor = 0;
+    if (std::sscanf(version.c_str(), "OpenCL %d.%d", &major, &minor) != 2)
+        return "its version string '" + version + "' names no OpenCL version (expected 'OpenCL 1.2' or later)";
+    if (major < 1 || (major == 1 && minor < 2))
+        return "it supports OpenCL " + std::to_string(major) + "." + std::to_string(minor) +
+               ", and the kernels need OpenCL 1.2 or later";
+    if (!compiler_available) return "its driver has no OpenCL C compiler, and the kernels are built from source";
+    return {};
+}
+
+void requireDeviceCanRunKernels(const DeviceInfo& device) {
+    const std::string reason = deviceUnfitReason(device.version, device.compiler_available);
+    if (reason.empty()) return;
+    throw RuntimeError("device " + std::to_string(device.index) + " (" + device.platform + " / " + device.name +
+                       ") cannot run fracvol: " + reason +
+                       "; hint: pick another device with --device (list them with `fracvol devices`), or render "
+                       "on the host with --backend reference");
 }
 
 }  // namespace fracvol::cl_util

@@ -13,10 +13,11 @@ struct DeviceInfo {
     std::string platform;
     std::string name;
     std::string type;  // "CPU", "GPU", "accelerator"
-    std::string version;
+    std::string version;  // CL_DEVICE_VERSION: "OpenCL 3.0 PoCL ... HSTR: <target>"
     int compute_units = 0;
     std::uint64_t global_mem_bytes = 0;
     std::uint64_t max_alloc_bytes = 0;
+    bool compiler_available = true;
     cl::Device device;
 };
 
@@ -28,5 +29,14 @@ std::vector<DeviceInfo> listDevices();
 // InputError naming the selector and listing the devices when nothing
 // matches, RuntimeError when there is no OpenCL device at all.
 DeviceInfo selectDevice(const std::string& selector);
+
+// Why a device cannot run fracvol's kernels (an OpenCL version below 1.2, a
+// version string that names none, no compiler), or an empty string when it
+// can. A pure function of the device's answers, so tests can give it any.
+std::string deviceUnfitReason(const std::string& version, bool compiler_available);
+
+// Throws RuntimeError naming the device, the reason and what to do instead
+// when deviceUnfitReason finds one.
+void requireDeviceCanRunKernels(const DeviceInfo& device);
 
 }  // namespace fracvol::cl_util

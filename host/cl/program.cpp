@@ -6,9 +6,17 @@
 namespace fracvol::cl_util {
 
 std::string buildOptions(const std::string& extra) {
-    std::string options = "-cl-std=CL1.2 -Werror";
+    // No -Werror: a warning on a compiler we never saw must not stop a render.
+    // Warnings are the build-time kernel check's business (cmake/check_kernel.cmake).
+    std::string options = "-cl-std=CL1.2";
     if (!extra.empty()) options += " " + extra;
     return options;
+}
+
+std::string describeDevice(const cl::Device& device) {
+    std::string s = "'" + device.getInfo<CL_DEVICE_NAME>() + "' (" + device.getInfo<CL_DEVICE_VERSION>() + ", driver " +
+                    device.getInfo<CL_DRIVER_VERSION>() + ")";
+    return s;
 }
 
 cl::Program buildProgram(const cl::Context& context, const cl::Device& device, const char* source,
@@ -29,8 +37,10 @@ cl::Program buildProgram(const cl::Context& context, const cl::Device& device, c
         } catch (const cl::Error&) {
             log = "(no build log available)";
         }
-        throw RuntimeError("building kernel program " + name + " with options '" + options + "' failed with " +
-                           clErrorName(e.err()) + "; build log:\n" + log);
+        throw RuntimeError("building kernel program " + name + " for device " + describeDevice(device) +
+                           " with options '" + options + "' failed with " + clErrorName(e.err()) + "; build log:\n" +
+                           log + "\nhint: pick another device with --device (list them with `fracvol devices`), or "
+                           "render on the host with --backend reference");
     }
     return program;
 }

@@ -14,6 +14,7 @@ public:
     explicit ReferenceBackend(int threads = 0);
     std::string name() const override { return "reference"; }
     std::string deviceName() const override;
+    std::string kernelPath() override { return "reference"; }
     void checkLatticeFits(const std::array<int, 3>& dims) const override;
     void configureBricks(int brick_size, int pool_slots = 0) override;
     LatticeStats generateFractal(const FvFractalParams& params, const ProgressFn& progress = {}) override;

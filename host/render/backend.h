@@ -54,6 +54,9 @@ public:
     virtual ~RenderBackend() = default;
     virtual std::string name() const = 0;
     virtual std::string deviceName() const = 0;
+    // Which ISA branches the kernels took ("avx512", "avx2", "portable"; the
+    // twin says "reference"). May build a tiny probe program on first use.
+    virtual std::string kernelPath() = 0;
 
     // Throws InputError when a lattice of these dimensions cannot be held
     // (device memory for OpenCL, host memory for the twin); allocates nothing.

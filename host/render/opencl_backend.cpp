@@ -6,6 +6,7 @@
 #include <optional>
 
 #include "host/cl/cl_error.h"
+#include "host/cl/kernel_path.h"
 #include "host/cl/program.h"
 #include "host/common/error.h"
 #include "host/render/brick_pool.h"
@@ -22,7 +23,9 @@ double secondsSince(Clock::time_point t0) { return std::chrono::duration<double>
 
 constexpr int kFractalLanes = 16;  // FV_LANES of kernels/fractal.cl
 // FV_LATTICE_PAIRS of kernels/fractal.cl: pairs of packets per work-item;
-// 4 pairs (a work-item per 128 voxels) took 46 ms against 42 for 1 pair.
+// 4 pairs (a work-item per 128 voxels) took 46 ms against 42 for 1 pair. On
+// AVX2, 8 lanes and one packet at a time were measured too, and were slower
+// (bench/README.md).
 constexpr int kFractalPairs = 1;
 constexpr int kFractalVoxelsPerItem = 2 * kFractalPairs * kFractalLanes;
 // one program serves both fractal kernels, whichever is launched first
@@ -46,6 +49,7 @@ struct OpenClBackend::State {
     cl::Context context;
     cl::CommandQueue queue;
     std::optional<cl::Program> fractal, gradient, raycast, macro, brick;
+    std::optional<cl_util::KernelPath> path;  // asked of the device when first needed
     std::array<int, 3> dims{0, 0, 0};
     cl::Buffer values, gradients, periods;  // flat staging lattice, from which the bricks are built
     // the brick pool and its page table (host/render/brick_pool.h)
@@ -144,6 +148,13 @@ struct OpenClBackend::State {
         return *slot;
     }
 
+    cl_util::KernelPath kernelPath() {
+        if (!path) path = cl_util::queryKernelPath(context, info.device, extra_build_options);
+        return *path;
+    }
+
+    cl::Program& fractalProgram() { return program(fractal, kernels::kfractalSource, "fractal.cl", kFractalOptions); }
+
     void allocate(const std::array<int, 3>& d) {
         checkLatticeFitsMemory(d, info.global_mem_bytes, info.max_alloc_bytes, info.name, brick_size);
         const std::size_t voxels = std::size_t(d[0]) * d[1] * d[2];
@@ -180,6 +191,7 @@ struct OpenClBackend::State {
 OpenClBackend::OpenClBackend(const std::string& device_selector, const std::string& extra_build_options)
     : s_(std::make_unique<State>()) {
     s_->info = cl_util::selectDevice(device_selector);
+    cl_util::requireDeviceCanRunKernels(s_->info);
     s_->extra_build_options = extra_build_options;
     try {
         s_->context = cl::Context(s_->info.device);
@@ -210,19 +222,20 @@ void OpenClBackend::configureBricks(int brick_size, int pool_slots) {
     if (s_->dims[0] != 0) s_->buildBricks();
 }
 
+std::string OpenClBackend::kernelPath() { return cl_util::kernelPathName(s_->kernelPath()); }
+
 std::string OpenClBackend::deviceName() const { return s_->info.platform + " / " + s_->info.name; }
 const cl_util::DeviceInfo& OpenClBackend::device() const { return s_->info; }
 
 LatticeStats OpenClBackend::generateFractal(const FvFractalParams& p, const ProgressFn& progress) {
     s_->allocate({p.dims_x, p.dims_y, p.dims_z});
+    cl::Program& program = s_->fractalProgram();
     const int packets = (p.dims_x + kFractalVoxelsPerItem - 1) / kFractalVoxelsPerItem;  // work-items along x
     const std::size_t items = std::size_t(packets) * p.dims_y * p.dims_z;
     LatticeStats stats;
     stats.voxels = std::uint64_t(p.dims_x) * p.dims_y * p.dims_z;
     try {
-        cl::Kernel k(s_->program(s_->fractal, kernels::kfractalSource, "fractal.cl",
-                                 kFractalOptions),
-                     "fv_fractal_lattice");
+        cl::Kernel k(program, "fv_fractal_lattice");
         cl::Buffer params(s_->context, CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR, sizeof p,
                           const_cast<FvFractalParams*>(&p));
         cl::Buffer iterations(s_->context, CL_MEM_WRITE_ONLY, items * sizeof(cl_uint));
@@ -266,9 +279,7 @@ RenderBackend::PointResults OpenClBackend::evaluateFractal(const FvFractalParams
     r.periods.resize(count);
     r.iterations.resize(count);
     try {
-        cl::Kernel k(s_->program(s_->fractal, kernels::kfractalSource, "fractal.cl",
-                                 kFractalOptions),
-                     "fv_fractal_points");
+        cl::Kernel k(s_->fractalProgram(), "fv_fractal_points");
         auto& ctx = s_->context;
         cl::Buffer params(ctx, CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR, sizeof p, const_cast<FvFractalParams*>(&p));
         cl::Buffer pts(ctx, CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR, points.size() * sizeof(float4),

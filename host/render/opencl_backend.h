@@ -10,11 +10,12 @@ namespace fracvol {
 class OpenClBackend : public RenderBackend {
 public:
     // `device_selector` as for cl_util::selectDevice; `extra_build_options` are appended to every
-    // kernel program's build options (tests pass -DFV_NO_HW_GATHER to run the portable gathers).
+    // kernel program's build options (tests pass -DFV_PORTABLE to run the portable path).
     explicit OpenClBackend(const std::string& device_selector, const std::string& extra_build_options = {});
     ~OpenClBackend() override;
     std::string name() const override { return "opencl"; }
     std::string deviceName() const override;
+    std::string kernelPath() override;
     const cl_util::DeviceInfo& device() const;
 
     void checkLatticeFits(const std::array<int, 3>& dims) const override;

@@ -36,6 +36,7 @@ RenderResult renderScene(const Scene& scene, RenderBackend& backend, bool show_p
     RenderResult r;
     r.backend = backend.name();
     r.device = backend.deviceName();
+    r.kernel_path = backend.kernelPath();
     {
         ProgressBar bar("lattice", show_progress);
         r.lattice = backend.generateFractal(makeFractalParams(scene.fractal, scene.lattice),
@@ -57,10 +58,10 @@ std::string summaryLine(const RenderResult& r) {
     char buf[512];
     const double total = r.lattice.seconds + r.lattice.gradient_seconds + r.frame.seconds;
     std::snprintf(buf, sizeof buf,
-                  "%dx%d in %.2f s (lattice %.2f s + gradients %.2f s, frame %.3f s) on %s: %llu rays, %.3g "
+                  "%dx%d in %.2f s (lattice %.2f s + gradients %.2f s, frame %.3f s) on %s (kernel path %s): %llu rays, %.3g "
                   "samples (%.3g skipped, %.3g macro cells), %llu of %llu bricks touched, %.3g samples/s, %.3g quaternion iterations/s",
                   r.image.width, r.image.height, total, r.lattice.seconds, r.lattice.gradient_seconds,
-                  r.frame.seconds, r.device.c_str(), static_cast<unsigned long long>(r.frame.rays),
+                  r.frame.seconds, r.device.c_str(), r.kernel_path.c_str(), static_cast<unsigned long long>(r.frame.rays),
                   double(r.frame.samples), double(r.frame.samples_skipped), double(r.frame.cells_visited),
                   static_cast<unsigned long long>(r.frame.bricks_touched),
                   static_cast<unsigned long long>(r.frame.bricks), perSecond(double(r.frame.samples), r.frame.seconds),
@@ -74,6 +75,7 @@ std::string statsJson(const RenderResult& r) {
     j["height"] = r.image.height;
     j["backend"] = r.backend;
     j["device"] = r.device;
+    j["kernel_path"] = r.kernel_path;
     j["seconds_total"] = r.lattice.seconds + r.lattice.gradient_seconds + r.frame.seconds;
     j["lattice_voxels"] = r.lattice.voxels;
     j["lattice_seconds"] = r.lattice.seconds;

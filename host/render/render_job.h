@@ -14,6 +14,7 @@ struct RenderResult {
     FrameStats frame;
     std::string backend;
     std::string device;
+    std::string kernel_path;  // RenderBackend::kernelPath
 };
 
 // "opencl" (device chosen by `device`) or "reference"; InputError otherwise.

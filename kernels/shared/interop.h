@@ -12,16 +12,21 @@
 #pragma OPENCL FP_CONTRACT OFF
 #define FV_GLOBAL __global
 #define FV_CONSTANT __constant
-#define FV_INLINE inline
-// For the ray caster's per-step helpers, which PoCL's LLVM left as calls that
-// pass 16-lane vectors through the stack: inlined, the default scene's frame
-// took 0.957x as long (bench/README.md), and the kernel compiled no slower.
-// -DFV_NO_HOT_INLINE keeps them as plain inline functions (A/B runs).
-#ifdef FV_NO_HOT_INLINE
-#define FV_HOT_INLINE inline
-#else
-#define FV_HOT_INLINE inline __attribute__((always_inline))
-#endif
+// Every shared function is inlined, whatever the compiler's own judgement:
+// none survives as a call that passes lanes (float16, int16) by value, so the
+// calling convention for vectors wider than the target's registers never
+// matters. The build-time kernel check proves it (cmake/check_kernel.cmake:
+// no function but the kernels is left in the object, even at -O0). The
+// per-step helpers of the ray caster were measured 0.957x as inlined than as
+// plain inline functions (bench/README.md).
+#define FV_INLINE inline __attribute__((always_inline))
+#define FV_HOT_INLINE FV_INLINE
+// Clang's -Wpsabi reports every call with a 512-bit vector argument on targets
+// without AVX-512, before inlining, calls to always-inlined functions and
+// OpenCL builtins included. Neither is a call at run time: the helpers are
+// inlined (above) and the builtins come from PoCL's kernel library for the
+// same target, linked into the same module. So the warning says nothing here.
+#pragma clang diagnostic ignored "-Wpsabi"
 #define FV_STATIC_ASSERT(cond, msg)
 #define FV_NAMESPACE_BEGIN
 #define FV_NAMESPACE_END
@@ -45,24 +50,46 @@ typedef int8 fv_lanei;
 #endif
 // Vector comparisons yield -1 (all bits) for true; select() tests the MSB.
 #define FV_MASK_TRUE ((fv_lanei)(-1))
+
+// Which ISA-specific branches this build takes (the kernel path): the
+// compiler defines the target's feature macros (PoCL compiles for the CPU it
+// runs on, or for POCL_LLVM_CPU_NAME). Every other device, and any device
+// with -DFV_PORTABLE, compiles the portable code. fv_kernel_path() reports it
+// (kernels/kernel_path.cl), so a user and a benchmark know what ran.
+#define FV_KERNEL_PATH_PORTABLE 0
+#define FV_KERNEL_PATH_AVX2 1
+#define FV_KERNEL_PATH_AVX512 2
+#if defined(__AVX512F__) && defined(__AVX512DQ__) && !defined(FV_PORTABLE)
+#define FV_KERNEL_PATH FV_KERNEL_PATH_AVX512
+#elif defined(__AVX2__) && !defined(FV_PORTABLE)
+#define FV_KERNEL_PATH FV_KERNEL_PATH_AVX2
+#else
+#define FV_KERNEL_PATH FV_KERNEL_PATH_PORTABLE
+#endif
+
 // any() of PoCL 3.1 tests the lanes one by one with a branch each (up to 16
 // data-dependent branches per call in the escape loop); an or-tree of halves
 // is branch-free, but LLVM keeps it as seven dependent extracts, ors and
 // shuffles. On AVX-512 the sign bits go to a mask register in one
 // instruction (vpmovd2m) and a test: the ray caster, which asks at least
-// three times per step, took 0.95x as long (bench/README.md).
-// -DFV_ANY_OR_TREE keeps the or-tree (A/B runs; other targets use it).
-#if FV_LANES == 16 && defined(__AVX512DQ__) && !defined(FV_ANY_OR_TREE)
-inline int fv_any(int16 m) { return __builtin_ia32_cvtd2mask512(m) != 0; }
+// three times per step, took 0.95x as long (bench/README.md). On AVX2 the
+// halves are or-ed and their sign bits moved to a general register
+// (vmovmskps). The portable path keeps the or-tree.
+#if FV_KERNEL_PATH == FV_KERNEL_PATH_AVX512 && FV_LANES == 16
+FV_INLINE int fv_any(int16 m) { return __builtin_ia32_cvtd2mask512(m) != 0; }
+#elif FV_KERNEL_PATH == FV_KERNEL_PATH_AVX2 && FV_LANES == 16
+FV_INLINE int fv_any(int16 m) { return __builtin_ia32_movmskps256(as_float8(m.lo | m.hi)) != 0; }
+#elif FV_KERNEL_PATH == FV_KERNEL_PATH_AVX2
+FV_INLINE int fv_any(int8 m) { return __builtin_ia32_movmskps256(as_float8(m)) != 0; }
 #elif FV_LANES == 16
-inline int fv_any(int16 m) {
+FV_INLINE int fv_any(int16 m) {
     int8 h8 = m.lo | m.hi;
     int4 h4 = h8.lo | h8.hi;
     int2 h2 = h4.lo | h4.hi;
     return (h2.x | h2.y) < 0;
 }
 #else
-inline int fv_any(int8 m) {
+FV_INLINE int fv_any(int8 m) {
     int4 h4 = m.lo | m.hi;
     int2 h2 = h4.lo | h4.hi;
     return (h2.x | h2.y) < 0;
@@ -88,11 +115,10 @@ inline int fv_any(int8 m) {
 // Lanes for the packet ray caster (kernels/shared/raycast_lanes.h): unsigned
 // lanes, conversions, horizontal reductions, one element per lane gathered
 // from global memory, and lanes spilled to a private array.
-// AVX-512 targets: the gather instruction, through clang's target builtin
-// (PoCL compiles for the host CPU, so __AVX512F__ is defined there): one
-// instruction per gather instead of 16 index extracts, loads and inserts.
-// -DFV_NO_HW_GATHER keeps the portable element-wise gathers (tested so).
-#if defined(__AVX512F__) && !defined(FV_NO_HW_GATHER)
+// AVX-512 and AVX2 targets: the gather instructions, through clang's target
+// builtins: one instruction per 16 (AVX-512) or 8 (AVX2) lanes instead of 16
+// index extracts, loads and inserts.
+#if FV_KERNEL_PATH == FV_KERNEL_PATH_AVX512
 #define FV_HW_GATHER_I(p, i) __builtin_ia32_gathersiv16si((int16)(0), (const void*)(size_t)(p), (i), (ushort)0xffff, 4)
 // The 4-byte words at byte offsets i (scale 1), for gathers of bytes: the
 // buffer needs FV_BYTE_GATHER_PAD readable bytes after its last element.
@@ -100,14 +126,30 @@ inline int fv_any(int8 m) {
     __builtin_ia32_gathersiv16si((int16)(0), (const void*)(size_t)(p), (i), (ushort)0xffff, 1)
 // p[i] and p[i + 1] (4-byte elements) of 16 lanes as 16 8-byte elements: two
 // gathers of 8 instead of two of 16 (the cost goes with the element count)
-#define FV_HW_GATHER_PAIRS(p, i, out_lo, out_hi)                                                                              \
+#define FV_HW_GATHER_PAIRS(p, i, out_lo, out_hi)                                                               \
     do {                                                                                                       \
         const float16 a_ = as_float16(                                                                         \
             __builtin_ia32_gathersiv8di((long8)(0), (const void*)(size_t)(p), (i).lo, (uchar)0xff, 4));        \
         const float16 b_ = as_float16(                                                                         \
             __builtin_ia32_gathersiv8di((long8)(0), (const void*)(size_t)(p), (i).hi, (uchar)0xff, 4));        \
-        *(out_lo) = (float16)(a_.even, b_.even);                                                                   \
-        *(out_hi) = (float16)(a_.odd, b_.odd);                                                                     \
+        *(out_lo) = (float16)(a_.even, b_.even);                                                               \
+        *(out_hi) = (float16)(a_.odd, b_.odd);                                                                 \
+    } while (0)
+#elif FV_KERNEL_PATH == FV_KERNEL_PATH_AVX2 && FV_LANES == 16
+// vpgatherdd of 8 lanes, twice (all lanes enabled: the mask is all ones)
+#define FV_AVX2_GATHER8(p, i8, scale) \
+    __builtin_ia32_gatherd_d256((int8)(0), (const int*)(size_t)(p), (i8), (int8)(-1), (scale))
+#define FV_HW_GATHER_I(p, i) ((int16)(FV_AVX2_GATHER8(p, (i).lo, 4), FV_AVX2_GATHER8(p, (i).hi, 4)))
+#define FV_HW_GATHER_BYTE_WORDS(p, i) ((int16)(FV_AVX2_GATHER8(p, (i).lo, 1), FV_AVX2_GATHER8(p, (i).hi, 1)))
+// pairs as 8-byte elements: four vpgatherdq of 4 (16 elements instead of 32)
+#define FV_AVX2_GATHER4Q(p, i4) \
+    as_float8(__builtin_ia32_gatherd_q256((long4)(0), (const long*)(size_t)(p), (i4), (long4)(-1), 4))
+#define FV_HW_GATHER_PAIRS(p, i, out_lo, out_hi)                                                               \
+    do {                                                                                                       \
+        const float8 a_ = FV_AVX2_GATHER4Q(p, (i).lo.lo), b_ = FV_AVX2_GATHER4Q(p, (i).lo.hi);                 \
+        const float8 c_ = FV_AVX2_GATHER4Q(p, (i).hi.lo), d_ = FV_AVX2_GATHER4Q(p, (i).hi.hi);                 \
+        *(out_lo) = (float16)(a_.even, b_.even, c_.even, d_.even);                                             \
+        *(out_hi) = (float16)(a_.odd, b_.odd, c_.odd, d_.odd);                                                 \
     } while (0)
 #endif
 // Horizontal min and max of 8 lanes (the 16-lane forms fold their halves first).

@@ -1,0 +1,43 @@
+// The kernel path a device's compiler takes (kernels/shared/interop.h,
+// FV_KERNEL_PATH), as the device itself reports it.
+#include <gtest/gtest.h>
+
+#include <cstdlib>
+#include <string>
+
+#include "host/render/opencl_backend.h"
+
+namespace fracvol {
+namespace {
+
+// What PoCL compiles for on this host when nothing overrides its target.
+std::string hostPath() {
+    if (__builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512dq")) return "avx512";
+    if (__builtin_cpu_supports("avx2")) return "avx2";
+    return "portable";
+}
+
+TEST(KernelPathTest, PortableOptionForcesThePortablePath) {
+    EXPECT_EQ(OpenClBackend("", "-DFV_PORTABLE").kernelPath(), "portable");
+}
+
+// tools/test.sh runs the OpenCL tests once per target of its ISA matrix and
+// names the path each run must take: a run that PoCL compiled for another
+// target than asked (POCL_LLVM_CPU_NAME without the matching
+// POCL_KERNELLIB_NAME is ignored by Debian's PoCL) fails here instead of
+// passing as a run of the wrong target.
+TEST(KernelPathTest, IsThePathTheTargetTakes) {
+    OpenClBackend b("");
+    const std::string path = b.kernelPath();
+    if (const char* expected = std::getenv("FRACVOL_EXPECT_KERNEL_PATH")) {
+        EXPECT_EQ(path, expected) << "device " << b.deviceName();
+    } else if (!std::getenv("POCL_LLVM_CPU_NAME") && !std::getenv("POCL_KERNELLIB_NAME") &&
+               b.device().type == "CPU" && b.device().platform == "Portable Computing Language") {
+        EXPECT_EQ(path, hostPath()) << "PoCL compiles for the host CPU: device " << b.deviceName();
+    } else {
+        EXPECT_TRUE(path == "portable" || path == "avx2" || path == "avx512") << path;
+    }
+}
+
+}  // namespace
+}  // namespace fracvol
