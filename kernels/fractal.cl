@@ -56,9 +56,12 @@ FV_INLINE uint fv_store_packet(__constant FvFractalParams* P, FvFractalLanes f, 
     return useful;
 }
 
+// z_first: the first z of this launch's slab, an argument rather than a global
+// offset, because PoCL compiles a kernel twice when it meets launches with and
+// without an offset (0.3 s more of a cold start).
 __kernel void fv_fractal_lattice(__constant FvFractalParams* P, __global float* values,
-                                 __global uchar* periods, __global uint* iterations) {
-    const int gx = get_global_id(0), y = get_global_id(1), z = get_global_id(2);
+                                 __global uchar* periods, __global uint* iterations, int z_first) {
+    const int gx = get_global_id(0), y = get_global_id(1), z = z_first + (int)get_global_id(2);
     const int per_item = FV_LATTICE_PAIRS * 2 * FV_LANES;
     const int items_x = (P->dims_x + per_item - 1) / per_item;
     if (gx >= items_x || y >= P->dims_y || z >= P->dims_z) return;

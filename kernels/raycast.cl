@@ -32,6 +32,12 @@ __kernel void fv_render(__constant FvRenderParams* P, __global const uint* lut,
                         int tile_x, int tile_y, int tile_w, int tile_h) {
     const int bx = get_global_id(0) * FV_PACKET_W, by = get_global_id(1) * FV_PACKET_H;
     if (bx >= tile_w || by >= tile_h) return;
+#ifdef FV_MARCH
+    if (fv_march_of(P) != FV_MARCH) {  // the host built this program for another march
+        fv_status_or(status, FV_STATUS_WRONG_MARCH);
+        return;
+    }
+#endif
 
     FvVolumeView V;
     V.values = pool_values;
@@ -63,6 +69,7 @@ __kernel void fv_render(__constant FvRenderParams* P, __global const uint* lut,
 #endif
     const int w = min(FV_PACKET_W, min(tile_w - bx, P->width - tile_x - bx));
     const int h = min(FV_PACKET_H, min(tile_h - by, P->height - tile_y - by));
+#if !defined(FV_MARCH) || FV_MARCH == FV_MARCH_PACKETS
     if (fv_uses_packets(P)) {
         const fv_lanei lane = convert_int16(FV_LANE_INDEX);
         const fv_lanei lx = lane % FV_PACKET_W, ly = lane / FV_PACKET_W;
@@ -86,6 +93,8 @@ __kernel void fv_render(__constant FvRenderParams* P, __global const uint* lut,
         }
         return;
     }
+#endif
+#if !defined(FV_MARCH) || FV_MARCH != FV_MARCH_PACKETS
     for (int j = 0; j < FV_PACKET_W * FV_PACKET_H; ++j) {
         const int ox = j % FV_PACKET_W, oy = j / FV_PACKET_W;
         if (ox >= w || oy >= h) continue;
@@ -93,4 +102,5 @@ __kernel void fv_render(__constant FvRenderParams* P, __global const uint* lut,
         fv_store_pixel(out_rgba, out_depth, out_counts, px + P->width * py,
                        fv_render_pixel(P, lut, palette, &V, px, py));
     }
+#endif
 }

@@ -51,8 +51,8 @@ int checkMarkers(const char* name, const std::string& source) {
 TEST(EmbeddedKernelTest, LineMarkersPointAtTheRealLines) {
     using namespace fracvol::kernels;
     const std::pair<const char*, const char*> sources[] = {
-        {"fractal.cl", kfractalSource},   {"gradient.cl", kgradientSource},     {"raycast.cl", kraycastSource},
-        {"layout_probe.cl", klayout_probeSource}, {"macro_grid.cl", kmacro_gridSource}, {"brick.cl", kbrickSource}};
+        {"volume.cl", kvolumeSource}, {"raycast.cl", kraycastSource}, {"layout_probe.cl", klayout_probeSource},
+        {"kernel_path.cl", kkernel_pathSource}};
     int total = 0;
     for (const auto& [name, text] : sources) total += checkMarkers(name, text);
     // the ray caster alone inlines about a dozen headers

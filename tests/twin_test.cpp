@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <cstdio>
 
+#include "host/common/error.h"
 #include "host/render/frame_params.h"
 #include "host/render/opencl_backend.h"
 #include "tests/test_support.h"
@@ -101,6 +102,22 @@ TEST(PortableLaneTestTest, LatticeMatchesDefaultBuild) {
     EXPECT_EQ(a.periods, b.periods);
     EXPECT_GT(std::count_if(b.periods.begin(), b.periods.end(), [](std::uint8_t p) { return p > 0; }), 0)
         << "the lattice must hold interior points";
+}
+
+// Each frame runs on a ray caster built for its own march (FV_MARCH): one
+// built for another (here -DFV_MARCH=3, MIP, given last, for a front-to-back
+// frame) renders nothing and says so instead of returning a blank image.
+TEST(MarchProgramTest, AProgramOfAnotherMarchIsRefused) {
+    const Scene s = test::smallDefaultScene(24, 16);
+    OpenClBackend cl("", "-DFV_MARCH=3");
+    cl.generateFractal(makeFractalParams(s.fractal, s.lattice));
+    Image img;
+    try {
+        cl.render(makeRenderParams(s), bakeTransferFunction(s.transfer), periodPalette(s.transfer), img, {});
+        FAIL() << "a front-to-back frame rendered on a MIP-only ray caster";
+    } catch (const RuntimeError& e) {
+        EXPECT_NE(std::string(e.what()).find("another march"), std::string::npos) << e.what();
+    }
 }
 
 INSTANTIATE_TEST_SUITE_P(Scenes, TwinTest,

@@ -17,7 +17,11 @@ const char* kernelPathName(KernelPath path) {
 }
 
 KernelPath queryKernelPath(const cl::Context& context, const cl::Device& device, const std::string& extra_options) {
-    cl::Program program = buildProgram(context, device, kernels::kkernel_pathSource, "kernel_path.cl", extra_options);
+    return runKernelPathProbe(context, device,
+                              buildProgram(context, device, kernels::kkernel_pathSource, "kernel_path.cl", extra_options));
+}
+
+KernelPath runKernelPathProbe(const cl::Context& context, const cl::Device& device, const cl::Program& program) {
     cl_uint path = 0;
     try {
         cl::Kernel k(program, "fv_kernel_path");

@@ -1,6 +1,7 @@
 #include "host/render/opencl_backend.h"
 
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <cstdio>
 #include <optional>
@@ -48,7 +49,9 @@ struct OpenClBackend::State {
     std::string extra_build_options;
     cl::Context context;
     cl::CommandQueue queue;
-    std::optional<cl::Program> fractal, gradient, raycast, macro, brick;
+    std::optional<cl::Program> volume;  // kernels/volume.cl: lattice, gradients, bricks, macro cells, kernel path
+    // the ray caster, one program per march (FV_MARCH): a render builds only its own
+    std::array<std::optional<cl::Program>, 5> raycast;
     std::optional<cl_util::KernelPath> path;  // asked of the device when first needed
     std::array<int, 3> dims{0, 0, 0};
     cl::Buffer values, gradients, periods;  // flat staging lattice, from which the bricks are built
@@ -66,7 +69,7 @@ struct OpenClBackend::State {
         const auto cells = macroCells(dims, shift);
         std::vector<float> minmax(2 * std::size_t(cells[0]) * cells[1] * cells[2]);
         try {
-            cl::Kernel k(program(macro, kernels::kmacro_gridSource, "macro_grid.cl"), "fv_macro_minmax_cells");
+            cl::Kernel k(volumeProgram(), "fv_macro_minmax_cells");
             cl::Buffer mm(context, CL_MEM_WRITE_ONLY, minmax.size() * sizeof(float));
             k.setArg(0, values);
             k.setArg(1, mm);
@@ -112,7 +115,7 @@ struct OpenClBackend::State {
                           slot_brick.data());
             touched = cl::Buffer(context, CL_MEM_READ_WRITE, std::size_t(layout.count()));
             status = cl::Buffer(context, CL_MEM_READ_WRITE, sizeof(cl_uint));
-            cl::Kernel k(program(brick, kernels::kbrickSource, "brick.cl"), "fv_build_bricks");
+            cl::Kernel k(volumeProgram(), "fv_build_bricks");
             int a = 0;
             k.setArg(a++, values);
             k.setArg(a++, gradients);
@@ -149,11 +152,11 @@ struct OpenClBackend::State {
     }
 
     cl_util::KernelPath kernelPath() {
-        if (!path) path = cl_util::queryKernelPath(context, info.device, extra_build_options);
+        if (!path) path = cl_util::runKernelPathProbe(context, info.device, volumeProgram());
         return *path;
     }
 
-    cl::Program& fractalProgram() { return program(fractal, kernels::kfractalSource, "fractal.cl", kFractalOptions); }
+    cl::Program& volumeProgram() { return program(volume, kernels::kvolumeSource, "volume.cl", kFractalOptions); }
 
     void allocate(const std::array<int, 3>& d) {
         checkLatticeFitsMemory(d, info.global_mem_bytes, info.max_alloc_bytes, info.name, brick_size);
@@ -173,7 +176,7 @@ struct OpenClBackend::State {
         grid.shift = -1;  // the values changed
         const auto t0 = Clock::now();
         try {
-            cl::Kernel k(program(gradient, kernels::kgradientSource, "gradient.cl"), "fv_voxel_gradients");
+            cl::Kernel k(volumeProgram(), "fv_voxel_gradients");
             k.setArg(0, values);
             k.setArg(1, gradients);
             k.setArg(2, dims[0]);
@@ -229,7 +232,7 @@ const cl_util::DeviceInfo& OpenClBackend::device() const { return s_->info; }
 
 LatticeStats OpenClBackend::generateFractal(const FvFractalParams& p, const ProgressFn& progress) {
     s_->allocate({p.dims_x, p.dims_y, p.dims_z});
-    cl::Program& program = s_->fractalProgram();
+    cl::Program& program = s_->volumeProgram();
     const int packets = (p.dims_x + kFractalVoxelsPerItem - 1) / kFractalVoxelsPerItem;  // work-items along x
     const std::size_t items = std::size_t(packets) * p.dims_y * p.dims_z;
     LatticeStats stats;
@@ -249,7 +252,8 @@ LatticeStats OpenClBackend::generateFractal(const FvFractalParams& p, const Prog
         const int slab = std::max(1, p.dims_z / 16);
         for (int z0 = 0; z0 < p.dims_z; z0 += slab) {
             const int nz = std::min(slab, p.dims_z - z0);
-            s_->queue.enqueueNDRangeKernel(k, cl::NDRange(0, 0, z0),
+            k.setArg(4, z0);
+            s_->queue.enqueueNDRangeKernel(k, cl::NullRange,
                                            cl::NDRange(roundUp(packets, kFractalGroup[0]), roundUp(p.dims_y, kFractalGroup[1]), nz),
                                            cl::NDRange(kFractalGroup[0], kFractalGroup[1], 1));
             if (progress) {
@@ -279,7 +283,7 @@ RenderBackend::PointResults OpenClBackend::evaluateFractal(const FvFractalParams
     r.periods.resize(count);
     r.iterations.resize(count);
     try {
-        cl::Kernel k(s_->fractalProgram(), "fv_fractal_points");
+        cl::Kernel k(s_->volumeProgram(), "fv_fractal_points");
         auto& ctx = s_->context;
         cl::Buffer params(ctx, CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR, sizeof p, const_cast<FvFractalParams*>(&p));
         cl::Buffer pts(ctx, CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR, points.size() * sizeof(float4),
@@ -347,7 +351,10 @@ FrameStats OpenClBackend::render(const FvRenderParams& p, const std::vector<FvLu
     std::vector<cl_uchar> touched(std::size_t(s_->layout.count()));
     cl_uint status = 0;
     try {
-        cl::Kernel k(s_->program(s_->raycast, kernels::kraycastSource, "raycast.cl"), "fv_render");
+        const int march = shared::fv_march_of(&p);
+        cl::Kernel k(s_->program(s_->raycast.at(march), kernels::kraycastSource, "raycast.cl",
+                                 "-DFV_MARCH=" + std::to_string(march)),
+                     "fv_render");
         auto& ctx = s_->context;
         // skip: occupancy of the macro cells under this transfer function
         std::vector<std::uint8_t> occupancy(1, 1);  // valid buffers when the kernel reads none
@@ -435,6 +442,8 @@ FrameStats OpenClBackend::render(const FvRenderParams& p, const std::vector<FvLu
     out.depth = std::move(depth);
     if (status & FV_STATUS_BRICK_MISSING)
         throw RuntimeError("render: the ray caster met a brick that is not resident (page table -1)");
+    if (status & FV_STATUS_WRONG_MARCH)
+        throw RuntimeError("render: the ray caster was built for another march than the frame's (FV_MARCH)");
     stats.bricks = std::uint64_t(s_->layout.count());
     for (auto t : touched) stats.bricks_touched += t ? 1 : 0;
     return stats;

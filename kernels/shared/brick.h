@@ -28,6 +28,8 @@ FV_NAMESPACE_BEGIN
 
 // status bits the kernels set (never validate): brick not resident
 #define FV_STATUS_BRICK_MISSING 1u
+// the frame's march is not the one the ray caster was built for (FV_MARCH)
+#define FV_STATUS_WRONG_MARCH 2u
 
 // Bricks along an axis of n >= 2 voxels (as fv_macro_cells).
 FV_INLINE int fv_bricks_along(int n, int shift) { return ((n - 2) >> shift) + 1; }

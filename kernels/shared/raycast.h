@@ -466,9 +466,15 @@ FV_INLINE FvPixel fv_march_iso(FV_CONSTANT const FvRenderParams* P, FV_GLOBAL co
 FV_INLINE FvPixel fv_render_pixel(FV_CONSTANT const FvRenderParams* P, FV_GLOBAL const uint* lut,
                                   FV_GLOBAL const float4* palette, const FvVolumeView* V, int px, int py) {
     FvRay r = fv_camera_ray(P, px, py);
+#if !defined(FV_MARCH) || FV_MARCH == FV_MARCH_MIP
     if (P->mode == FV_MODE_MIP) return fv_march_mip(P, lut, V, &r);
+#endif
+#if !defined(FV_MARCH) || FV_MARCH == FV_MARCH_ISOSURFACE
     if (P->mode == FV_MODE_ISOSURFACE) return fv_march_iso(P, lut, palette, V, &r);
+#endif
+#if !defined(FV_MARCH) || FV_MARCH == FV_MARCH_BACK_TO_FRONT
     if (P->order == FV_ORDER_BACK_TO_FRONT) return fv_march_back_to_front(P, lut, palette, V, &r);
+#endif
     return fv_empty_pixel();  // front to back: fv_march_front_to_back_lanes
 }
 

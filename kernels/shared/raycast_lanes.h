@@ -540,7 +540,7 @@ FV_INLINE FvPixel fv_pixel_of_lane(float r, float g, float b, float a, float dep
 // Whether a frame's pixels go through the packets (front-to-back composite)
 // rather than fv_render_pixel; the kernel and the twin both ask this.
 FV_INLINE int fv_uses_packets(FV_CONSTANT const FvRenderParams* P) {
-    return P->mode == FV_MODE_COMPOSITE && P->order == FV_ORDER_FRONT_TO_BACK;
+    return fv_march_of(P) == FV_MARCH_PACKETS;
 }
 
 FV_INLINE FvPixelLanes fv_march_front_to_back_lanes(FV_CONSTANT const FvRenderParams* P, FV_GLOBAL const uint* lut,

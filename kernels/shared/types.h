@@ -111,6 +111,20 @@ FV_STATIC_ASSERT(sizeof(FvRenderParams) == 96 + 128 + 64 + 48, "FvRenderParams l
 // byte as the low byte of a 4-byte word (kernels/shared/interop.h).
 #define FV_BYTE_GATHER_PAD 3
 
+// The ray caster's marches: which one a frame takes follows from its mode and
+// order. A build with -DFV_MARCH=<one of them> holds only that march, so that
+// a render compiles only the code it runs (about half the ray caster each for
+// the packets and the per-pixel marches); without FV_MARCH it holds them all.
+#define FV_MARCH_PACKETS 1        // composite, front to back: packets of rays
+#define FV_MARCH_BACK_TO_FRONT 2  // composite, back to front: per pixel
+#define FV_MARCH_MIP 3
+#define FV_MARCH_ISOSURFACE 4
+FV_INLINE int fv_march_of(FV_CONSTANT const FvRenderParams* P) {
+    if (P->mode == FV_MODE_MIP) return FV_MARCH_MIP;
+    if (P->mode == FV_MODE_ISOSURFACE) return FV_MARCH_ISOSURFACE;
+    return P->order == FV_ORDER_BACK_TO_FRONT ? FV_MARCH_BACK_TO_FRONT : FV_MARCH_PACKETS;
+}
+
 // One transfer-function table entry: rgb colour and extinction per voxel unit
 // length (sigma = -ln(1 - opacity)), so any segment length L gets
 // alpha = 1 - exp(-sigma * L): the step-size correction is exact.
