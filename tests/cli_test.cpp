@@ -77,6 +77,18 @@ TEST_F(CliTest, RendersTheDefaultSceneToPngAndExrWithStats) {
         EXPECT_EQ(kernel_path, expected);
     }
     EXPECT_NE(r.output.find("(kernel path " + kernel_path + ")"), std::string::npos) << r.output;
+    // the summary's times are parts of the wall time the user waited, and add up to it
+    const double total = stats.at("seconds_total");
+    double parts = 0;
+    for (const char* key : {"setup_seconds", "lattice_seconds", "gradient_seconds", "brick_seconds", "frame_seconds",
+                            "output_seconds"}) {
+        const double v = stats.at(key);
+        EXPECT_GE(v, 0.0) << key;
+        parts += v;
+    }
+    EXPECT_NEAR(parts, total, 1e-6 + 1e-9 * total) << text;
+    EXPECT_GT(double(stats.at("frame_seconds")), 0.0);
+    EXPECT_LE(double(stats.at("kernel_build_seconds")), double(stats.at("setup_seconds")) + 1e-9) << text;
     r = run(std::string("render ") + kSmall + " -q -o " + path("a.exr"));
     ASSERT_EQ(r.code, 0) << r.output;
     const auto img = fracvol::readExr(path("a.exr"));

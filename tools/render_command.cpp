@@ -2,6 +2,7 @@
 
 #include <CLI/CLI.hpp>
 
+#include <chrono>
 #include <cstdio>
 #include <filesystem>
 #include <memory>
@@ -30,6 +31,10 @@ struct RenderOptions {
 };
 
 int run(const RenderOptions& o) {
+    const auto t0 = std::chrono::steady_clock::now();
+    const auto since = [](std::chrono::steady_clock::time_point t) {
+        return std::chrono::duration<double>(std::chrono::steady_clock::now() - t).count();
+    };
     Scene scene = defaultScene();
     if (!o.scene_file.empty()) scene = loadSceneFile(o.scene_file, scene);
     std::vector<std::string> sets = o.sets;
@@ -48,7 +53,10 @@ int run(const RenderOptions& o) {
     const bool progress = !o.quiet && stderrIsTerminal();
     RenderResult result = renderScene(scene, *backend, progress);
     const auto& bg = scene.render.background;
+    const auto t_write = std::chrono::steady_clock::now();
     writeImage(o.output, result.image, {float(bg[0]), float(bg[1]), float(bg[2])});
+    result.output_seconds = since(t_write);
+    result.wall_seconds = since(t0);  // from the scene read to the image in place
     if (!o.stats_json.empty()) writeTextFileAtomically(o.stats_json, "--stats-json", statsJson(result));
     if (!o.quiet) std::fprintf(stderr, "fracvol: wrote %s: %s\n", o.output.c_str(), summaryLine(result).c_str());
     return 0;

@@ -57,6 +57,10 @@ public:
     // Which ISA branches the kernels took ("avx512", "avx2", "portable"; the
     // twin says "reference"). May build a tiny probe program on first use.
     virtual std::string kernelPath() = 0;
+    // Seconds spent building kernel programs so far (0 for the twin). PoCL
+    // also generates each kernel's code at its first launch; that time falls
+    // into the kernel's own figure.
+    virtual double kernelBuildSeconds() const { return 0; }
 
     // Throws InputError when a lattice of these dimensions cannot be held
     // (device memory for OpenCL, host memory for the twin); allocates nothing.

@@ -53,6 +53,7 @@ struct OpenClBackend::State {
     // the ray caster, one program per march (FV_MARCH): a render builds only its own
     std::array<std::optional<cl::Program>, 5> raycast;
     std::optional<cl_util::KernelPath> path;  // asked of the device when first needed
+    double build_seconds = 0;                 // in program(), all programs together
     std::array<int, 3> dims{0, 0, 0};
     cl::Buffer values, gradients, periods;  // flat staging lattice, from which the bricks are built
     // the brick pool and its page table (host/render/brick_pool.h)
@@ -146,7 +147,9 @@ struct OpenClBackend::State {
         if (!slot) {
             std::string all = options;
             if (!extra_build_options.empty()) all += (all.empty() ? "" : " ") + extra_build_options;
+            const auto t0 = Clock::now();
             slot = cl_util::buildProgram(context, info.device, source, name, all);
+            build_seconds += secondsSince(t0);
         }
         return *slot;
     }
@@ -226,6 +229,7 @@ void OpenClBackend::configureBricks(int brick_size, int pool_slots) {
 }
 
 std::string OpenClBackend::kernelPath() { return cl_util::kernelPathName(s_->kernelPath()); }
+double OpenClBackend::kernelBuildSeconds() const { return s_->build_seconds; }
 
 std::string OpenClBackend::deviceName() const { return s_->info.platform + " / " + s_->info.name; }
 const cl_util::DeviceInfo& OpenClBackend::device() const { return s_->info; }

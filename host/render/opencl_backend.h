@@ -16,6 +16,7 @@ public:
     std::string name() const override { return "opencl"; }
     std::string deviceName() const override;
     std::string kernelPath() override;
+    double kernelBuildSeconds() const override;
     const cl_util::DeviceInfo& device() const;
 
     void checkLatticeFits(const std::array<int, 3>& dims) const override;

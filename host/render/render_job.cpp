@@ -2,6 +2,8 @@
 
 #include <unistd.h>
 
+#include <algorithm>
+#include <chrono>
 #include <cstdio>
 #include <nlohmann/json.hpp>
 
@@ -31,6 +33,7 @@ void checkSceneFits(const Scene& scene, const RenderBackend& backend) {
 }
 
 RenderResult renderScene(const Scene& scene, RenderBackend& backend, bool show_progress) {
+    const auto t0 = std::chrono::steady_clock::now();
     backend.configureBricks(scene.lattice.brick_size);  // before the memory check, which depends on it
     checkSceneFits(scene, backend);
     RenderResult r;
@@ -47,21 +50,30 @@ RenderResult renderScene(const Scene& scene, RenderBackend& backend, bool show_p
         r.frame = backend.render(makeRenderParams(scene), bakeTransferFunction(scene.transfer),
                                  periodPalette(scene.transfer), r.image, [&](double f) { bar.update(f); });
     }
+    r.kernel_build_seconds = backend.kernelBuildSeconds();
+    r.wall_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     return r;
 }
 
 namespace {
 double perSecond(double count, double seconds) { return seconds > 0 ? count / seconds : 0.0; }
+// the wall time not in any measured part
+double setupSeconds(const RenderResult& r) {
+    const double parts = r.lattice.seconds + r.lattice.gradient_seconds + r.lattice.brick_seconds + r.frame.seconds +
+                         r.output_seconds;
+    return std::max(0.0, r.wall_seconds - parts);
+}
 }  // namespace
 
 std::string summaryLine(const RenderResult& r) {
-    char buf[512];
-    const double total = r.lattice.seconds + r.lattice.gradient_seconds + r.frame.seconds;
+    char buf[768];
     std::snprintf(buf, sizeof buf,
-                  "%dx%d in %.2f s (lattice %.2f s + gradients %.2f s, frame %.3f s) on %s (kernel path %s): %llu rays, %.3g "
+                  "%dx%d in %.2f s (set-up %.2f s of which kernel builds %.2f s, lattice %.2f s + gradients %.2f s + "
+                  "bricks %.2f s, frame %.3f s, output %.2f s) on %s (kernel path %s): %llu rays, %.3g "
                   "samples (%.3g skipped, %.3g macro cells), %llu of %llu bricks touched, %.3g samples/s, %.3g quaternion iterations/s",
-                  r.image.width, r.image.height, total, r.lattice.seconds, r.lattice.gradient_seconds,
-                  r.frame.seconds, r.device.c_str(), r.kernel_path.c_str(), static_cast<unsigned long long>(r.frame.rays),
+                  r.image.width, r.image.height, r.wall_seconds, setupSeconds(r), r.kernel_build_seconds,
+                  r.lattice.seconds, r.lattice.gradient_seconds, r.lattice.brick_seconds, r.frame.seconds,
+                  r.output_seconds, r.device.c_str(), r.kernel_path.c_str(), static_cast<unsigned long long>(r.frame.rays),
                   double(r.frame.samples), double(r.frame.samples_skipped), double(r.frame.cells_visited),
                   static_cast<unsigned long long>(r.frame.bricks_touched),
                   static_cast<unsigned long long>(r.frame.bricks), perSecond(double(r.frame.samples), r.frame.seconds),
@@ -76,7 +88,10 @@ std::string statsJson(const RenderResult& r) {
     j["backend"] = r.backend;
     j["device"] = r.device;
     j["kernel_path"] = r.kernel_path;
-    j["seconds_total"] = r.lattice.seconds + r.lattice.gradient_seconds + r.frame.seconds;
+    j["seconds_total"] = r.wall_seconds;  // the parts below and setup_seconds add up to it
+    j["setup_seconds"] = setupSeconds(r);
+    j["kernel_build_seconds"] = r.kernel_build_seconds;
+    j["output_seconds"] = r.output_seconds;
     j["lattice_voxels"] = r.lattice.voxels;
     j["lattice_seconds"] = r.lattice.seconds;
     j["gradient_seconds"] = r.lattice.gradient_seconds;

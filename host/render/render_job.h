@@ -15,6 +15,12 @@ struct RenderResult {
     std::string backend;
     std::string device;
     std::string kernel_path;  // RenderBackend::kernelPath
+    // Wall time of the whole render as the user waited for it: renderScene's
+    // own, which the command extends to include creating the backend and
+    // writing the output (output_seconds). The summary's parts add up to it.
+    double wall_seconds = 0;
+    double output_seconds = 0;
+    double kernel_build_seconds = 0;  // RenderBackend::kernelBuildSeconds at the end
 };
 
 // "opencl" (device chosen by `device`) or "reference"; InputError otherwise.
@@ -26,7 +32,9 @@ void checkSceneFits(const Scene& scene, const RenderBackend& backend);
 // show_progress: draw progress bars on stderr.
 RenderResult renderScene(const Scene& scene, RenderBackend& backend, bool show_progress);
 
-// "768x768 in 1.23 s (lattice 0.40 s, frame 0.83 s): 589824 rays, 1.2e8 samples, 1.4e8 samples/s, 2.1e9 iterations/s"
+// "768x768 in 1.97 s (set-up 0.71 s of which kernel builds 0.05 s, lattice 0.08 s + gradients 0.27 s + bricks
+// 0.20 s, frame 0.58 s, output 0.13 s) on DEVICE (kernel path avx512): 589824 rays, ..."; set-up is the
+// rest of the wall time (device, buffers, program builds, skipping tables, read-backs).
 std::string summaryLine(const RenderResult& r);
 // The same figures as a JSON text.
 std::string statsJson(const RenderResult& r);
