@@ -16,11 +16,9 @@
 // none survives as a call that passes lanes (float16, int16) by value, so the
 // calling convention for vectors wider than the target's registers never
 // matters. The build-time kernel check proves it (cmake/check_kernel.cmake:
-// no function but the kernels is left in the object, even at -O0). The
-// per-step helpers of the ray caster were measured 0.957x as inlined than as
-// plain inline functions (bench/README.md).
+// no function but the kernels is left in the object, even at -O0). The ray
+// caster's per-step helpers were measured faster so, too (bench/README.md).
 #define FV_INLINE inline __attribute__((always_inline))
-#define FV_HOT_INLINE FV_INLINE
 // Clang's -Wpsabi reports every call with a 512-bit vector argument on targets
 // without AVX-512, before inlining, calls to always-inlined functions and
 // OpenCL builtins included. Neither is a call at run time: the helpers are
@@ -281,7 +279,6 @@ FV_INLINE int fv_hmax_lanes(int8 v) { return fv_hmax8(v); }
 #define FV_GLOBAL
 #define FV_CONSTANT
 #define FV_INLINE inline
-#define FV_HOT_INLINE inline
 #define FV_STATIC_ASSERT(cond, msg) static_assert(cond, msg)
 #define FV_NAMESPACE_BEGIN namespace fracvol::shared {
 #define FV_NAMESPACE_END }

@@ -207,7 +207,7 @@ typedef struct {
 // lookup instead of two where a lane enters a mixed coarse cell, and runs
 // longer than a cell both far from the set and inside it (0.97x frame time on
 // the default scene, bench/README.md).
-FV_HOT_INLINE void fv_classify_next_run_lanes(const FvVolumeView* V, const FvRayLanes* r, float step, fv_lanei lookup,
+FV_INLINE void fv_classify_next_run_lanes(const FvVolumeView* V, const FvRayLanes* r, float step, fv_lanei lookup,
                                               FvSkipLanes* s, FvPixelLanes* out) {
     const fv_lanei j = s->horizon + 1;
     const fv_lanef t = fv_sample_t_lanes(r, j, step);
@@ -253,7 +253,7 @@ typedef struct {
 // the default scene 30 % of the samples in non-empty fine cells lie in
 // empty sub-cells, and the test costs a few vector operations (and a gather
 // when a lane enters a fine cell) where a sample costs a dozen gathers.
-FV_HOT_INLINE fv_lanei fv_empty_sub_cell_lanes(const FvVolumeView* V, const FvVoxelLanes* voxel, fv_lanei take,
+FV_INLINE fv_lanei fv_empty_sub_cell_lanes(const FvVolumeView* V, const FvVoxelLanes* voxel, fv_lanei take,
                                                FvSubMaskLanes* cache) {
     const int ms = V->macro_shift, ss = fv_sub_shift(ms), bits = ms - ss, low = (1 << bits) - 1;
     const FvVoxelLanes v = *voxel;
@@ -324,7 +324,7 @@ typedef struct {
 // fv_locate, lane-wise, for positions whose trilinear cells are `voxel`
 // (fv_voxel_cell_lanes); lanes outside `take` keep the cached brick and read
 // a cell of its slot (or of slot 0 before any).
-FV_HOT_INLINE FvCellLanes fv_locate_lanes(const FvVolumeView* V, fv_lanef x, fv_lanef y, fv_lanef z,
+FV_INLINE FvCellLanes fv_locate_lanes(const FvVolumeView* V, fv_lanef x, fv_lanef y, fv_lanef z,
                                           const FvVoxelLanes* voxel, fv_lanei take, FvSlotCacheLanes* cache) {
     FvCellLanes c;
     const fv_lanei ix = voxel->x, iy = voxel->y, iz = voxel->z;
@@ -364,7 +364,7 @@ FV_HOT_INLINE FvCellLanes fv_locate_lanes(const FvVolumeView* V, fv_lanef x, fv_
 // once per voxel travelled: every sample cost the default scene (which mostly
 // fits the cache) 8 %, and once per voxel keeps the gain on the 256^3 lattice
 // (-12 %).
-FV_HOT_INLINE void fv_prefetch_ahead_lanes(const FvVolumeView* V, const FvRayLanes* r, fv_lanef t, fv_lanei take,
+FV_INLINE void fv_prefetch_ahead_lanes(const FvVolumeView* V, const FvRayLanes* r, fv_lanef t, fv_lanei take,
                                            const FvSlotCacheLanes* cache, int gradients, int periods) {
     if (!(FV_PREFETCH_VOXELS > 0.0f)) return;
     const fv_lanef ta = t + FV_PREFETCH_VOXELS;
@@ -426,7 +426,7 @@ FV_INLINE void fv_gradient_row_lanes(FV_GLOBAL const uint* g, fv_lanei i, fv_lan
     *wsum += ka + kb;
 }
 
-FV_HOT_INLINE void fv_cell_gradient_lanes(const FvVolumeView* V, const FvCellLanes* c, fv_lanef* gx, fv_lanef* gy,
+FV_INLINE void fv_cell_gradient_lanes(const FvVolumeView* V, const FvCellLanes* c, fv_lanef* gx, fv_lanef* gy,
                                           fv_lanef* gz) {
     const int e = fv_slot_edge(V->brick_shift);
     const fv_lanei b0 = c->base, b1 = c->base + e * e;
@@ -464,7 +464,7 @@ FV_INLINE fv_lanei fv_cell_period_lanes(const FvVolumeView* V, const FvCellLanes
 }
 
 // fv_shade, lane-wise, on the lanes in `take`; rgb in and out.
-FV_HOT_INLINE void fv_shade_lanes(FV_CONSTANT const FvRenderParams* P, const FvRayLanes* r, fv_lanef gx, fv_lanef gy,
+FV_INLINE void fv_shade_lanes(FV_CONSTANT const FvRenderParams* P, const FvRayLanes* r, fv_lanef gx, fv_lanef gy,
                                   fv_lanef gz, fv_lanei take, fv_lanef* cr, fv_lanef* cg, fv_lanef* cb) {
     // |g| from the reciprocal square root and the weight by a reciprocal: a
     // square root and a division per sample were a visible share of shading
