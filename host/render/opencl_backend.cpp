@@ -1,14 +1,13 @@
 #include "host/render/opencl_backend.h"
 
 #include <algorithm>
-#include <array>
 #include <chrono>
 #include <cstdio>
 #include <optional>
 
 #include "host/cl/cl_error.h"
 #include "host/cl/kernel_path.h"
-#include "host/cl/program.h"
+#include "host/cl/program_cache.h"
 #include "host/common/error.h"
 #include "host/render/brick_pool.h"
 #include "host/render/macro_grid.h"
@@ -46,14 +45,12 @@ int roundUp(int n, int m) { return (n + m - 1) / m * m; }
 
 struct OpenClBackend::State {
     cl_util::DeviceInfo info;
-    std::string extra_build_options;
     cl::Context context;
     cl::CommandQueue queue;
-    std::optional<cl::Program> volume;  // kernels/volume.cl: lattice, gradients, bricks, macro cells, kernel path
-    // the ray caster, one program per march (FV_MARCH): a render builds only its own
-    std::array<std::optional<cl::Program>, 5> raycast;
+    // kernels/volume.cl (lattice, gradients, bricks, macro cells, kernel path), and the ray caster
+    // once per march (FV_MARCH): a render builds only its own
+    std::optional<cl_util::ProgramCache> programs;
     std::optional<cl_util::KernelPath> path;  // asked of the device when first needed
-    double build_seconds = 0;                 // in program(), all programs together
     std::array<int, 3> dims{0, 0, 0};
     cl::Buffer values, gradients, periods;  // flat staging lattice, from which the bricks are built
     // the brick pool and its page table (host/render/brick_pool.h)
@@ -142,24 +139,15 @@ struct OpenClBackend::State {
         return secondsSince(t0);
     }
 
-    cl::Program& program(std::optional<cl::Program>& slot, const char* source, const char* name,
-                         const std::string& options = {}) {
-        if (!slot) {
-            std::string all = options;
-            if (!extra_build_options.empty()) all += (all.empty() ? "" : " ") + extra_build_options;
-            const auto t0 = Clock::now();
-            slot = cl_util::buildProgram(context, info.device, source, name, all);
-            build_seconds += secondsSince(t0);
-        }
-        return *slot;
-    }
-
     cl_util::KernelPath kernelPath() {
         if (!path) path = cl_util::runKernelPathProbe(context, info.device, volumeProgram());
         return *path;
     }
 
-    cl::Program& volumeProgram() { return program(volume, kernels::kvolumeSource, "volume.cl", kFractalOptions); }
+    cl::Program& volumeProgram() { return programs->get(kernels::kvolumeSource, "volume.cl", kFractalOptions); }
+    cl::Program& raycastProgram(int march) {
+        return programs->get(kernels::kraycastSource, "raycast.cl", "-DFV_MARCH=" + std::to_string(march));
+    }
 
     void allocate(const std::array<int, 3>& d) {
         checkLatticeFitsMemory(d, info.global_mem_bytes, info.max_alloc_bytes, info.name, brick_size);
@@ -198,13 +186,13 @@ OpenClBackend::OpenClBackend(const std::string& device_selector, const std::stri
     : s_(std::make_unique<State>()) {
     s_->info = cl_util::selectDevice(device_selector);
     cl_util::requireDeviceCanRunKernels(s_->info);
-    s_->extra_build_options = extra_build_options;
     try {
         s_->context = cl::Context(s_->info.device);
         s_->queue = cl::CommandQueue(s_->context, s_->info.device);
     } catch (const cl::Error& e) {
         cl_util::rethrow(e, "creating a context and queue on " + s_->info.name);
     }
+    s_->programs.emplace(s_->context, s_->info.device, extra_build_options);
 }
 
 OpenClBackend::~OpenClBackend() = default;
@@ -229,7 +217,7 @@ void OpenClBackend::configureBricks(int brick_size, int pool_slots) {
 }
 
 std::string OpenClBackend::kernelPath() { return cl_util::kernelPathName(s_->kernelPath()); }
-double OpenClBackend::kernelBuildSeconds() const { return s_->build_seconds; }
+double OpenClBackend::kernelBuildSeconds() const { return s_->programs->buildSeconds(); }
 
 std::string OpenClBackend::deviceName() const { return s_->info.platform + " / " + s_->info.name; }
 const cl_util::DeviceInfo& OpenClBackend::device() const { return s_->info; }
@@ -356,9 +344,7 @@ FrameStats OpenClBackend::render(const FvRenderParams& p, const std::vector<FvLu
     cl_uint status = 0;
     try {
         const int march = shared::fv_march_of(&p);
-        cl::Kernel k(s_->program(s_->raycast.at(march), kernels::kraycastSource, "raycast.cl",
-                                 "-DFV_MARCH=" + std::to_string(march)),
-                     "fv_render");
+        cl::Kernel k(s_->raycastProgram(march), "fv_render");
         auto& ctx = s_->context;
         // skip: occupancy of the macro cells under this transfer function
         std::vector<std::uint8_t> occupancy(1, 1);  // valid buffers when the kernel reads none
@@ -456,8 +442,7 @@ FrameStats OpenClBackend::render(const FvRenderParams& p, const std::vector<FvLu
 std::vector<unsigned> OpenClBackend::probeLayout() {
     std::vector<cl_uint> out(32, 0);
     try {
-        std::optional<cl::Program> probe;
-        cl::Kernel k(s_->program(probe, kernels::klayout_probeSource, "layout_probe.cl"), "fv_layout_probe");
+        cl::Kernel k(s_->programs->get(kernels::klayout_probeSource, "layout_probe.cl"), "fv_layout_probe");
         cl::Buffer buf(s_->context, CL_MEM_WRITE_ONLY, out.size() * sizeof(cl_uint));
         k.setArg(0, buf);
         s_->queue.enqueueNDRangeKernel(k, cl::NullRange, cl::NDRange(1));
