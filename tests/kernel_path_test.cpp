@@ -5,6 +5,7 @@
 #include <cstdlib>
 #include <string>
 
+#include "host/common/error.h"
 #include "host/render/opencl_backend.h"
 
 namespace fracvol {
@@ -36,6 +37,23 @@ TEST(KernelPathTest, IsThePathTheTargetTakes) {
         EXPECT_EQ(path, hostPath()) << "PoCL compiles for the host CPU: device " << b.deviceName();
     } else {
         EXPECT_TRUE(path == "portable" || path == "avx2" || path == "avx512") << path;
+    }
+}
+
+// A program the device cannot build ends the render with everything a user
+// needs: the program, the device and its target, the compiler's log and what
+// to do instead (here an FV_LANES that interop.h refuses with #error).
+TEST(KernelBuildErrorTest, NamesProgramDeviceLogAndHint) {
+    OpenClBackend b("", "-DFV_LANES=7");
+    try {
+        b.kernelPath();  // builds volume.cl
+        FAIL() << "a build with FV_LANES=7 succeeded";
+    } catch (const RuntimeError& e) {
+        const std::string m = e.what();
+        for (const std::string& part : {std::string("volume.cl"), b.device().name, b.device().version,
+                                        std::string("FV_LANES must be 8 or 16"), std::string("--device"),
+                                        std::string("--backend reference")})
+            EXPECT_NE(m.find(part), std::string::npos) << "missing '" << part << "' in: " << m;
     }
 }
 
