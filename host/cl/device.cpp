@@ -83,6 +83,10 @@ DeviceInfo selectDevice(const std::string& selector) {
     throw InputError("--device '" + selector + "': no device matches; devices are:" + deviceList(devices));
 }
 
+const char* const kOtherDeviceHint =
+    "hint: pick another device with --device (list them with `fracvol devices`), or render on the host with "
+    "--backend reference";
+
 std::string deviceUnfitReason(const std::string& version, bool compiler_available) {
     int major = 0, minor = 0;
     if (std::sscanf(version.c_str(), "OpenCL %d.%d", &major, &minor) != 2)
@@ -98,9 +102,7 @@ void requireDeviceCanRunKernels(const DeviceInfo& device) {
     const std::string reason = deviceUnfitReason(device.version, device.compiler_available);
     if (reason.empty()) return;
     throw RuntimeError("device " + std::to_string(device.index) + " (" + device.platform + " / " + device.name +
-                       ") cannot run fracvol: " + reason +
-                       "; hint: pick another device with --device (list them with `fracvol devices`), or render "
-                       "on the host with --backend reference");
+                       ") cannot run fracvol: " + reason + "; " + kOtherDeviceHint);
 }
 
 }  // namespace fracvol::cl_util

@@ -35,6 +35,9 @@ DeviceInfo selectDevice(const std::string& selector);
 // can. A pure function of the device's answers, so tests can give it any.
 std::string deviceUnfitReason(const std::string& version, bool compiler_available);
 
+// What a user can do when a device cannot run fracvol, for the messages that say so.
+extern const char* const kOtherDeviceHint;
+
 // Throws RuntimeError naming the device, the reason and what to do instead
 // when deviceUnfitReason finds one.
 void requireDeviceCanRunKernels(const DeviceInfo& device);

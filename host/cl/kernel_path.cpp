@@ -17,17 +17,22 @@ const char* kernelPathName(KernelPath path) {
 }
 
 KernelPath queryKernelPath(const cl::Context& context, const cl::Device& device, const std::string& extra_options) {
-    return runKernelPathProbe(context, device,
-                              buildProgram(context, device, kernels::kkernel_pathSource, "kernel_path.cl", extra_options));
+    cl::Program program = buildProgram(context, device, kernels::kkernel_pathSource, "kernel_path.cl", extra_options);
+    cl::CommandQueue queue;
+    try {
+        queue = cl::CommandQueue(context, device);
+    } catch (const cl::Error& e) {
+        rethrow(e, "creating a queue for the kernel-path probe");
+    }
+    return runKernelPathProbe(context, queue, program);
 }
 
-KernelPath runKernelPathProbe(const cl::Context& context, const cl::Device& device, const cl::Program& program) {
+KernelPath runKernelPathProbe(const cl::Context& context, const cl::CommandQueue& queue, const cl::Program& program) {
     cl_uint path = 0;
     try {
         cl::Kernel k(program, "fv_kernel_path");
         cl::Buffer out(context, CL_MEM_WRITE_ONLY, sizeof path);
         k.setArg(0, out);
-        cl::CommandQueue queue(context, device);
         queue.enqueueNDRangeKernel(k, cl::NullRange, cl::NDRange(1), cl::NDRange(1));
         queue.enqueueReadBuffer(out, CL_TRUE, 0, sizeof path, &path);
     } catch (const cl::Error& e) {

@@ -17,7 +17,7 @@ const char* kernelPathName(KernelPath path);
 KernelPath queryKernelPath(const cl::Context& context, const cl::Device& device,
                            const std::string& extra_options = {});
 
-// Runs fv_kernel_path of a program that holds it (kernel_path.cl, volume.cl).
-KernelPath runKernelPathProbe(const cl::Context& context, const cl::Device& device, const cl::Program& program);
+// Runs fv_kernel_path of a program that holds it (kernel_path.cl, volume.cl) on `queue`.
+KernelPath runKernelPathProbe(const cl::Context& context, const cl::CommandQueue& queue, const cl::Program& program);
 
 }  // namespace fracvol::cl_util

@@ -1,6 +1,7 @@
 #include "host/cl/program.h"
 
 #include "host/cl/cl_error.h"
+#include "host/cl/device.h"
 #include "host/common/error.h"
 
 namespace fracvol::cl_util {
@@ -14,9 +15,8 @@ std::string buildOptions(const std::string& extra) {
 }
 
 std::string describeDevice(const cl::Device& device) {
-    std::string s = "'" + device.getInfo<CL_DEVICE_NAME>() + "' (" + device.getInfo<CL_DEVICE_VERSION>() + ", driver " +
-                    device.getInfo<CL_DRIVER_VERSION>() + ")";
-    return s;
+    return "'" + device.getInfo<CL_DEVICE_NAME>() + "' (" + device.getInfo<CL_DEVICE_VERSION>() + ", driver " +
+           device.getInfo<CL_DRIVER_VERSION>() + ")";
 }
 
 cl::Program buildProgram(const cl::Context& context, const cl::Device& device, const char* source,
@@ -39,8 +39,7 @@ cl::Program buildProgram(const cl::Context& context, const cl::Device& device, c
         }
         throw RuntimeError("building kernel program " + name + " for device " + describeDevice(device) +
                            " with options '" + options + "' failed with " + clErrorName(e.err()) + "; build log:\n" +
-                           log + "\nhint: pick another device with --device (list them with `fracvol devices`), or "
-                           "render on the host with --backend reference");
+                           log + "\n" + kOtherDeviceHint);
     }
     return program;
 }

@@ -28,8 +28,8 @@ constexpr int kFractalLanes = 16;  // FV_LANES of kernels/fractal.cl
 // (bench/README.md).
 constexpr int kFractalPairs = 1;
 constexpr int kFractalVoxelsPerItem = 2 * kFractalPairs * kFractalLanes;
-// one program serves both fractal kernels, whichever is launched first
-const std::string kFractalOptions =
+// kernels/volume.cl, whose fractal kernels take them (the other kernels there ignore them)
+const std::string kVolumeOptions =
     "-DFV_LANES=" + std::to_string(kFractalLanes) + " -DFV_LATTICE_PAIRS=" + std::to_string(kFractalPairs);
 constexpr int kTileSize = 128;
 // One work-item per group: the kernel is already vectorised by hand (float16
@@ -140,11 +140,11 @@ struct OpenClBackend::State {
     }
 
     cl_util::KernelPath kernelPath() {
-        if (!path) path = cl_util::runKernelPathProbe(context, info.device, volumeProgram());
+        if (!path) path = cl_util::runKernelPathProbe(context, queue, volumeProgram());
         return *path;
     }
 
-    cl::Program& volumeProgram() { return programs->get(kernels::kvolumeSource, "volume.cl", kFractalOptions); }
+    cl::Program& volumeProgram() { return programs->get(kernels::kvolumeSource, "volume.cl", kVolumeOptions); }
     cl::Program& raycastProgram(int march) {
         return programs->get(kernels::kraycastSource, "raycast.cl", "-DFV_MARCH=" + std::to_string(march));
     }
