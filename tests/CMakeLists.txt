@@ -36,5 +36,6 @@ fracvol_test(skipping_test OPENCL LIBS fracvol_test_support)
 add_dependencies(skipping_test fracvol)
 fracvol_test(cli_test OPENCL LIBS fracvol_test_support)
 add_dependencies(cli_test fracvol)
+fracvol_test(test_support_test LIBS fracvol_test_support)
 
 add_subdirectory(topology)

@@ -137,7 +137,8 @@ Scene denseSceneWithEmptyCorner(int n, int image_n) {
 ImageDiff compareImages(const Image& a, const Image& b, double tolerance) {
     ImageDiff d;
     const std::size_t pixels = std::size_t(a.width) * a.height;
-    if (a.width != b.width || a.height != b.height || pixels == 0) {
+    if (a.width != b.width || a.height != b.height || pixels == 0 || a.rgba.size() != 4 * pixels ||
+        b.rgba.size() != 4 * pixels) {
         d.mean_abs = d.max_abs = INFINITY;
         return d;
     }
@@ -146,10 +147,21 @@ ImageDiff compareImages(const Image& a, const Image& b, double tolerance) {
     for (std::size_t i = 0; i < pixels; ++i) {
         bool ok = true;
         for (int c = 0; c < 4; ++c) {
-            const double e = std::fabs(double(a.rgba[4 * i + c]) - b.rgba[4 * i + c]);
+            const double va = a.rgba[4 * i + c], vb = b.rgba[4 * i + c];
+            // a NaN or infinity is never "close": std::max and <= would let a NaN through
+            const bool finite = std::isfinite(va) && std::isfinite(vb);
+            const double e = finite ? std::fabs(va - vb) : INFINITY;
+            d.non_finite += !finite;
             sum += e;
-            d.max_abs = std::max(d.max_abs, e);
+            if (e > d.max_abs) d.max_abs = e;
             if (!(e <= tolerance)) ok = false;
+        }
+        // depth is +infinity where nothing was hit; only NaN there is a defect
+        if (a.depth.size() == pixels && b.depth.size() == pixels && (std::isnan(a.depth[i]) || std::isnan(b.depth[i]))) {
+            ++d.non_finite;
+            d.max_abs = INFINITY;
+            sum = INFINITY;
+            ok = false;
         }
         within += ok;
     }

@@ -44,10 +44,14 @@ Scene denseScene(int n, int image_n);
 HostLattice denseLatticeWithEmptyCorner(int n);
 Scene denseSceneWithEmptyCorner(int n, int image_n);
 
+// A NaN or infinity in either image's colour, or a NaN depth, makes the
+// difference infinite (max_abs and mean_abs) and its pixel not within, so every
+// check built on any of the three fails on it; so does a size mismatch.
 struct ImageDiff {
     double mean_abs = 0;      // over all channels of all pixels
     double max_abs = 0;
     double fraction_within = 0;  // pixels whose every channel is within `tolerance`
+    std::size_t non_finite = 0;  // colour values that are NaN or infinite, and NaN depths, in either image
 };
 ImageDiff compareImages(const Image& a, const Image& b, double tolerance);
 
