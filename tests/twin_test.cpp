@@ -2,6 +2,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <cmath>
 #include <cstdio>
 
 #include "host/common/error.h"
@@ -16,6 +17,9 @@ struct TwinCase {
     std::string name;
     std::function<void(Scene&)> edit;
 };
+
+// gtest prints a failing case by its name, not as the bytes of the struct
+void PrintTo(const TwinCase& c, std::ostream* os) { *os << c.name; }
 
 class TwinTest : public ::testing::TestWithParam<TwinCase> {};
 
@@ -47,6 +51,75 @@ TEST_P(TwinTest, KernelMatchesTwin) {
     for (std::size_t i = 3; i < b.rgba.size(); i += 4) alpha += b.rgba[i];
     EXPECT_GT(alpha, 10.0) << "the scene must show something";
 }
+
+// Frames of several tiles (the OpenCL backend renders 128-pixel tiles, the
+// twin 32-pixel ones), of sizes that are multiples of neither the tile nor the
+// 4x4 packet: the kernel's tile offsets and the partial packets at every tile's
+// edge, for each march (packets, back-to-front, MIP, isosurface). Same
+// tolerance as KernelMatchesTwin, and also per 128-pixel block (mean |delta|
+// <= 1e-5), so one tile rendered at another's offset fails where the rest agrees.
+class MultiTileTest : public ::testing::TestWithParam<TwinCase> {};
+
+TEST_P(MultiTileTest, KernelMatchesTwinOnFramesOfSeveralTiles) {
+    Scene s = test::smallDefaultScene(64, 64);
+    s.render.width = 301;
+    s.render.height = 197;
+    GetParam().edit(s);
+    auto cl = test::openclBackend();
+    auto ref = test::referenceBackend();
+    ref->generateFractal(makeFractalParams(s.fractal, s.lattice));
+    cl->setLattice(ref->readLattice());
+    const auto rp = makeRenderParams(s);
+    const auto lut = bakeTransferFunction(s.transfer);
+    const auto pal = periodPalette(s.transfer);
+    Image a, b;
+    int tiles_done = 0;
+    double last_fraction = 0;
+    cl->render(rp, lut, pal, a, [&](double f) {
+        ++tiles_done;
+        last_fraction = f;
+    });
+    ref->render(rp, lut, pal, b, {});
+    EXPECT_GE(tiles_done, 4) << "the frame must span several tiles in x and y";
+    EXPECT_EQ(last_fraction, 1.0);
+    const std::string& name = GetParam().name;
+    const auto d = test::compareImages(a, b, 1e-4);
+    const bool ok = d.mean_abs <= 1e-5 && d.fraction_within >= 0.995;
+    EXPECT_TRUE(ok) << name << " 301x197: mean " << d.mean_abs << " max " << d.max_abs << " within "
+                    << d.fraction_within << "; " << (ok ? "" : test::writeFailureImages("multitile_" + name, a, b));
+    const int block = 128;
+    for (int by = 0; by < a.height; by += block)
+        for (int bx = 0; bx < a.width; bx += block) {
+            double sum = 0;
+            int n = 0;
+            for (int y = by; y < std::min(by + block, a.height); ++y)
+                for (int x = bx; x < std::min(bx + block, a.width); ++x)
+                    for (int c = 0; c < 4; ++c, ++n) {
+                        const std::size_t i = 4 * (std::size_t(y) * a.width + x) + c;
+                        sum += std::fabs(double(a.rgba[i]) - b.rgba[i]);
+                    }
+            EXPECT_LE(sum / n, 1e-5) << name << ": the block at (" << bx << ", " << by << ")";
+        }
+    double alpha = 0;
+    for (std::size_t i = 3; i < b.rgba.size(); i += 4) alpha += b.rgba[i];
+    EXPECT_GT(alpha, 0.05 * a.width * a.height) << name << ": the scene must cover the frame";
+}
+
+INSTANTIATE_TEST_SUITE_P(Marches, MultiTileTest,
+                         ::testing::Values(TwinCase{"packets", [](Scene&) {}},
+                                           TwinCase{"phong_backtofront_orthographic",
+                                                    [](Scene& s) {
+                                                        s.shading.model = ShadingModel::Phong;
+                                                        s.render.order = CompositeOrder::BackToFront;
+                                                        s.camera.projection = Projection::Orthographic;
+                                                    }},
+                                           TwinCase{"mip", [](Scene& s) { s.render.mode = RenderMode::Mip; }},
+                                           TwinCase{"isosurface",
+                                                    [](Scene& s) {
+                                                        s.render.mode = RenderMode::Isosurface;
+                                                        s.render.iso_value = 0.9;
+                                                    }}),
+                         [](const auto& info) { return info.param.name; });
 
 // Says so where the default build of this device takes the portable path
 // too, so that an A/B test of the two is known to compare a build with itself
