@@ -357,8 +357,12 @@ TEST(SceneJsonBadInput, Camera) {
                                        "render": {"step": 0.25}})"),
                        "move the camera closer or raise render.step");
     // orthographic: the half diagonal of the image counts too (2^20 - 4096 samples at step 0.5 are
-    // 8203 units at 63.7 voxels per unit; the eye 8e3 units away and a 3e3-unit image reach beyond)
+    // 8203 units at 63.7 voxels per unit; the eye 8e3 units away and a 3e3-unit image reach beyond).
+    // The eye alone is near enough, so the message names the image's height.
     EXPECT_MESSAGE_HAS(errorOfJson(R"({"camera": {"projection": "orthographic", "eye": [0, 0, 8e3],
+                                                  "target": [0, 0, 0], "up": [0, 1, 0], "ortho_height": 3000}})"),
+                       "camera.ortho_height: an orthographic image of height 3000 puts its corner rays up to");
+    EXPECT_MESSAGE_HAS(errorOfJson(R"({"camera": {"projection": "orthographic", "eye": [0, 0, 1e7],
                                                   "target": [0, 0, 0], "up": [0, 1, 0], "ortho_height": 3000}})"),
                        "camera.eye: the far side of the volume is up to");
     EXPECT_EQ(fromJson(R"({"camera": {"projection": "orthographic", "eye": [0, 0, 8e3],
@@ -478,6 +482,101 @@ TEST(SceneSet, NoAssignmentsReturnsBase) {
 
 // ---------------------------------------------------------------------------
 // The shipped examples
+
+// ---------------------------------------------------------------------------
+// Numbers that do not survive single precision (issue 17: a transfer domain of
+// [-1e200, 1] became -inf in float and crashed both backends).
+
+TEST(SceneJsonFloat, NumbersBeyondSinglePrecisionAreRefusedNamingTheKey) {
+    for (const char* domain : {"[-1e200,1]", "[-1e300,-1e299]", "[1e39,1e300]", "[-1e308,1]"}) {
+        EXPECT_MESSAGE_HAS(errorOfSets({std::string("transfer.domain=") + domain}),
+                           "transfer.domain[0]: expected a number within +-3.4e38 (the renderer computes in single "
+                           "precision)");
+    }
+    EXPECT_MESSAGE_HAS(errorOfSets({"transfer.points.1.value=1e39"}), "transfer.points[1].value: expected a number within");
+    EXPECT_MESSAGE_HAS(errorOfSets({"render.iso_value=-4e38"}), "render.iso_value: expected a number within");
+    // the largest float itself is a number like any other
+    EXPECT_NO_THROW(applySceneOverrides(defaultScene(), {"render.iso_value=3.4e38"}));
+}
+
+TEST(SceneJsonFloat, CoordinatesBeyondTheWorldLimitAreRefused) {
+    // box or c of 1e39 became infinity and rendered blank; squares of 1e19 overflow float
+    for (const char* set : {"lattice.box_min=[-1e39,-1,-1]", "fractal.c=[0,1e19,0,0]", "camera.eye=[0,0,1e19]",
+                            "camera.target=[1e308,0,0]", "camera.up=[0,2e18,0]", "fractal.slice.k=1e20",
+                            "shading.lights.0.direction=[1e30,0,0]", "camera.ortho_height=1e308"}) {
+        const std::string key = std::string(set).substr(0, std::string(set).find('='));
+        const std::string m = errorOfSets({set});
+        EXPECT_MESSAGE_HAS(m, key.substr(0, key.rfind('.') + 1));
+        EXPECT_TRUE(m.find("expected a number in [-1e+18, 1e+18]") != std::string::npos ||
+                    m.find("expected a number in (0, 1e+18]") != std::string::npos ||
+                    m.find("expected a number within +-3.4e38") != std::string::npos)
+            << set << ": " << m;
+    }
+    // the message names the key that is wrong, not another one checked after it
+    EXPECT_MESSAGE_HAS(errorOfSets({"camera.target=[1e308,0,0]"}), "camera.target[0]");
+    EXPECT_MESSAGE_HAS(errorOfSets({"camera.ortho_height=1e308"}), "camera.ortho_height");
+    EXPECT_NO_THROW(applySceneOverrides(defaultScene(), {"camera.target=[1e17,0,0]"}));
+}
+
+TEST(SceneJsonFloat, DomainsThatCollapseOrOverflowInFloatAreRefused) {
+    EXPECT_MESSAGE_HAS(errorOfJson(R"({"transfer": {"domain": [-3e38, 3e38]}})"),
+                       "transfer.domain: [-3e+38, 3e+38] cannot be classified in single precision");
+    EXPECT_MESSAGE_HAS(errorOfJson(R"({"transfer": {"domain": [1, 1.00000000001]}})"),
+                       "transfer.domain: [1, 1.00000000001] cannot be classified in single precision");
+    // wide but finite, and narrow but distinct in float, are fine
+    EXPECT_NO_THROW(fromJson(R"({"transfer": {"domain": [-1e30, 1e30]}})"));
+    EXPECT_NO_THROW(fromJson(R"({"transfer": {"domain": [1, 1.001]}})"));
+}
+
+TEST(SceneJsonFloat, BoxesTooNarrowForFloatAreRefused) {
+    EXPECT_MESSAGE_HAS(errorOfJson(R"({"lattice": {"box_min": [1e15, -1, -1], "box_max": [1.0000001e15, 1, 1]}})"),
+                       "lattice.box_max[0]: the box is too narrow for where it lies");
+    EXPECT_MESSAGE_HAS(errorOfJson(R"({"lattice": {"box_min": [0, -1, -1], "box_max": [1e-35, 1, 1]}})"),
+                       "lattice.box_max[0]: the box is too narrow");
+    EXPECT_NO_THROW(fromJson(R"({"lattice": {"box_min": [1e6, -1, -1], "box_max": [1.001e6, 1, 1]},
+                                 "camera": {"eye": [1.0005e6, 0, 4], "target": [1.0005e6, 0, 0], "up": [0, 1, 0]}})"));
+}
+
+// ---------------------------------------------------------------------------
+// What a message may quote of the input: bounded, control characters escaped.
+
+TEST(SceneJsonEcho, LongKeysAndValuesAreQuotedShortly) {
+    const std::string key(50000, 'k');
+    std::string m = errorOfJson("{\"render\": {\"" + key + "\": 1}}");
+    EXPECT_LT(m.size(), 600u) << m.substr(0, 600);
+    EXPECT_MESSAGE_HAS(m, "(50000 bytes in all)");
+    const std::string number(100000, '7');
+    m = errorOfSets({"render.width=" + number});
+    EXPECT_LT(m.size(), 800u) << m.substr(0, 800);
+    m = errorOfSets({"render." + key + "=1"});
+    EXPECT_LT(m.size(), 800u) << m.substr(0, 800);
+}
+
+TEST(SceneJsonEcho, ControlCharactersInKeysAreEscaped) {
+    const std::string m = errorOfJson("{\"render\": {\"a\\u001b[31mred\": 1}}");
+    EXPECT_EQ(m.find('\x1b'), std::string::npos) << "an ESC reached the message";
+    EXPECT_MESSAGE_HAS(m, "render.a\\x1b[31mred");
+    const std::string s = errorOfSets({std::string("render.mode=\x1b[2J")});
+    EXPECT_EQ(s.find('\x1b'), std::string::npos) << s;
+}
+
+// ---------------------------------------------------------------------------
+// Input that must be refused, not silently read as something else.
+
+TEST(SceneJsonStrict, NulByteAndWhatFollowsIsMalformed) {
+    const auto path = writeTemp("nul.json", std::string("{}\0garbage", 10));
+    EXPECT_MESSAGE_HAS(inputErrorOf([&] { loadSceneFile(path, defaultScene()); }),
+                       "nul.json:1:3: malformed JSON: a NUL byte");
+}
+
+TEST(SceneJsonStrict, DuplicateKeysInASetValueAreRefused) {
+    EXPECT_MESSAGE_HAS(errorOfSets({R"(render={"width": 8, "width": 9})"}), "duplicate key 'width'");
+}
+
+TEST(SceneJsonStrict, AFileLongerThanAnySceneIsRefusedWithoutReadingItAll) {
+    EXPECT_MESSAGE_HAS(inputErrorOf([&] { loadSceneFile("/dev/zero", defaultScene()); }),
+                       "/dev/zero: not a scene file: longer than 64 MiB");
+}
 
 TEST(SceneExamples, EveryExampleLoads) {
     const std::filesystem::path dir = std::filesystem::path(FRACVOL_SOURCE_DIR) / "examples";

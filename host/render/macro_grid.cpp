@@ -82,6 +82,8 @@ bool LutRangeTable::empty(float lo, float hi) const {
     const double top = size_ - 1;
     const double f_lo = std::clamp((double(lo) - m - lut_min_) * lut_scale_ - 0.01, 0.0, top);
     const double f_hi = std::clamp((double(hi) + m - lut_min_) * lut_scale_ + 0.01, 0.0, top);
+    // NaN (an infinite value in the lattice) is never empty, and never an index
+    if (!(f_lo == f_lo) || !(f_hi == f_hi)) return false;
     // fv_classify blends entries i and i + 1, i = min(floor(f), size - 2)
     const int i_lo = std::min(static_cast<int>(f_lo), size_ - 2);
     const int i_hi = std::min(static_cast<int>(f_hi), size_ - 2) + 1;

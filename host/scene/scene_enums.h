@@ -1,0 +1,39 @@
+#pragma once
+// The scene file's spellings of the scene's enums, shared by the reader and
+// the writer so that they cannot drift.
+#include <cstddef>
+
+#include "host/scene/scene.h"
+
+namespace fracvol::scene_io {
+
+template <class E>
+struct EnumName {
+    E value;
+    const char* name;
+};
+
+constexpr EnumName<Formula> kFormulaNames[] = {{Formula::Julia, "julia"},
+                                               {Formula::Mandelbrot, "mandelbrot"}};
+constexpr EnumName<FieldKind> kFieldNames[] = {{FieldKind::Escape, "escape"},
+                                               {FieldKind::Distance, "distance"}};
+constexpr EnumName<Projection> kProjectionNames[] = {{Projection::Perspective, "perspective"},
+                                                     {Projection::Orthographic, "orthographic"}};
+constexpr EnumName<RenderMode> kModeNames[] = {{RenderMode::Composite, "composite"},
+                                               {RenderMode::Mip, "mip"},
+                                               {RenderMode::Isosurface, "isosurface"}};
+constexpr EnumName<CompositeOrder> kOrderNames[] = {{CompositeOrder::FrontToBack, "front-to-back"},
+                                                    {CompositeOrder::BackToFront, "back-to-front"}};
+constexpr EnumName<ShadingModel> kShadingNames[] = {{ShadingModel::None, "none"},
+                                                    {ShadingModel::Phong, "phong"},
+                                                    {ShadingModel::BlinnPhong, "blinn-phong"}};
+
+template <class E, std::size_t N>
+inline const char* nameOf(const EnumName<E> (&names)[N], E value) {
+    for (const auto& n : names) {
+        if (n.value == value) return n.name;
+    }
+    return "?";  // unreachable for valid enum values
+}
+
+}  // namespace fracvol::scene_io
