@@ -1,7 +1,7 @@
 # The runtime that drives the kernels. Libraries by layer, so tests link only
 # what they exercise.
 # Plain helpers every layer may use (no OpenCL, no image libraries).
-add_library(fracvol_common STATIC common/atomic_file.cpp)
+add_library(fracvol_common STATIC common/atomic_file.cpp common/temp_file_registry.cpp)
 target_include_directories(fracvol_common PUBLIC ${PROJECT_SOURCE_DIR})
 target_compile_options(fracvol_common PRIVATE ${FRACVOL_WARNINGS})
 

@@ -37,5 +37,6 @@ add_dependencies(skipping_test fracvol)
 fracvol_test(cli_test OPENCL LIBS fracvol_test_support)
 add_dependencies(cli_test fracvol)
 fracvol_test(test_support_test LIBS fracvol_test_support)
+fracvol_test(atomic_file_test LIBS fracvol_common)
 
 add_subdirectory(topology)
