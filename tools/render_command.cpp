@@ -2,6 +2,8 @@
 
 #include <CLI/CLI.hpp>
 
+#include <algorithm>
+#include <cctype>
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
@@ -21,14 +23,52 @@ namespace {
 struct RenderOptions {
     std::string scene_file;
     std::string output = "fracvol.png";
-    std::optional<long long> width;
-    std::optional<long long> height;
+    std::optional<std::string> width;  // text, parsed here: CLI11 takes 0x20 and clamps 10^20
+    std::optional<std::string> height;
     std::vector<std::string> sets;
-    std::string device;
+    std::optional<std::string> device;
     std::string backend = "opencl";
     std::string stats_json;
     bool quiet = false;
 };
+
+// "--width 640" -> "render.width=640", through the scene's own range check; only plain
+// decimal digits are a number of pixels.
+std::string pixelCountSet(const char* flag, const char* key, const std::string& text) {
+    const bool decimal = !text.empty() &&
+                         std::all_of(text.begin() + (text[0] == '-' && text.size() > 1), text.end(),
+                                     [](unsigned char c) { return c >= '0' && c <= '9'; });
+    if (!decimal) {
+        throw InputError(std::string(flag) + " '" + text.substr(0, 40) + (text.size() > 40 ? "...'" : "'") +
+                         ": expected a whole number of pixels in decimal digits, 1..16384");
+    }
+    if (text.size() > 9)  // beyond int before the scene's range check sees it
+        throw InputError(std::string(flag) + " " + text.substr(0, 40) + (text.size() > 40 ? "..." : "") +
+                         ": expected an integer in 1..16384");
+    return std::string(key) + "=" + text;
+}
+
+// --device names an OpenCL device; blank would silently mean device 0, and the
+// reference backend has no devices to choose from.
+std::string deviceSelector(const RenderOptions& o) {
+    if (!o.device) return {};
+    if (o.backend != "opencl")
+        throw InputError("--device '" + *o.device + "': only --backend opencl has devices to choose from (the " +
+                         o.backend + " backend runs on the host)");
+    if (std::all_of(o.device->begin(), o.device->end(), [](unsigned char c) { return std::isspace(c); }))
+        throw InputError("--device '" + *o.device +
+                         "': expected a device index or part of its name (list them with `fracvol devices`)");
+    return *o.device;
+}
+
+// Two outputs at one path would overwrite each other (the image with JSON).
+void checkDistinctOutputs(const std::string& output, const std::string& stats_json) {
+    if (stats_json.empty()) return;
+    std::error_code e1, e2;
+    const auto a = std::filesystem::weakly_canonical(output, e1), b = std::filesystem::weakly_canonical(stats_json, e2);
+    if (!e1 && !e2 && a == b)
+        throw InputError("--stats-json " + quotedPath(stats_json) + ": the same file as --output " + quotedPath(output));
+}
 
 int run(const RenderOptions& o) {
     const auto t0 = std::chrono::steady_clock::now();
@@ -39,14 +79,15 @@ int run(const RenderOptions& o) {
     if (!o.scene_file.empty()) scene = loadSceneFile(o.scene_file, scene);
     std::vector<std::string> sets = o.sets;
     // through the scene's own validation, so --width and render.width are refused alike
-    if (o.width) sets.push_back("render.width=" + std::to_string(*o.width));
-    if (o.height) sets.push_back("render.height=" + std::to_string(*o.height));
+    if (o.width) sets.push_back(pixelCountSet("--width", "render.width", *o.width));
+    if (o.height) sets.push_back(pixelCountSet("--height", "render.height", *o.height));
     if (!sets.empty()) scene = applySceneOverrides(scene, sets);
 
     // everything that can be refused is refused before the long work starts
+    checkDistinctOutputs(o.output, o.stats_json);
     checkOutputWritable(o.output);
     if (!o.stats_json.empty()) checkCanCreateBeside(o.stats_json, "--stats-json");
-    auto backend = makeBackend(o.backend, o.device);
+    auto backend = makeBackend(o.backend, deviceSelector(o));
     backend->configureBricks(scene.lattice.brick_size);  // the memory check depends on it
     checkSceneFits(scene, *backend);
 

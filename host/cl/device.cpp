@@ -1,6 +1,7 @@
 #include "host/cl/device.h"
 
 #include <algorithm>
+#include <charconv>
 #include <cctype>
 #include <cstdio>
 
@@ -74,8 +75,9 @@ DeviceInfo selectDevice(const std::string& selector) {
             "or use --backend reference");
     if (selector.empty()) return devices.front();
     if (std::all_of(selector.begin(), selector.end(), [](unsigned char c) { return std::isdigit(c); })) {
-        std::size_t i = std::stoul(selector);
-        if (i < devices.size()) return devices[i];
+        std::size_t i = 0;
+        const auto [end, ec] = std::from_chars(selector.data(), selector.data() + selector.size(), i);
+        if (ec == std::errc() && end == selector.data() + selector.size() && i < devices.size()) return devices[i];
         throw InputError("--device " + selector + ": no device with that index; devices are:" + deviceList(devices));
     }
     for (const auto& d : devices)
