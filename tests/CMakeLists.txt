@@ -38,5 +38,6 @@ fracvol_test(cli_test OPENCL LIBS fracvol_test_support)
 add_dependencies(cli_test fracvol)
 fracvol_test(test_support_test LIBS fracvol_test_support)
 fracvol_test(atomic_file_test LIBS fracvol_common)
+fracvol_test(memory_fit_test LIBS fracvol_render)
 
 add_subdirectory(topology)

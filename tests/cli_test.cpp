@@ -4,13 +4,17 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
+#include <set>
+#include <string>
 
 #include "host/image/image_io.h"
+#include "tests/test_support.h"
 
 namespace fs = std::filesystem;
 
@@ -21,14 +25,50 @@ struct RunResult {
     std::string output;  // stdout and stderr
 };
 
-RunResult run(const std::string& args) {
-    const std::string cmd = std::string(FRACVOL_BINARY) + " " + args + " 2>&1";
+// `env`: assignments put before the command ("POCL_MEMORY_LIMIT=1").
+RunResult run(const std::string& args, const std::string& env = "") {
+    const std::string cmd = env + " " + std::string(FRACVOL_BINARY) + " " + args + " 2>&1";
     FILE* p = popen(cmd.c_str(), "r");
     std::string out;
     char buf[4096];
     while (std::size_t n = fread(buf, 1, sizeof buf, p)) out.append(buf, n);
     const int status = pclose(p);
     return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, out};
+}
+
+std::string readText(const std::string& path) {
+    std::ifstream s(path);
+    return std::string((std::istreambuf_iterator<char>(s)), {});
+}
+
+// What a render shows: the fraction of pixels with alpha above kCovered, and their
+// alpha-weighted centroid in image coordinates scaled to [0, 1] ((0.5, 0.5) = centre).
+constexpr float kCovered = 0.02f;
+struct Content {
+    double coverage = 0, cx = 0, cy = 0;
+};
+Content content(const fracvol::Image& img) {
+    Content c;
+    double weight = 0;
+    int covered = 0;
+    for (int y = 0; y < img.height; ++y)
+        for (int x = 0; x < img.width; ++x) {
+            const float a = img.rgba[4 * (std::size_t(y) * img.width + x) + 3];
+            if (!(a > kCovered)) continue;
+            ++covered;
+            weight += a;
+            c.cx += a * (x + 0.5) / img.width;
+            c.cy += a * (y + 0.5) / img.height;
+        }
+    c.coverage = double(covered) / (double(img.width) * img.height);
+    if (weight > 0) {
+        c.cx /= weight;
+        c.cy /= weight;
+    }
+    return c;
+}
+std::ostream& operator<<(std::ostream& os, const Content& c) {
+    return os << "coverage " << c.coverage << ", centroid (" << c.cx << ", " << c.cy << ")";
 }
 
 class CliTest : public ::testing::Test {
@@ -39,15 +79,20 @@ protected:
         fs::create_directories(dir_);
     }
     void TearDown() override { fs::remove_all(dir_); }
+    std::set<std::string> entries() const {
+        std::set<std::string> names;
+        for (const auto& e : fs::directory_iterator(dir_)) names.insert(e.path().filename());
+        return names;
+    }
     std::string path(const std::string& name) const { return (dir_ / name).string(); }
     std::string writeFile(const std::string& name, const std::string& text) const {
         std::ofstream(path(name)) << text;
         return path(name);
     }
     // A render that must be refused with exit code 2, naming `culprit`, writing nothing.
-    void expectRefused(const std::string& args, const std::string& culprit) {
+    void expectRefused(const std::string& args, const std::string& culprit, const std::string& env = "") {
         const std::string out = path("out.png");
-        const auto r = run("render " + args + " -o " + out + " --quiet");
+        const auto r = run("render " + args + " -o " + out + " --quiet", env);
         EXPECT_EQ(r.code, 2) << args << "\n" << r.output;
         EXPECT_NE(r.output.find(culprit), std::string::npos) << "message should name '" << culprit << "': " << r.output;
         EXPECT_FALSE(fs::exists(out)) << args;
@@ -58,19 +103,24 @@ protected:
 
 const char* kSmall = "--set lattice.dims=[24,24,24] --width 24 --height 24";
 
+// The default scene (a Julia set, point-symmetric about the origin the camera looks at) shows
+// as an object in the middle of the frame, neither empty nor filling it; the PNG is the EXR's
+// colour over the scene's background; Z is finite exactly where alpha reached 0.5.
 TEST_F(CliTest, RendersTheDefaultSceneToPngAndExrWithStats) {
     auto r = run(std::string("render ") + kSmall + " -o " + path("a.png") + " --stats-json " + path("s.json"));
     ASSERT_EQ(r.code, 0) << r.output;
     int w = 0, h = 0;
     const auto px = fracvol::readPngRgb8(path("a.png"), w, h);
-    EXPECT_EQ(w, 24);
-    EXPECT_EQ(h, 24);
+    ASSERT_EQ(w, 24);
+    ASSERT_EQ(h, 24);
     EXPECT_NE(r.output.find("samples/s"), std::string::npos) << r.output;
-    std::ifstream s(path("s.json"));
-    std::string text((std::istreambuf_iterator<char>(s)), {});
+    const std::string text = readText(path("s.json"));
     EXPECT_NE(text.find("\"samples_per_second\""), std::string::npos) << text;
-    // the kernel path that ran, as the device reported it
     const auto stats = nlohmann::json::parse(text);
+    EXPECT_EQ(stats.at("lattice_voxels"), 24 * 24 * 24) << text;
+    EXPECT_EQ(stats.at("rays"), 24 * 24) << text;
+    EXPECT_GT(double(stats.at("samples")), 0.0) << text;
+    // the kernel path that ran, as the device reported it
     const std::string kernel_path = stats.at("kernel_path");
     EXPECT_TRUE(kernel_path == "avx512" || kernel_path == "avx2" || kernel_path == "portable") << kernel_path;
     if (const char* expected = std::getenv("FRACVOL_EXPECT_KERNEL_PATH")) {
@@ -91,18 +141,99 @@ TEST_F(CliTest, RendersTheDefaultSceneToPngAndExrWithStats) {
     EXPECT_LE(double(stats.at("kernel_build_seconds")), double(stats.at("setup_seconds")) + 1e-9) << text;
     r = run(std::string("render ") + kSmall + " -q -o " + path("a.exr"));
     ASSERT_EQ(r.code, 0) << r.output;
-    const auto img = fracvol::readExr(path("a.exr"));
-    EXPECT_EQ(img.width, 24);
     EXPECT_TRUE(r.output.empty()) << "--quiet: " << r.output;
+    const auto img = fracvol::readExr(path("a.exr"));
+    ASSERT_EQ(img.width, 24);
+    ASSERT_EQ(img.height, 24);
+
+    // content: an object, about centred (a black or a clipped render fails here)
+    const Content c = content(img);
+    EXPECT_GE(c.coverage, 0.15) << c;
+    EXPECT_LE(c.coverage, 0.9) << c;
+    EXPECT_NEAR(c.cx, 0.5, 0.08) << c;
+    EXPECT_NEAR(c.cy, 0.5, 0.08) << c;
+    int opaque = 0;
+    for (std::size_t i = 0; i < img.depth.size(); ++i) {
+        const float a = img.rgba[4 * i + 3];
+        if (a > 0.5f) ++opaque;
+        if (a > 0.51f) {
+            EXPECT_TRUE(std::isfinite(img.depth[i])) << "pixel " << i << " alpha " << a;
+        } else if (a < 0.49f) {
+            EXPECT_TRUE(std::isinf(img.depth[i])) << "pixel " << i << " alpha " << a;
+        }
+    }
+    EXPECT_GT(opaque, 0) << "no pixel reached alpha 0.5; " << c;
+
+    // the PNG is the same frame over render.background, sRGB-encoded (1 LSB: the encoder rounds in float)
+    const auto scene = nlohmann::json::parse(run("scene --print-default").output);
+    const std::vector<float> bg = scene.at("render").at("background");
+    ASSERT_EQ(bg.size(), 3u);
+    int worst = 0;
+    for (std::size_t i = 0; i < img.depth.size(); ++i)
+        for (int ch = 0; ch < 3; ++ch) {
+            const float linear = img.rgba[4 * i + ch] + (1.0f - img.rgba[4 * i + 3]) * bg[ch];
+            const float clamped = std::min(std::max(linear, 0.0f), 1.0f);
+            const int expected = int(std::lround(fracvol::srgbEncode(clamped) * 255.0f));
+            const int diff = std::abs(int(px[3 * i + ch]) - expected);
+            worst = std::max(worst, diff);
+            EXPECT_LE(diff, 1) << "PNG pixel " << i << " channel " << ch << ": " << int(px[3 * i + ch]) << ", EXR over "
+                               << "background gives " << expected;
+        }
+    RecordProperty("png_vs_exr_worst_lsb", worst);
 }
 
-// Each --set takes one value: a scene file after it is still the scene.
+// Each --set takes one value: a scene file after it is still the scene. Both apply: the lattice of
+// the --set, and the file's MIP with its transfer function, whose colour encodes the field value v
+// (red 1 - v, blue v) and whose opacity is 0.9 v. MIP classifies one value, the ray's maximum,
+// with the opacity the function gives one voxel, so every pixel is (1 - v, 0, v) * a with
+// a = 0.9 v: alpha and colour tell the same v. A composite of many samples accumulates more alpha
+// than one sample of its mean colour gives, so the same scene in composite mode breaks that.
 TEST_F(CliTest, SceneFileAfterSetIsTheScene) {
-    const std::string scene = writeFile("s.json", R"({"render": {"mode": "mip"}})");
-    const auto r = run("render --set lattice.dims=[16,16,16] " + scene + " --width 8 --height 8 -q -o " +
-                       path("m.png") + " --stats-json " + path("m.json"));
-    EXPECT_EQ(r.code, 0) << r.output;
-    EXPECT_TRUE(fs::exists(path("m.png")));
+    const std::string scene = writeFile("s.json", R"({"render": {"mode": "mip"},
+        "transfer": {"domain": [0, 1], "color_by_period": false, "points": [
+            {"value": 0, "rgba": [1, 0, 0, 0]}, {"value": 1, "rgba": [0, 0, 1, 0.9]}]}})");
+    const std::string dims = "--set lattice.dims=[16,16,16] ";
+    const auto r = run("render " + dims + scene + " --width 16 --height 16 -q -o " + path("m.exr") +
+                       " --stats-json " + path("m.json"));
+    ASSERT_EQ(r.code, 0) << r.output;
+    const auto stats = nlohmann::json::parse(readText(path("m.json")));
+    EXPECT_EQ(stats.at("lattice_voxels"), 16 * 16 * 16) << "the --set before the file was lost";
+    const auto rc = run("render " + dims + "--set render.mode=composite " + scene + " --width 16 --height 16 -q -o " +
+                        path("c.exr"));
+    ASSERT_EQ(rc.code, 0) << rc.output;
+    const auto mip = fracvol::readExr(path("m.exr")), composite = fracvol::readExr(path("c.exr"));
+
+    // pixels covered, and those whose alpha and colour disagree on v by more than 0.03
+    auto offSignature = [](const fracvol::Image& img, int& covered, std::string& first) {
+        int off = 0;
+        covered = 0;
+        for (std::size_t i = 0; i < img.depth.size(); ++i) {
+            const float* p = &img.rgba[4 * i];
+            if (!(p[3] > kCovered)) continue;
+            ++covered;
+            const double red = p[0] / p[3], green = p[1] / p[3], blue = p[2] / p[3];
+            const bool ok = std::abs(green) < 1e-3 && std::abs(red + blue - 1) < 0.03 &&
+                            std::abs(p[3] / 0.9 - blue) < 0.03;
+            if (!ok && off++ == 0)
+                first = "pixel " + std::to_string(i) + " rgba/a (" + std::to_string(red) + ", " +
+                        std::to_string(green) + ", " + std::to_string(blue) + ") a " + std::to_string(p[3]);
+        }
+        return off;
+    };
+    int mip_covered = 0, composite_covered = 0;
+    std::string mip_first, composite_first;
+    const int mip_off = offSignature(mip, mip_covered, mip_first);
+    const int composite_off = offSignature(composite, composite_covered, composite_first);
+    EXPECT_GE(mip_covered, 16 * 16 / 4) << content(mip);
+    EXPECT_EQ(mip_off, 0) << mip_off << " of " << mip_covered << " MIP pixels off the signature, first: " << mip_first;
+    EXPECT_GE(composite_off, composite_covered / 4)
+        << "the composite render has MIP's signature too (" << composite_off << " of " << composite_covered
+        << " off), so the test cannot tell the modes apart";
+    // the maximum along rays through the middle is the set itself (v = 1): the Julia set's
+    // critical point 0 is in it (c is in the Mandelbrot set), and the camera looks at the origin
+    const float* centre = &mip.rgba[4 * (8 * 16 + 8)];
+    EXPECT_NEAR(centre[2] / centre[3], 1.0, 0.03) << "centre v; alpha " << centre[3];
+    EXPECT_NEAR(centre[3], 0.9, 0.03);
 }
 
 TEST_F(CliTest, DevicesNamesEachDevicesKernelPath) {
@@ -112,10 +243,24 @@ TEST_F(CliTest, DevicesNamesEachDevicesKernelPath) {
     EXPECT_NE(r.output.find("kernel path: " + expected), std::string::npos) << r.output;
 }
 
+// The twin through the command line renders what the OpenCL backend renders, to the twin tests'
+// tolerance (twin_test: every channel within 1e-4 on 99.5 % of pixels, mean error 1e-5; fractal
+// boundaries are chaotic, so not all pixels), with the whole path (scene, backend choice, output)
+// in the loop.
 TEST_F(CliTest, ReferenceBackendRenders) {
-    auto r = run(std::string("render ") + kSmall + " --backend reference -q -o " + path("r.png"));
-    EXPECT_EQ(r.code, 0) << r.output;
-    EXPECT_TRUE(fs::exists(path("r.png")));
+    auto r = run(std::string("render ") + kSmall + " --backend reference -q -o " + path("r.exr") + " --stats-json " +
+                 path("r.json"));
+    ASSERT_EQ(r.code, 0) << r.output;
+    EXPECT_EQ(nlohmann::json::parse(readText(path("r.json"))).at("backend"), "reference");
+    r = run(std::string("render ") + kSmall + " -q -o " + path("o.exr"));
+    ASSERT_EQ(r.code, 0) << r.output;
+    const auto twin = fracvol::readExr(path("r.exr")), opencl = fracvol::readExr(path("o.exr"));
+    const Content c = content(twin);
+    EXPECT_GE(c.coverage, 0.15) << "two empty images agree too; " << c;
+    const auto d = fracvol::test::compareImages(twin, opencl, 1e-4);
+    const bool ok = d.mean_abs <= 1e-5 && d.fraction_within >= 0.995;
+    EXPECT_TRUE(ok) << "mean " << d.mean_abs << " max " << d.max_abs << " within " << d.fraction_within << "; "
+                    << (ok ? "" : fracvol::test::writeFailureImages("cli_reference", twin, opencl));
 }
 
 TEST_F(CliTest, PrintDefaultSceneIsALoadableScene) {
@@ -140,9 +285,36 @@ TEST_F(CliTest, WrongTypeNamesTheKey) { expectRefused(writeFile("t.json", R"({"r
 TEST_F(CliTest, ZeroWidth) { expectRefused("--width 0", "width"); }
 TEST_F(CliTest, NegativeHeight) { expectRefused("--height -5", "height"); }
 TEST_F(CliTest, AbsurdImageIsRefusedBeforeAllocating) { expectRefused("--width 1000000 --height 1000000", "width"); }
-// 1290^3 passes the scene's own limit (< 2^31 voxels) but needs 45 GB of device memory
+// No lattice within the scene's own limit (2^31 - 1 voxels, and the pool's int indexing) outgrows a
+// 128 GiB machine: it needs at most about 2^31 x (21 + 9) bytes = 60 GiB, and PoCL offers the host's
+// memory less about 2 GiB. So the device is made small instead: PoCL's POCL_MEMORY_LIMIT=1 gives
+// 1 GiB of global memory and 256 MiB buffers (checked first, so a device that ignores it fails
+// loudly instead of rendering a large lattice). The arithmetic itself: memory_fit_test.
+constexpr const char* kSmallDevice = "POCL_MEMORY_LIMIT=1";
+void expectSmallDevice() {
+    const auto r = run("devices", kSmallDevice);
+    ASSERT_EQ(r.code, 0) << r.output;
+    ASSERT_NE(r.output.find("1.0 GiB global memory"), std::string::npos)
+        << "the device ignores POCL_MEMORY_LIMIT (not PoCL?): " << r.output;
+}
+// 384^3: 1.1 GiB staging + 0.5 GiB pool
 TEST_F(CliTest, LatticeLargerThanDeviceMemory) {
-    expectRefused("--set lattice.dims=[1290,1290,1290]", "of memory; device");
+    expectSmallDevice();
+    expectRefused("--set lattice.dims=[384,384,384]", "of memory; device", kSmallDevice);
+    expectRefused("--set lattice.dims=[384,384,384]", "has 1.00 GiB", kSmallDevice);
+}
+// 260^3: 0.56 GiB in all, but 268 MiB of flat gradients in one buffer
+TEST_F(CliTest, LatticeLargerThanDeviceBuffers) {
+    expectSmallDevice();
+    expectRefused("--set lattice.dims=[260,260,260]", "gradient buffer; device", kSmallDevice);
+    expectRefused("--set lattice.dims=[260,260,260]", "allows buffers up to 0.25 GiB", kSmallDevice);
+}
+// The pool's int indexing, a limit of the program on every machine (checked before memory):
+// 1024^3 voxels, within the scene's limit, in bricks of 2 (27-voxel slots) is 3.6e9 pool voxels.
+TEST_F(CliTest, LatticeWhosePoolOutgrowsIntIndexing) {
+    const std::string args = "--set lattice.dims=[1024,1024,1024] --set lattice.brick_size=2";
+    expectRefused(args, "lattice.dims 1024x1024x1024 in bricks of 2");
+    expectRefused(args, "exceeds 2^31 - 1 voxels");
 }
 TEST_F(CliTest, LatticeBeyondTheSceneLimit) { expectRefused("--set lattice.dims=[2048,2048,2000]", "lattice.dims"); }
 TEST_F(CliTest, NanTransferPoint) { expectRefused("--set transfer.points.1.value=nan", "transfer.points"); }
@@ -167,6 +339,50 @@ TEST_F(CliTest, UnknownOutputExtension) {
 TEST_F(CliTest, UnknownDevice) { expectRefused("--device no-such-device", "no-such-device"); }
 TEST_F(CliTest, UnknownBackend) { expectRefused("--backend cuda", "cuda"); }
 TEST_F(CliTest, MissingSceneFile) { expectRefused(path("missing.json"), "missing.json"); }
+// scene --check on a bad file: exit code 2, the file and the culprit named, nothing on stdout
+// (where a good file's merged scene goes) and no file written.
+class SceneCheckTest : public CliTest {
+protected:
+    void expectCheckRefused(const std::string& file, const std::vector<std::string>& needles) {
+        const std::set<std::string> before = entries();
+        const std::string err = (fs::temp_directory_path() / (dir_.filename().string() + ".stderr")).string();
+        const std::string cmd = "cd " + dir_.string() + " && " + FRACVOL_BINARY + " scene --check " + file + " 2>" + err;
+        FILE* p = popen(cmd.c_str(), "r");
+        std::string out;
+        char buf[4096];
+        while (std::size_t n = fread(buf, 1, sizeof buf, p)) out.append(buf, n);
+        const int status = pclose(p);
+        const std::string message = readText(err);
+        fs::remove(err);
+        EXPECT_EQ(WIFEXITED(status) ? WEXITSTATUS(status) : -1, 2) << file << ": " << message;
+        EXPECT_EQ(out, "") << file;
+        for (const auto& n : needles)
+            EXPECT_NE(message.find(n), std::string::npos) << "message should name '" << n << "': " << message;
+        EXPECT_EQ(message.find("terminate called"), std::string::npos) << message;
+        EXPECT_EQ(entries(), before) << file;
+    }
+};
+TEST_F(SceneCheckTest, GoodFilePrintsTheScene) {
+    const std::string file = writeFile("ok.json", R"({"render": {"step": 0.25}})");
+    const auto r = run("scene --check " + file);
+    ASSERT_EQ(r.code, 0) << r.output;
+    EXPECT_EQ(nlohmann::json::parse(r.output).at("render").at("step"), 0.25);
+}
+TEST_F(SceneCheckTest, MalformedJson) {
+    expectCheckRefused(writeFile("bad.json", "{\n  \"render\": {\n    \"step\": 0.5,,\n  }\n}\n"),
+                       {path("bad.json") + ":3:", "malformed JSON"});
+}
+TEST_F(SceneCheckTest, UnknownKey) {
+    expectCheckRefused(writeFile("u.json", R"({"render": {"stepp": 1}})"), {path("u.json"), "'render.stepp'"});
+}
+TEST_F(SceneCheckTest, WrongType) {
+    expectCheckRefused(writeFile("t.json", R"({"render": {"step": "big"}})"),
+                       {path("t.json"), "render.step", "expected a number"});
+}
+TEST_F(SceneCheckTest, MissingFile) {
+    expectCheckRefused(path("missing.json"), {path("missing.json"), "No such file"});
+}
+
 TEST_F(CliTest, BadUsageExitsTwo) {
     EXPECT_EQ(run("render --no-such-flag").code, 2);
     EXPECT_EQ(run("").code, 2);

@@ -1,13 +1,15 @@
-// Truths: EXR stores FLOAT R, G, B, A, Z bit-exactly (ZIP is lossless); PNG holds the
-// premultiplied colour composited over the background and sRGB-encoded, within 1 LSB of a
-// double-precision reference; bad paths fail as InputError before anything is created; a
+// Truths: EXR stores FLOAT R, G, B, A, Z bit-exactly (ZIP is lossless), each under its own
+// name as OpenEXR's own reader and writer see it; PNG holds the premultiplied colour
+// composited over the background and sRGB-encoded, within 1 LSB of a double-precision reference; bad paths fail as InputError before anything is created; a
 // successful write leaves exactly the final file.
 #include "host/image/image_io.h"
 
 #include <OpenEXR/ImfChannelList.h>
+#include <OpenEXR/ImfCompression.h>
 #include <OpenEXR/ImfFrameBuffer.h>
 #include <OpenEXR/ImfHeader.h>
 #include <OpenEXR/ImfInputFile.h>
+#include <OpenEXR/ImfLineOrder.h>
 #include <OpenEXR/ImfOutputFile.h>
 #include <gtest/gtest.h>
 #include <png.h>
@@ -21,6 +23,7 @@
 #include <limits>
 #include <set>
 #include <string>
+#include <vector>
 
 #include "host/common/error.h"
 
@@ -163,6 +166,93 @@ TEST_F(ImageIoTest, ExrRoundTripIsExactWithAllChannels) {
             << "depth " << i << ": wrote " << src.depth[i] << " read " << back.depth[i];
     }
     EXPECT_TRUE(std::isinf(back.depth[0]) && back.depth[0] > 0);
+}
+
+// Channel c of pixel i in the tests that read or write with OpenEXR's own API: distinct per
+// channel and per pixel, so a swapped channel, a flipped row or a wrong stride reads wrong.
+float channelValue(int c, int i) { return float(1000 * (c + 1) + i) + 0.25f; }
+const char* const kChannelNames[] = {"R", "G", "B", "A", "Z"};
+
+// The writer, checked with OpenEXR's reader and the channel names the file claims, not
+// with fracvol's own channel table (a swap there would cancel out in readExr).
+TEST_F(ImageIoTest, ExrChannelsReadByNameWithOpenExrAreTheWrittenOnes) {
+    const int width = 4, height = 3, pixels = width * height;
+    Image src;
+    src.width = width;
+    src.height = height;
+    for (int i = 0; i < pixels; ++i) {
+        for (int c = 0; c < 4; ++c) src.rgba.push_back(channelValue(c, i));
+        src.depth.push_back(channelValue(4, i));
+    }
+    const fs::path path = dir_ / "channels.exr";
+    writeImage(path, src, kBackground);
+
+    Imf::InputFile in(path.c_str());
+    const Imf::Header& header = in.header();
+    // docs: lossless ZIP (image_io.cpp; README "float R, G, B, A ... and Z")
+    EXPECT_EQ(header.compression(), Imf::ZIP_COMPRESSION);
+    EXPECT_EQ(header.lineOrder(), Imf::INCREASING_Y);
+    const Imath::Box2i dw = header.dataWindow();
+    ASSERT_EQ(dw.min, Imath::V2i(0, 0));
+    ASSERT_EQ(dw.max, Imath::V2i(width - 1, height - 1));
+    EXPECT_EQ(header.displayWindow(), dw);
+
+    std::vector<std::vector<float>> planes(5, std::vector<float>(pixels, kNaN));
+    Imf::FrameBuffer fb;
+    for (int c = 0; c < 5; ++c) {
+        const Imf::Channel* ch = header.channels().findChannel(kChannelNames[c]);
+        ASSERT_NE(ch, nullptr) << "no channel " << kChannelNames[c];
+        EXPECT_EQ(ch->type, Imf::FLOAT) << kChannelNames[c];
+        EXPECT_EQ(ch->xSampling, 1);
+        EXPECT_EQ(ch->ySampling, 1);
+        fb.insert(kChannelNames[c], Imf::Slice(Imf::FLOAT, reinterpret_cast<char*>(planes[c].data()),
+                                               sizeof(float), sizeof(float) * width));
+    }
+    in.setFrameBuffer(fb);
+    in.readPixels(dw.min.y, dw.max.y);
+    for (int c = 0; c < 5; ++c) {
+        for (int i = 0; i < pixels; ++i) {
+            EXPECT_EQ(bitsOf(planes[c][i]), bitsOf(channelValue(c, i)))
+                << "channel " << kChannelNames[c] << " pixel (" << i % width << ", " << i / width
+                << "): expected " << channelValue(c, i) << " read " << planes[c][i];
+        }
+    }
+}
+
+// The reader, on a file written with OpenEXR's own writer by channel name (channels
+// inserted out of order, so the file's alphabetical order differs from R, G, B, A, Z).
+TEST_F(ImageIoTest, ReadExrTakesEachChannelByName) {
+    const int width = 3, height = 2, pixels = width * height;
+    const fs::path path = dir_ / "foreign.exr";
+    std::vector<std::vector<float>> planes(5);
+    for (int c = 0; c < 5; ++c)
+        for (int i = 0; i < pixels; ++i) planes[c].push_back(channelValue(c, i));
+    {
+        Imf::Header header(width, height);
+        Imf::FrameBuffer fb;
+        for (int c : {4, 2, 0, 3, 1}) {
+            header.channels().insert(kChannelNames[c], Imf::Channel(Imf::FLOAT));
+            fb.insert(kChannelNames[c], Imf::Slice(Imf::FLOAT, reinterpret_cast<char*>(planes[c].data()),
+                                                   sizeof(float), sizeof(float) * width));
+        }
+        Imf::OutputFile out(path.c_str(), header);
+        out.setFrameBuffer(fb);
+        out.writePixels(height);
+    }
+    const Image back = readExr(path);
+    ASSERT_EQ(back.width, width);
+    ASSERT_EQ(back.height, height);
+    ASSERT_EQ(back.rgba.size(), size_t(4 * pixels));
+    ASSERT_EQ(back.depth.size(), size_t(pixels));
+    for (int i = 0; i < pixels; ++i) {
+        for (int c = 0; c < 4; ++c) {
+            EXPECT_EQ(bitsOf(back.rgba[4 * i + c]), bitsOf(channelValue(c, i)))
+                << "rgba[" << c << "] of pixel " << i << ": expected channel " << kChannelNames[c] << " = "
+                << channelValue(c, i) << ", read " << back.rgba[4 * i + c];
+        }
+        EXPECT_EQ(bitsOf(back.depth[i]), bitsOf(channelValue(4, i)))
+            << "depth of pixel " << i << ": expected Z = " << channelValue(4, i) << ", read " << back.depth[i];
+    }
 }
 
 TEST_F(ImageIoTest, ReadExrWithoutDepthIsInputErrorNamingTheChannel) {

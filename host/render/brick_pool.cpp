@@ -62,7 +62,8 @@ HostBrickPool buildBrickPool(const HostLattice& lattice, int brick_size, int poo
     p.gradients.assign(n, FV_GRADIENT_ZERO);
     p.periods.assign(n, 0);
     p.slot_periodic.assign(std::size_t(p.slots) + FV_BYTE_GATHER_PAD, 0);
-    const auto [nx, ny, nz] = lattice.dims;
+    // plain ints: clang before 16 cannot capture structured bindings in the lambda below
+    const int nx = lattice.dims[0], ny = lattice.dims[1], nz = lattice.dims[2];
     const int e = shared::fv_slot_edge(p.layout.shift);
     std::atomic<int> next{0};
     auto worker = [&] {
@@ -114,18 +115,28 @@ void checkLatticeFitsMemory(const std::array<int, 3>& dims, std::uint64_t global
     const std::string what = "lattice.dims " + std::to_string(dims[0]) + "x" + std::to_string(dims[1]) + "x" +
                              std::to_string(dims[2]);
     const BrickLayout layout = brickLayout(dims, brick_size);
+    // the kernels' int indexing first: a limit of the program, the same on every machine
+    try {
+        poolSlots(layout, 0);
+    } catch (const InputError& e) {
+        throw InputError(what + " in bricks of " + std::to_string(brick_size) + ": " + e.what());
+    }
     const int slots = layout.count();
     const std::uint64_t pool_voxels = std::uint64_t(slots) * layout.slotVoxels();
     const std::uint64_t need = voxels * kBytesPerVoxel + poolBytes(layout, slots);
-    const std::uint64_t largest = std::max(voxels * sizeof(float4), pool_voxels * sizeof(float));
+    // the largest single buffer: the flat gradients, or (small lattices in big bricks) the pool's values,
+    // as large as its packed gradients
+    const std::uint64_t gradient_buffer = voxels * sizeof(float4);
+    const std::uint64_t pool_buffer = pool_voxels * sizeof(float);
+    const bool pool_largest = pool_buffer > gradient_buffer;
+    const std::uint64_t largest = pool_largest ? pool_buffer : gradient_buffer;
     if (need > global_mem_bytes)
         throw InputError(what + " needs " + formatGiB(need) + " of memory; " + device_name + " has " +
                          formatGiB(global_mem_bytes));
     if (largest > max_alloc_bytes)
         throw InputError(what + " (bricks of " + std::to_string(brick_size) + ") needs a " + formatGiB(largest) +
-                         " gradient buffer; " + device_name +
+                         (pool_largest ? " brick pool buffer; " : " gradient buffer; ") + device_name +
                          " allows buffers up to " + formatGiB(max_alloc_bytes));
-    poolSlots(layout, 0);  // the kernels' int indexing
 }
 
 }  // namespace fracvol

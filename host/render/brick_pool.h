@@ -66,7 +66,9 @@ std::string formatGiB(std::uint64_t bytes);
 
 // Throws InputError when a lattice of these dimensions, as flat staging
 // arrays plus a pool of bricks of brick_size holding all of it, cannot fit in
-// memory of `memory_bytes` with buffers of at most `max_buffer_bytes`.
+// memory of `memory_bytes` with buffers of at most `max_buffer_bytes`. The
+// pool's int indexing (poolSlots) is checked first, being the same on every
+// machine; then the total, then the largest buffer (tests/memory_fit_test.cpp).
 void checkLatticeFitsMemory(const std::array<int, 3>& dims, std::uint64_t memory_bytes, std::uint64_t max_buffer_bytes,
                             const std::string& where, int brick_size);
 

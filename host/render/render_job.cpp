@@ -20,15 +20,19 @@ std::unique_ptr<RenderBackend> makeBackend(const std::string& backend, const std
     throw InputError("--backend '" + backend + "': expected opencl or reference");
 }
 
-void checkSceneFits(const Scene& scene, const RenderBackend& backend) {
-    const std::uint64_t pixels = std::uint64_t(scene.render.width) * scene.render.height;
-    const std::uint64_t host_bytes = std::uint64_t(sysconf(_SC_PHYS_PAGES)) * std::uint64_t(sysconf(_SC_PAGE_SIZE));
-    // the frame on the host: float4 colour (twice while converting), depth, sample counts
-    const std::uint64_t frame_bytes = pixels * (2 * sizeof(float4) + 2 * sizeof(float));
+void checkFrameFitsMemory(int width, int height, std::uint64_t host_bytes) {
+    const std::uint64_t pixels = std::uint64_t(width) * std::uint64_t(height);
+    // the frame on the host: float4 colour (twice while converting), depth, three sample counters
+    const std::uint64_t frame_bytes = pixels * (2 * sizeof(float4) + sizeof(float) + 3 * sizeof(std::uint32_t));
     if (frame_bytes > host_bytes / 2)
-        throw InputError("render.width x render.height = " + std::to_string(scene.render.width) + "x" +
-                         std::to_string(scene.render.height) + " needs " + std::to_string(frame_bytes >> 20) +
+        throw InputError("render.width x render.height = " + std::to_string(width) + "x" + std::to_string(height) +
+                         " needs " + std::to_string(frame_bytes >> 20) +
                          " MiB for the frame, more than half of this machine's memory");
+}
+
+void checkSceneFits(const Scene& scene, const RenderBackend& backend) {
+    const std::uint64_t host_bytes = std::uint64_t(sysconf(_SC_PHYS_PAGES)) * std::uint64_t(sysconf(_SC_PAGE_SIZE));
+    checkFrameFitsMemory(scene.render.width, scene.render.height, host_bytes);
     backend.checkLatticeFits(scene.lattice.dims);
 }
 

@@ -1,5 +1,6 @@
 #pragma once
 // One render of a scene: make the lattice, render the frame, collect figures.
+#include <cstdint>
 #include <memory>
 #include <string>
 
@@ -26,7 +27,12 @@ struct RenderResult {
 // "opencl" (device chosen by `device`) or "reference"; InputError otherwise.
 std::unique_ptr<RenderBackend> makeBackend(const std::string& backend, const std::string& device);
 
-// Refuses scenes whose image or lattice cannot be held, before allocating anything.
+// Throws InputError when the host buffers of a width x height frame (counted
+// in render_job.cpp) need more than half of host_bytes.
+void checkFrameFitsMemory(int width, int height, std::uint64_t host_bytes);
+
+// Refuses scenes whose image or lattice cannot be held, before allocating anything:
+// checkFrameFitsMemory with this machine's memory, then the backend's checkLatticeFits.
 void checkSceneFits(const Scene& scene, const RenderBackend& backend);
 
 // show_progress: draw progress bars on stderr.
