@@ -12,13 +12,28 @@ endif()
 option(FRACVOL_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(FRACVOL_BUILD_BENCH "Build the Google Benchmark programs" ON)
 option(FRACVOL_SANITIZE "Build with address and undefined-behaviour sanitizers" OFF)
+option(FRACVOL_FUZZ "Build the libFuzzer targets of tests/fuzz (clang only; implies the sanitizers)" OFF)
 
 # Our code: warnings as errors; FP contraction off so the C++ twin and the
 # OpenCL kernels evaluate the shared math in the same order.
 # -Wno-restrict: GCC 12 reports false positives on std::string concatenation (GCC bug 105651).
-set(FRACVOL_WARNINGS -Wall -Wextra -Wpedantic -Werror -Wno-unused-parameter -Wno-restrict)
+set(FRACVOL_WARNINGS -Wall -Wextra -Wpedantic -Werror -Wno-unused-parameter)
+if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+  list(APPEND FRACVOL_WARNINGS -Wno-restrict)
+elseif(CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+  # the shared lane code combines per-lane masks with & on purpose (no branches: the twin
+  # computes what the vector kernels compute), which on the host's scalar lanes are bools
+  list(APPEND FRACVOL_WARNINGS -Wno-bitwise-instead-of-logical)
+endif()
 set(FRACVOL_FP -ffp-contract=off)
-if(FRACVOL_SANITIZE)
+if(FRACVOL_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+    message(FATAL_ERROR "FRACVOL_FUZZ needs clang (libFuzzer): configure with -DCMAKE_CXX_COMPILER=clang++ "
+                        "-DCMAKE_C_COMPILER=clang")
+  endif()
+  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=address,undefined)
+elseif(FRACVOL_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer)
   add_link_options(-fsanitize=address,undefined)
 endif()
@@ -44,4 +59,7 @@ endif()
 if(FRACVOL_BUILD_BENCH)
   find_package(benchmark REQUIRED)
   add_subdirectory(bench)
+endif()
+if(FRACVOL_FUZZ)
+  add_subdirectory(tests/fuzz)
 endif()

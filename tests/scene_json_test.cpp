@@ -563,6 +563,13 @@ TEST(SceneJsonEcho, ControlCharactersInKeysAreEscaped) {
 // ---------------------------------------------------------------------------
 // Input that must be refused, not silently read as something else.
 
+// Found by tests/fuzz/scene_set_fuzz: a --set value that is not UTF-8 became a JSON string that
+// threw json::type_error (exit 1, "runtime error") when the message described it.
+TEST(SceneJsonStrict, ASetValueThatIsNotUtf8IsAnInputError) {
+    EXPECT_MESSAGE_HAS(errorOfSets({"fractal.slice.axes=\xe7\xe7"}), "fractal.slice.axes: expected an object, got string");
+    EXPECT_MESSAGE_HAS(errorOfSets({"render.mode=\xff"}), "render.mode: expected one of");
+}
+
 TEST(SceneJsonStrict, NulByteAndWhatFollowsIsMalformed) {
     const auto path = writeTemp("nul.json", std::string("{}\0garbage", 10));
     EXPECT_MESSAGE_HAS(inputErrorOf([&] { loadSceneFile(path, defaultScene()); }),

@@ -139,7 +139,7 @@ void ReferenceBackend::setLattice(const HostLattice& lattice) {
 
 void ReferenceBackend::computeGradients() {
     grid_.shift = -1;  // the values changed
-    const auto [nx, ny, nz] = lattice_.dims;
+    const int nx = lattice_.dims[0], ny = lattice_.dims[1], nz = lattice_.dims[2];  // captured below: no bindings (clang < 16)
     lattice_.gradients.assign(lattice_.values.size(), float4{});
     parallelFor(threads_, ny * nz, [&](int row) {
         const int y = row % ny, z = row / ny;

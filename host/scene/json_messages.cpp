@@ -36,8 +36,9 @@ std::string describe(const json& v) {
         case json::value_t::number_unsigned: return "number " + quoteInput(v.dump());
         case json::value_t::number_float: return "number " + formatNumber(v.get<double>());
         case json::value_t::string: {
-            // dump() escapes control characters; the quote bounds the length
-            return "string " + quoteInput(v.dump(), 60);
+            // dump() escapes control characters, and replaces bytes that are not UTF-8 (a --set
+            // value is any bytes) rather than throwing; the quote bounds the length
+            return "string " + quoteInput(v.dump(-1, ' ', false, json::error_handler_t::replace), 60);
         }
         case json::value_t::array:
             return "an array of " + std::to_string(v.size()) +

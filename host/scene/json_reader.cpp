@@ -14,7 +14,8 @@ void Reader::fail(const std::string& path, const std::string& what) const {
 
 void Reader::object(const Node& n, std::initializer_list<Field> fields) const {
     if (!n.value.is_object()) fail(n.path, "expected an object, got " + describe(n.value));
-    for (const auto& [key, value] : n.value.items()) {
+    for (const auto& item : n.value.items()) {
+        const std::string& key = item.key();  // not a structured binding: the lambda captures it (clang < 16)
         bool known = std::any_of(fields.begin(), fields.end(), [&](const Field& f) { return key == f.key; });
         if (known) continue;
         std::string message = source_ + ": unknown key '" + childPath(n.path, key) + "'";
