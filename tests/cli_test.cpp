@@ -1,6 +1,7 @@
 // The fracvol command line, end to end: exit codes, messages that name the
 // culprit, and no output file after a refusal.
 #include <gtest/gtest.h>
+#include <signal.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -381,6 +382,107 @@ TEST_F(SceneCheckTest, WrongType) {
 }
 TEST_F(SceneCheckTest, MissingFile) {
     expectCheckRefused(path("missing.json"), {path("missing.json"), "No such file"});
+}
+
+// ---------------------------------------------------------------------------
+// Hardening (issue 17): inputs a hostile but fair user tried.
+
+// Crashed both backends (SIGSEGV): the domain's low end became -inf in float.
+TEST_F(CliTest, TransferDomainBeyondFloatIsRefusedNotACrash) {
+    for (const char* backend : {"opencl", "reference"}) {
+        expectRefused(std::string("--backend ") + backend + " --set 'transfer.domain=[-1e200,1]'", "transfer.domain[0]");
+        expectRefused(std::string("--backend ") + backend + " --set 'lattice.box_min=[-1e39,-1,-1]'", "lattice.box_min[0]");
+    }
+}
+
+TEST_F(CliTest, PixelCountsAreDecimalDigitsOnly) {
+    expectRefused("--width ''", "--width '': expected a whole number of pixels");
+    expectRefused("--width 0x20", "--width '0x20'");
+    expectRefused("--height 99999999999999999999", "--height 99999999999999999999: expected an integer in 1..16384");
+    expectRefused("--width 12abc", "--width '12abc'");
+}
+
+TEST_F(CliTest, DeviceSelectorsThatSelectNothingAreRefused) {
+    expectRefused("--device ''", "--device '': expected a device index or part of its name");
+    expectRefused("--device ' '", "--device ' '");
+    expectRefused("--device 0 --backend reference", "only --backend opencl has devices");
+    expectRefused("--device 99999999999999999999", "no device with that index");
+}
+
+TEST_F(CliTest, StatsJsonAtTheOutputPathIsRefused) {
+    expectRefused(std::string(kSmall) + " --stats-json " + path("out.png"), "the same file as --output");
+}
+
+// Was refused only after the whole render, with the image already written.
+TEST_F(CliTest, StatsJsonThatIsADirectoryIsRefusedBeforeTheRender) {
+    fs::create_directory(path("stats"));
+    expectRefused(std::string(kSmall) + " --stats-json " + path("stats"), "--stats-json '" + path("stats") + "': is a directory");
+    EXPECT_EQ(entries(), (std::set<std::string>{"stats"}));
+}
+
+// Documented (host/common/atomic_file.h): a link at the output path is followed and kept.
+TEST_F(CliTest, OutputThroughASymbolicLinkKeepsTheLink) {
+    fs::create_symlink("real.png", path("link.png"));
+    const auto r = run(std::string("render ") + kSmall + " -q -o " + path("link.png"));
+    ASSERT_EQ(r.code, 0) << r.output;
+    EXPECT_TRUE(fs::is_symlink(path("link.png")));
+    int w = 0, h = 0;
+    EXPECT_EQ(fracvol::readPngRgb8(path("real.png"), w, h).size(), 3u * 24 * 24);
+    EXPECT_EQ(entries(), (std::set<std::string>{"link.png", "real.png"}));
+}
+
+// 243..255-byte names failed with "File name too long": the temporary's name was longer.
+TEST_F(CliTest, AnOutputNameOf255BytesIsWritten) {
+    const std::string name = std::string(251, 'x') + ".png";
+    const auto r = run(std::string("render ") + kSmall + " -q -o " + path(name));
+    ASSERT_EQ(r.code, 0) << r.output;
+    EXPECT_EQ(entries(), (std::set<std::string>{name}));
+}
+
+// SIGTERM while the image is being written left a hidden .NAME.tmp-PID-N (5 of 5 tries).
+TEST_F(CliTest, ARenderTerminatedWhileWritingLeavesNoTemporary) {
+    const std::string out = path("big.exr");
+    bool caught_writing = false;
+    for (int attempt = 0; attempt < 5 && !caught_writing; ++attempt) {
+        const pid_t child = fork();
+        if (child == 0) {
+            for (int s : {SIGTERM, SIGINT, SIGHUP}) signal(s, SIG_DFL);
+            execl(FRACVOL_BINARY, FRACVOL_BINARY, "render", "--backend", "reference", "--set", "lattice.dims=[8,8,8]",
+                  "--set", "render.step=4", "--width", "3000", "--height", "3000", "-q", "-o", out.c_str(),
+                  static_cast<char*>(nullptr));
+            _exit(127);
+        }
+        ASSERT_GT(child, 0);
+        // wait for the temporary to appear, then stop the writer
+        int status = 0;
+        bool exited = false;
+        for (int polls = 0; polls < 600000 && !caught_writing; ++polls) {
+            // a temporary holding bytes: the image being written, not the empty probe made up front
+            std::error_code ec;
+            for (const auto& n : entries())
+                if (n.find(".tmp-") != std::string::npos && fs::file_size(path(n), ec) > 0 && !ec) caught_writing = true;
+            if (caught_writing) break;
+            if (waitpid(child, &status, WNOHANG) == child) {
+                exited = true;
+                break;
+            }
+            usleep(100);
+        }
+        if (!exited) {
+            kill(child, SIGTERM);
+            ASSERT_EQ(waitpid(child, &status, 0), child);
+        }
+        if (caught_writing) {
+            EXPECT_TRUE(WIFSIGNALED(status) && WTERMSIG(status) == SIGTERM) << "status " << status;
+            // the temporary is gone; the image is absent, or complete if the rename won the race
+            for (const auto& n : entries()) EXPECT_EQ(n.find(".tmp-"), std::string::npos) << "left behind: " << n;
+            if (fs::exists(out)) {
+                EXPECT_EQ(fracvol::readExr(out).width, 3000);
+            }
+        }
+        fs::remove(out);
+    }
+    EXPECT_TRUE(caught_writing) << "never saw the render writing its image in 5 tries";
 }
 
 TEST_F(CliTest, BadUsageExitsTwo) {

@@ -202,8 +202,12 @@ void checkCanCreateBeside(const fs::path& path, const std::string& what) {
         return;
     }
     const fs::path probe = tempPathFor(target.path);
-    ::close(createTempFile(path, probe, what));
-    if (::unlink(probe.c_str()) != 0) {
+    const int fd = createTempFile(path, probe, what);
+    const int registry = registerTempFile(probe);  // a signal now must not leave the probe behind either
+    ::close(fd);
+    const int unlinked = ::unlink(probe.c_str());
+    unregisterTempFile(registry);
+    if (unlinked != 0) {
         const int err = errno;
         throw InputError(what + " " + quoted(path) + ": cannot remove probe file " + quoted(probe) + ": " +
                          errnoText(err));
