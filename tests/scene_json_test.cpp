@@ -570,6 +570,17 @@ TEST(SceneJsonStrict, ASetValueThatIsNotUtf8IsAnInputError) {
     EXPECT_MESSAGE_HAS(errorOfSets({"render.mode=\xff"}), "render.mode: expected one of");
 }
 
+// Found by tests/fuzz/scene_file_fuzz: normalising an already normalised light direction moved
+// its last digits, so `scene --check` output did not read back as written.
+TEST(SceneJson, ANormalisedLightDirectionReadsBackUnchanged) {
+    const Scene once = fromJson(R"({"shading": {"lights": [{"direction": [-1.0, -0.2, 1.2]}]}})");
+    const std::string written = sceneJsonText(once);
+    const Scene twice = sceneFromJson(json::parse(written), defaultScene(), "written");
+    EXPECT_EQ(sceneJsonText(twice), written);
+    const auto& d = once.shading.lights[0].direction;
+    EXPECT_NEAR(d[0] * d[0] + d[1] * d[1] + d[2] * d[2], 1.0, 1e-15);
+}
+
 TEST(SceneJsonStrict, NulByteAndWhatFollowsIsMalformed) {
     const auto path = writeTemp("nul.json", std::string("{}\0garbage", 10));
     EXPECT_MESSAGE_HAS(inputErrorOf([&] { loadSceneFile(path, defaultScene()); }),

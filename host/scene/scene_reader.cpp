@@ -175,7 +175,11 @@ Light readLight(const Reader& r, const Node& node) {
         r.fail(node.path + ".direction",
                "expected a non-zero finite vector, got " + formatVec3(light.direction));
     }
-    for (double& d : light.direction) d /= len;
+    // A direction already of unit length (within rounding) is kept as it is: dividing by a
+    // length of 1 +- an ulp moves the last digits, and a scene written by `scene --check` or
+    // --print-default would then not read back as written (found by tests/fuzz/scene_file_fuzz).
+    if (std::fabs(len - 1) > 8 * std::numeric_limits<double>::epsilon())
+        for (double& d : light.direction) d /= len;
     return light;
 }
 
