@@ -39,5 +39,7 @@ add_dependencies(cli_test fracvol)
 fracvol_test(test_support_test LIBS fracvol_test_support)
 fracvol_test(atomic_file_test LIBS fracvol_common)
 fracvol_test(memory_fit_test LIBS fracvol_render)
+fracvol_test(shading_test OPENCL LIBS fracvol_test_support)
+fracvol_test(camera_test OPENCL LIBS fracvol_test_support)
 
 add_subdirectory(topology)

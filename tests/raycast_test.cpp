@@ -3,6 +3,7 @@
 
 #include <Imath/half.h>
 
+#include <algorithm>
 #include <bit>
 #include <cmath>
 #include <random>
@@ -47,6 +48,115 @@ TEST_P(RaycastTest, ConstantSlabAlpha) {
         // white colour, premultiplied
         EXPECT_NEAR(img.rgba[0], 0.5 * expected, 0.01 * expected) << "step " << step;
     }
+}
+
+// The ray of pixel (px, py) of a perspective camera, as docs/scene.md
+// defines it (fov vertical, right = forward x up, row 0 at the top), in double.
+std::array<double, 3> perspectiveDir(const Scene& s, int px, int py) {
+    using V = std::array<double, 3>;
+    const auto& c = s.camera;
+    auto unit = [](V a) {
+        const double l = std::sqrt(a[0] * a[0] + a[1] * a[1] + a[2] * a[2]);
+        return V{a[0] / l, a[1] / l, a[2] / l};
+    };
+    auto cross = [](V a, V b) { return V{a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]}; };
+    const V f = unit({c.target[0] - c.eye[0], c.target[1] - c.eye[1], c.target[2] - c.eye[2]});
+    const V r = unit(cross(f, c.up)), u = cross(r, f);
+    const double h = std::tan(c.fov_deg * M_PI / 360), aspect = double(s.render.width) / s.render.height;
+    const double sx = (px + 0.5) / s.render.width * 2 - 1, sy = 1 - (py + 0.5) / s.render.height * 2;
+    V d;
+    for (int a = 0; a < 3; ++a) d[a] = f[a] + r[a] * h * aspect * sx + u[a] * h * sy;
+    return unit(d);
+}
+
+// Truth: in composite mode the depth Z is where the accumulated opacity first
+// reaches 0.5: in a slab of constant extinction sigma (per voxel of path) that
+// is L = ln 2 / sigma voxels of path past the slab's entry (6.58 voxels here),
+// measured in world units from the eye plane (orthographic) or the eye
+// (perspective). Z is the position of the sample whose segment
+// [t - step/2, t + step/2] takes the opacity past 0.5, so the tolerance is half
+// a step (in world units along the ray) plus the table's half-precision
+// extinction (relative 2^-11 in L; 1e-3 L allowed). Both orders, several
+// steps, a slab whose voxels are 2 world units deep, and oblique rays.
+TEST_P(RaycastTest, CompositeDepthIsWhereOpacityFirstReachesHalf) {
+    auto b = backend();
+    const int L = 20;
+    const std::array<int, 3> dims{8, 8, L + 1};
+    b->setLattice(test::syntheticLattice(dims, [](int, int, int) { return 0.5f; }));
+    const double opacity = 0.1, sigma = -std::log(1 - opacity), half = std::log(2.0) / sigma;
+    for (CompositeOrder order : {CompositeOrder::FrontToBack, CompositeOrder::BackToFront})
+        for (double step : {0.25, 0.5, 1.0, 0.37})
+            for (int camera = 0; camera < 3; ++camera) {
+                Scene s = test::syntheticScene(dims, opacity);
+                s.render.order = order;
+                s.render.step = step;
+                // 0: orthographic along +z, eye plane at z = -10, slab entry at z = 0
+                // 1: the same with voxels 2 world units deep (voxel t = world z / 2)
+                // 2: perspective from (3.5, 3.5, -10), fov 10 degrees: every ray enters
+                //    through z = 0 and stays in the box past L (within 1.4 voxels of the axis)
+                double spacing_z = 1;
+                if (camera == 1) {
+                    spacing_z = 2;
+                    s.lattice.box_max[2] = spacing_z * L;
+                } else if (camera == 2) {
+                    s.camera.projection = Projection::Perspective;
+                    s.camera.fov_deg = 10;
+                }
+                const Image img = render(*b, s);
+                for (int py = 0; py < img.height; ++py)
+                    for (int px = 0; px < img.width; ++px) {
+                        double want, tol;
+                        if (camera < 2) {
+                            want = 10 + spacing_z * half;
+                            tol = spacing_z * (step / 2 + 1e-3 * half);
+                        } else {
+                            const double dz = perspectiveDir(s, px, py)[2];
+                            want = 10 / dz + half;  // world = voxel units
+                            tol = step / 2 + 1e-3 * half;
+                        }
+                        ASSERT_NEAR(img.depth[px + img.width * py], want, tol)
+                            << (order == CompositeOrder::FrontToBack ? "front to back" : "back to front") << ", step "
+                            << step << ", camera " << camera << ", pixel " << px << "," << py
+                            << ": Z must be where 1 - exp(-sigma d) reaches 0.5, d = ln 2 / sigma = " << half
+                            << " voxels past the entry, within half a step";
+                    }
+            }
+}
+
+// Truth: the kernel's depths are the twin's, within 1e-5 relative (the same
+// shared code; float rounding of exp may differ), with jitter on and off, in
+// both orders, orthographic and perspective.
+TEST(CompositeDepthTest, KernelAndTwinDepthsAgree) {
+    auto cl = test::openclBackend();
+    auto ref = test::referenceBackend();
+    const int L = 20;
+    const std::array<int, 3> dims{8, 8, L + 1};
+    const auto lat = test::syntheticLattice(dims, [](int, int, int) { return 0.5f; });
+    cl->setLattice(lat);
+    ref->setLattice(lat);
+    for (CompositeOrder order : {CompositeOrder::FrontToBack, CompositeOrder::BackToFront})
+        for (bool jitter : {false, true})
+            for (Projection projection : {Projection::Orthographic, Projection::Perspective}) {
+                Scene s = test::syntheticScene(dims, 0.1);
+                s.render.order = order;
+                s.render.jitter = jitter;
+                s.render.step = 0.37;
+                s.camera.projection = projection;
+                s.camera.fov_deg = 10;
+                const auto p = makeRenderParams(s);
+                const auto lut = bakeTransferFunction(s.transfer);
+                Image a, r;
+                cl->render(p, lut, {}, a, {});
+                ref->render(p, lut, {}, r, {});
+                ASSERT_EQ(a.depth.size(), r.depth.size());
+                for (std::size_t i = 0; i < r.depth.size(); ++i) {
+                    ASSERT_TRUE(std::isfinite(r.depth[i])) << "pixel " << i << ": the slab reaches opacity 0.5";
+                    ASSERT_NEAR(a.depth[i], r.depth[i], 1e-5 * r.depth[i])
+                        << (order == CompositeOrder::FrontToBack ? "front to back" : "back to front") << ", jitter "
+                        << jitter << ", " << (projection == Projection::Perspective ? "perspective" : "orthographic")
+                        << ", pixel " << i << ": kernel depth vs twin depth";
+                }
+            }
 }
 
 // Truth: back-to-front and front-to-back compositing are the same integral.
@@ -140,17 +250,28 @@ TEST_P(RaycastTest, IsosurfaceOfASphere) {
     EXPECT_GT(hits, 600);
 }
 
-// Normals: the gradient at the hit, from precomputed central differences
-// interpolated trilinearly, is radial within 2 degrees (checked on the twin's
-// shared functions, which the kernel runs unchanged).
-TEST(IsosurfaceNormalTest, NormalsAreRadial) {
-    auto b = test::referenceBackend();
+// The sphere field R - |x - c| on an n^3 lattice (world = voxel units).
+HostLattice sphereLattice(int n, double R) {
+    const double c = (n - 1) / 2.0;
+    return test::syntheticLattice({n, n, n}, [=](int x, int y, int z) {
+        return float(R - std::sqrt((x - c) * (x - c) + (y - c) * (y - c) + (z - c) * (z - c)));
+    });
+}
+
+// Normals, on both backends' gradients (the OpenCL backend computes them on
+// the device, fv_voxel_gradients, and readLattice returns them).
+class IsosurfaceNormalTest : public RaycastTest {};
+
+// Truth: the gradient at the hit, from precomputed central differences packed
+// (fv_pack_gradient) and interpolated trilinearly, is radial within 2 degrees;
+// a gradient that is zero, or not finite, fails (checked with the shared
+// functions, which the kernel runs unchanged, on the backend's gradients).
+TEST_P(IsosurfaceNormalTest, NormalsAreRadial) {
+    auto b = backend();
     const int n = 48;
     const std::array<int, 3> dims{n, n, n};
     const double c = (n - 1) / 2.0, R = 16.0;
-    b->setLattice(test::syntheticLattice(dims, [&](int x, int y, int z) {
-        return float(R - std::sqrt((x - c) * (x - c) + (y - c) * (y - c) + (z - c) * (z - c)));
-    }));
+    b->setLattice(sphereLattice(n, R));
     const auto lat = b->readLattice();
     Scene s = test::syntheticScene(dims, 1.0);
     s.render.mode = RenderMode::Isosurface;
@@ -160,7 +281,8 @@ TEST(IsosurfaceNormalTest, NormalsAreRadial) {
     const HostBrickPool pool = buildBrickPool(lat, 8);
     const shared::FvVolumeView v = brickedView(pool);
     double worst = 0;
-    int hits = 0;
+    int hits = 0, degenerate = 0;
+    std::string first_degenerate;
     for (int py = 0; py < 97; ++py)
         for (int px = 0; px < 97; ++px) {
             const auto ray = shared::fv_camera_ray(&P, px, py);
@@ -169,17 +291,83 @@ TEST(IsosurfaceNormalTest, NormalsAreRadial) {
             if (hit.t < 0) continue;
             const float4 g = shared::fv_sample_gradient(&v, hit.position);
             const double rx = hit.position.x - c, ry = hit.position.y - c, rz = hit.position.z - c;
+            // rays grazing the silhouette are excluded: their hit is where trilinear R-|x| flattens
+            if (rz > -0.3 * R) continue;
             const double rl = std::sqrt(rx * rx + ry * ry + rz * rz);
             const double gl = std::sqrt(double(g.x) * g.x + double(g.y) * g.y + double(g.z) * g.z);
             const double cosang = -(g.x * rx + g.y * ry + g.z * rz) / (gl * rl);
-            // rays grazing the silhouette are excluded: their hit is where trilinear R-|x| flattens
-            if (rz > -0.3 * R) continue;
-            worst = std::max(worst, std::acos(std::min(1.0, cosang)) * 180 / M_PI);
             ++hits;
+            // a zero gradient gives 0/0 = NaN: no angle, a failure (std::min(1.0, NaN) is 1: 0 degrees)
+            if (!(gl > 0) || !std::isfinite(cosang)) {
+                if (degenerate++ == 0)
+                    first_degenerate = "pixel " + std::to_string(px) + "," + std::to_string(py) + " gradient (" +
+                                       std::to_string(g.x) + ", " + std::to_string(g.y) + ", " + std::to_string(g.z) + ")";
+                continue;
+            }
+            worst = std::max(worst, std::acos(std::clamp(cosang, -1.0, 1.0)) * 180 / M_PI);
         }
     EXPECT_GT(hits, 1000);
+    EXPECT_EQ(degenerate, 0) << "hits whose gradient is zero or not finite; first: " << first_degenerate;
     EXPECT_LT(worst, 2.0) << "worst normal error in degrees";
 }
+
+// Truth: the rendered isosurface of the sphere, lit by one directional light l
+// with ambient 0, diffuse 1, no specular and a white surface, shows
+// max(0, n.l) per pixel, n the radial normal at the exact hit (where the ray
+// meets the sphere of radius R), within 0.01 (0.6 degrees of normal error;
+// 0.0023 seen: central differences of R - |x| at radius 16, the packing's
+// rounding, the hit's offset along the ray). That checks the gradients the
+// backend computed and packed into its own brick pool (on the device for
+// OpenCL), as the render's shading sees them.
+TEST_P(IsosurfaceNormalTest, ShadedSphereShowsNDotLOfTheRadialNormal) {
+    auto b = backend();
+    const int n = 48;
+    const std::array<int, 3> dims{n, n, n};
+    const double c = (n - 1) / 2.0, R = 16.0;
+    b->setLattice(sphereLattice(n, R));
+    Scene s = test::syntheticScene(dims, 1.0);
+    s.render.mode = RenderMode::Isosurface;
+    s.render.iso_value = 0.0;
+    s.transfer.domain = {-30, 30};
+    s.transfer.points = {{-30, {1, 1, 1, 1}}, {30, {1, 1, 1, 1}}};
+    s.shading.model = ShadingModel::Phong;
+    s.shading.ambient = 0;
+    s.shading.diffuse = 1;
+    s.shading.specular = 0;
+    s.shading.headlight = false;
+    const std::array<double, 3> l0{1, -0.8, -0.6};  // towards the light: left of and below the view, a little in front
+    const double ll = std::sqrt(l0[0] * l0[0] + l0[1] * l0[1] + l0[2] * l0[2]);
+    const std::array<double, 3> l{l0[0] / ll, l0[1] / ll, l0[2] / ll};
+    s.shading.lights = {Light{l0, {1, 1, 1}, 1.0}};
+    const Image img = render(*b, s);
+    double worst = 0;
+    int checked = 0, lit = 0, dark = 0;
+    std::string where;
+    for (int py = 0; py < n; ++py)
+        for (int px = 0; px < n; ++px) {
+            // pixel (px, py) looks along +z through voxel column (n-1-px, n-1-py)
+            const double x = n - 1 - px - c, y = n - 1 - py - c, r2 = x * x + y * y;
+            if (r2 > (0.95 * R) * (0.95 * R)) continue;  // as NormalsAreRadial: grazing rays excluded
+            const double z = -std::sqrt(R * R - r2);     // the near side of the sphere
+            const double ndl = (x * l[0] + y * l[1] + z * l[2]) / R;
+            const double want = std::max(0.0, ndl), got = img.rgba[4 * (px + n * py)];
+            const double e = std::isfinite(got) ? std::fabs(got - want) : INFINITY;
+            if (e > worst) {
+                worst = e;
+                where = "pixel " + std::to_string(px) + "," + std::to_string(py) + ": got " + std::to_string(got) +
+                        " want max(0, n.l) = " + std::to_string(want);
+            }
+            ++checked;
+            if (ndl > 0.05) ++lit;
+            if (ndl < -0.05) ++dark;
+        }
+    EXPECT_GT(checked, 500);
+    EXPECT_GT(lit, 300);
+    EXPECT_GT(dark, 50) << "the test needs pixels facing away from the light";
+    EXPECT_LE(worst, 0.01) << where;
+}
+
+INSTANTIATE_TEST_SUITE_P(Backends, IsosurfaceNormalTest, ::testing::Values("reference", "opencl"));
 
 // Truth: stopping at opacity 0.99 leaves at most 0.01 of light uncomposited,
 // so no pixel moves by more than 0.01; it takes fewer samples.
