@@ -1,15 +1,22 @@
 # Google Benchmark programs (see bench/README.md). Each reports items per
 # second and the device it ran on.
+# Linked with fracvol_render unless LIBS names the libraries.
 function(fracvol_bench name)
+  cmake_parse_arguments(B "" "" "LIBS" ${ARGN})
+  if(NOT B_LIBS)
+    set(B_LIBS fracvol_render)
+  endif()
   add_executable(${name} ${name}.cpp)
   target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR})
-  target_link_libraries(${name} PRIVATE fracvol_render benchmark::benchmark)
+  target_link_libraries(${name} PRIVATE ${B_LIBS} benchmark::benchmark)
   target_compile_options(${name} PRIVATE ${FRACVOL_WARNINGS})
 endfunction()
 
 fracvol_bench(fractal_bench)
 fracvol_bench(raycast_bench)
 fracvol_bench(brick_bench)
+# The AMP search: CPU only, no OpenCL (issue 13: the speed goal that left the unit tests).
+fracvol_bench(amp_bench LIBS fracvol_topology)
 
 # Two kernel builds side by side, frames interleaved (not a Google Benchmark).
 add_executable(raycast_ab raycast_ab.cpp)

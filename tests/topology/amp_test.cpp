@@ -2,7 +2,6 @@
 
 #include <gtest/gtest.h>
 
-#include <chrono>
 #include <map>
 #include <stdexcept>
 
@@ -77,6 +76,8 @@ TEST(Amp, SmallSizesAreCompleteAndAllSizesValid) {
     }
 }
 
+// Within one process; tests/topology_cli_test.cpp compares the graphs of separate processes, and
+// bench/amp_bench.cpp keeps the search's speed in view (no wall-clock limit in a unit test).
 TEST(Amp, SameGraphOnEveryRun) {
     for (int n : {8, 16, 23, 42}) {
         EXPECT_EQ(searchAmp(n), ampFor(n)) << "N=" << n;
@@ -85,15 +86,6 @@ TEST(Amp, SameGraphOnEveryRun) {
     AmpSearchOptions other = defaultAmpOptions(16);
     other.seed = 1;
     EXPECT_LE(computeMetrics(searchAmp(16, other)).diameter, 3);
-}
-
-TEST(Amp, LargestTableSizeBuildsWellUnderTenSeconds) {
-    const auto start = std::chrono::steady_clock::now();
-    const Graph g = searchAmp(64);
-    const double seconds =
-        std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-    EXPECT_LT(seconds, 10.0) << "N=64 took " << seconds << " s";
-    EXPECT_EQ(g.maxDegree(), 4);
 }
 
 TEST(Amp, RejectsBadInput) {
