@@ -217,7 +217,8 @@ TEST_F(TopologyCli, DotFileIsTheLibrarysGraph) {
         EXPECT_EQ(*mentioned.begin(), 0) << nameOf(c);
         EXPECT_EQ(*mentioned.rbegin(), c.nodes - 1) << nameOf(c);
         EXPECT_EQ(static_cast<int>(mentioned.size()), c.nodes) << nameOf(c);
-        EXPECT_FALSE(fs::exists(file + ".tmp")) << nameOf(c);
+        for (const auto& e : fs::directory_iterator(fs::path(file).parent_path()))
+            EXPECT_EQ(e.path().filename().string().find(".tmp"), std::string::npos) << nameOf(c) << ": " << e.path();
     }
 }
 
@@ -631,9 +632,43 @@ TEST_F(TopologyCli, BadArgumentsExitTwoNamingTheCulprit) {
         EXPECT_TRUE(r.out.empty()) << c.args << ": " << r.out;
         EXPECT_EQ(r.err.find("terminate called"), std::string::npos) << c.args << ": " << r.err;
         EXPECT_FALSE(fs::exists(dot)) << c.args;
-        EXPECT_FALSE(fs::exists(dot + ".tmp")) << c.args;
+        for (const auto& e : fs::directory_iterator(fs::path(dot).parent_path()))
+            EXPECT_EQ(e.path().filename().string().find(".tmp"), std::string::npos) << c.args << ": " << e.path();
         EXPECT_FALSE(fs::exists(missingDir)) << c.args;
     }
+}
+
+// Issue 17: `--dot ok --json /proc/x` left the .dot and failed; `--dot g.dot` wrote through
+// whatever was at the fixed name g.dot.tmp. Now both files or neither, checked before the search,
+// through the one output writer (unique O_EXCL temporaries).
+TEST_F(TopologyCli, OutputsAreWrittenAllOrNoneAndNothingBesideThemIsTouched) {
+    RunResult r = run("--kind amp --nodes 64 --dot " + quoted(path("ok.dot")) + " --json /proc/x/g.json");
+    EXPECT_EQ(r.code, 2) << r.err;
+    EXPECT_NE(r.err.find("--json '/proc/x/g.json'"), std::string::npos) << r.err;
+    EXPECT_FALSE(fs::exists(path("ok.dot"))) << "the --dot file was written although --json failed";
+    // a link at the old fixed temporary name: neither followed nor removed
+    fs::create_symlink(path("victim"), path("g.dot.tmp"));
+    std::ofstream(path("g.dot")) << "old";
+    r = run("--kind ring --nodes 8 --dot " + quoted(path("g.dot")));
+    EXPECT_EQ(r.code, 0) << r.err;
+    EXPECT_FALSE(fs::exists(path("victim"))) << "wrote through the link at g.dot.tmp";
+    EXPECT_TRUE(fs::is_symlink(path("g.dot.tmp")));
+    EXPECT_EQ(parseDot(readFile(path("g.dot"))).name, "ring_8");
+    // both outputs at one file
+    r = run("--kind ring --nodes 8 --dot " + quoted(path("same")) + " --json " + quoted(dir_.string() + "/./same"));
+    EXPECT_EQ(r.code, 2) << r.err;
+    EXPECT_NE(r.err.find("the same file as --dot"), std::string::npos) << r.err;
+    EXPECT_FALSE(fs::exists(path("same")));
+}
+
+// Users know the paper, not "the seed" (issue 17): the help and the tables name it.
+TEST_F(TopologyCli, HelpAndTablesNameThePaper) {
+    for (const char* args : {"--help", "--table"}) {
+        const RunResult r = run(args);
+        EXPECT_EQ(r.code, 0) << r.err;
+        EXPECT_EQ(r.out.find("seed"), std::string::npos) << args << ":\n" << r.out;
+    }
+    EXPECT_NE(run("--help").out.find("\"Fractal Volumes\" paper (after Chalmers 1991)"), std::string::npos);
 }
 
 // Truth: the flags tools/topology_command.cpp defines, each listed in the help.

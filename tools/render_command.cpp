@@ -63,10 +63,7 @@ std::string deviceSelector(const RenderOptions& o) {
 
 // Two outputs at one path would overwrite each other (the image with JSON).
 void checkDistinctOutputs(const std::string& output, const std::string& stats_json) {
-    if (stats_json.empty()) return;
-    std::error_code e1, e2;
-    const auto a = std::filesystem::weakly_canonical(output, e1), b = std::filesystem::weakly_canonical(stats_json, e2);
-    if (!e1 && !e2 && a == b)
+    if (!stats_json.empty() && sameOutputFile(output, stats_json))
         throw InputError("--stats-json " + quotedPath(stats_json) + ": the same file as --output " + quotedPath(output));
 }
 

@@ -6,15 +6,18 @@
 #include <charconv>
 #include <cstdio>
 #include <filesystem>
-#include <fstream>
 #include <iostream>
 #include <memory>
 #include <nlohmann/json.hpp>
 #include <optional>
 #include <sstream>
 #include <string>
+#include <utility>
+#include <vector>
 #include <system_error>
 
+#include "host/common/atomic_file.h"
+#include "host/common/error.h"
 #include "topology/amp.h"
 #include "topology/generators.h"
 #include "topology/graph.h"
@@ -58,35 +61,6 @@ std::optional<int> parseInt(const std::string& text) {
     auto [ptr, ec] = std::from_chars(text.data(), end, value);
     if (ec != std::errc() || ptr != end) return std::nullopt;
     return value;
-}
-
-// Writes beside the target and renames, so a reader never sees half a file. Returns an error
-// message naming the path, or nullopt.
-std::optional<std::string> writeAtomically(const std::string& option, const std::string& path,
-                                           const std::string& text) {
-    const std::string temp = path + ".tmp";
-    {
-        errno = 0;
-        std::ofstream out(temp, std::ios::binary | std::ios::trunc);
-        if (!out) {
-            const int error = errno;
-            return "cannot write " + option + " '" + path +
-                   "': " + (error != 0 ? std::generic_category().message(error) : "open failed");
-        }
-        out << text;
-        out.close();
-        if (!out) {
-            std::filesystem::remove(temp);
-            return "cannot write " + option + " '" + path + "': write failed";
-        }
-    }
-    std::error_code ec;
-    std::filesystem::rename(temp, path, ec);
-    if (ec) {
-        std::filesystem::remove(temp);
-        return "cannot write " + option + " '" + path + "': " + ec.message();
-    }
-    return std::nullopt;
 }
 
 std::string toDot(Kind kind, const topology::Graph& graph) {
@@ -173,7 +147,7 @@ void printTables(bool csv) {
     for (const auto metric : {topology::Metric::kDiameter, topology::Metric::kAverage}) {
         const bool diameter = metric == topology::Metric::kDiameter;
         std::cout << (diameter ? "Table 1: diameter" : "Table 2: average distance")
-                  << " (computed; [x]: the seed printed x)\n";
+                  << " (computed; [x]: the paper printed x)\n";
         std::cout << std::string("topology") + std::string(kLabelWidth - 8, ' ');
         for (int n : topology::kPaperSizes) std::cout << pad(std::to_string(n), kCellWidth);
         std::cout << "\n";
@@ -206,9 +180,9 @@ void printTables(bool csv) {
         }
         std::cout << "\n";
     }
-    if (cubeSubstituted) std::cout << "^ the 64-node hypercube, which the seed shows at 63\n";
+    if (cubeSubstituted) std::cout << "^ the 64-node hypercube, which the paper shows at 63\n";
     std::cout
-        << "amp: computed by the degree-4 search; a bracket there is where it beats the seed\n";
+        << "amp: computed by the degree-4 search; a bracket there is where it beats the paper\n";
     std::cout << "Entries the standard definitions do not reproduce (docs/topology.md):\n";
     for (const auto& d : topology::kPaperDiscrepancies) {
         std::cout << "  " << topology::kindName(d.kind) << " " << d.columnNodes << " "
@@ -242,17 +216,26 @@ int runTopology(const TopologyOptions& o) {
         return badInput("--kind " + o.kind + " --nodes " + o.nodes + ": " + *reason);
     }
 
-    const topology::Graph graph = topology::generate(*kind, *nodes);
-    // Files first: a bad path then fails before anything lands on stdout.
-    if (!o.dotPath.empty()) {
-        if (auto error = writeAtomically("--dot", o.dotPath, toDot(*kind, graph))) {
-            return badInput(*error);
-        }
+    // Every output path is checked before the search (which takes a while for large AMP
+    // networks), and the files are written all or none before anything lands on stdout.
+    std::vector<std::pair<std::string, std::string>> outputs;  // option, path
+    if (!o.dotPath.empty()) outputs.emplace_back("--dot", o.dotPath);
+    if (!o.jsonPath.empty()) outputs.emplace_back("--json", o.jsonPath);
+    try {
+        if (outputs.size() == 2 && sameOutputFile(o.dotPath, o.jsonPath))
+            return badInput("--json " + quotedPath(o.jsonPath) + ": the same file as --dot " + quotedPath(o.dotPath));
+        for (const auto& [option, path] : outputs) checkCanCreateBeside(path, option);
+    } catch (const InputError& e) {
+        return badInput(e.what());
     }
-    if (!o.jsonPath.empty()) {
-        if (auto error = writeAtomically("--json", o.jsonPath, toJson(*kind, graph))) {
-            return badInput(*error);
-        }
+    const topology::Graph graph = topology::generate(*kind, *nodes);
+    std::vector<TextOutput> files;
+    if (!o.dotPath.empty()) files.push_back({o.dotPath, "--dot", toDot(*kind, graph)});
+    if (!o.jsonPath.empty()) files.push_back({o.jsonPath, "--json", toJson(*kind, graph)});
+    try {
+        writeTextFilesTogether(files);
+    } catch (const InputError& e) {
+        return badInput(e.what());
     }
     if (o.csv) {
         const topology::Metrics m = topology::computeMetrics(graph);
@@ -270,7 +253,8 @@ std::function<int()> addTopologyCommand(CLI::App& app) {
     // Shared with the returned action: CLI11 writes into it during parse, the action reads it.
     auto options = std::make_shared<TopologyOptions>();
     CLI::App* sub = app.add_subcommand(
-        "topology", "Processor networks: metrics, AMP construction, the seed's Tables 1 and 2");
+        "topology", "Processor networks: metrics, AMP construction, and Tables 1-2 of the \"Fractal Volumes\" "
+                    "paper (after Chalmers 1991)");
     sub->add_option("--kind", options->kind, "Configuration: " + topology::kindNameList())
         ->type_name("KIND");
     sub->add_option("--nodes", options->nodes, "Number of processors")->type_name("N");
@@ -280,7 +264,7 @@ std::function<int()> addTopologyCommand(CLI::App& app) {
                     "Also write the graph as {\"kind\", \"nodes\", \"edges\": [[a, b], ...]}")
         ->type_name("FILE");
     sub->add_flag("--table", options->table,
-                  "Print Tables 1 (diameter) and 2 (average distance), computed, at N = 8, 13, "
+                  "Print the paper's Tables 1 (diameter) and 2 (average distance), computed, at N = 8, 13, "
                   "16, 23, 32, 42, 53, 63");
     sub->add_flag("--csv", options->csv, "Print topology,nodes,diameter,avg_distance rows instead");
     return [options] { return runTopology(*options); };

@@ -1,4 +1,4 @@
-# Graphs, routing and the seed's processor configurations. No OpenCL, no renderer headers, so
+# Graphs, routing and the paper's processor configurations. No OpenCL, no renderer headers, so
 # schedulers and routes are tested without a device.
 add_library(fracvol_topology STATIC
   amp.cpp

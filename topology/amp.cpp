@@ -280,7 +280,7 @@ MooreBound mooreBound(int nodes, int maxDegree) {
 
 AmpSearchOptions defaultAmpOptions(int nodes) {
     AmpSearchOptions options;
-    // Four restarts settle N <= 64 (the seed's sizes) in under half a second each here; above
+    // Four restarts settle N <= 64 (the paper's sizes) in under half a second each here; above
     // that two keep N = 256 near ten seconds, and extra restarts gained almost nothing.
     options.restarts = nodes <= 64 ? 4 : 2;
     options.stepsPerRestart = 20000 + 2000 * static_cast<std::int64_t>(nodes);

@@ -6,7 +6,7 @@
 
 namespace fracvol::topology {
 
-// The seed's processors have four links each.
+// The paper's processors have four links each.
 inline constexpr int kAmpMaxDegree = 4;
 
 // Moore-type lower bounds for any network of `nodes` processors with at most `maxDegree` links

@@ -10,7 +10,7 @@
 
 namespace fracvol::topology {
 
-// The nine processor configurations of the seed's Tables 1 and 2, in the tables' row order.
+// The nine processor configurations of the paper's Tables 1 and 2, in the tables' row order.
 enum class Kind { kAmp, kHypercube, kTorus, kTernaryTree, kCcc, kMesh, kBinaryTree, kRing, kChain };
 
 std::span<const Kind> allKinds();

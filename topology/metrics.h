@@ -34,7 +34,7 @@ struct Metrics {
     int links = 0;
     int diameter = 0;
     // Sum of hop counts over all ordered pairs (a, b), a == b included; averageDistance is this
-    // over N^2. That is the definition that reproduces the seed's Table 2 (its 8-node ring is
+    // over N^2. That is the definition that reproduces the paper's Table 2 (its 8-node ring is
     // 2.00 = 128 / 64, not 128 / 56).
     std::int64_t totalDistance = 0;
     double averageDistance = 0.0;

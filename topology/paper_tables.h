@@ -6,7 +6,7 @@
 
 namespace fracvol::topology {
 
-// The seed's Tables 1 (diameter) and 2 (average inter-processor distance) as printed. They are
+// The "Fractal Volumes" paper's Tables 1 (diameter) and 2 (average inter-processor distance) as printed. They are
 // the truth the tests check against; the table printout compares with them, it never shows them
 // in place of computed values.
 inline constexpr std::array<int, 8> kPaperSizes = {8, 13, 16, 23, 32, 42, 53, 63};

@@ -11,7 +11,7 @@ namespace fracvol::topology {
 
 // The node count whose network fills the tables' column `columnNodes`, or nullopt for "-". The
 // configuration's own count, except that a hypercube fills a column N when N + 1 is a power of
-// two: the seed's 63 column shows the 64-node cube (6 / 3.00).
+// two: the paper's 63 column shows the 64-node cube (6 / 3.00).
 std::optional<int> tableNodes(Kind kind, int columnNodes);
 
 struct TableEntry {
@@ -24,7 +24,7 @@ struct TableEntry {
     int paperDiameter = kNotGiven;
     double paperAverage = kNotGiven;
     // Differs: one side is "-" and the other is not, or the values differ (averages by more than
-    // kPaperAverageTolerance). For AMP a difference is where the search beats the seed.
+    // kPaperAverageTolerance). For AMP a difference is where the search beats the paper.
     bool diameterDiffers = false;
     bool averageDiffers = false;
 };

@@ -214,6 +214,17 @@ void checkCanCreateBeside(const fs::path& path, const std::string& what) {
     }
 }
 
+bool sameOutputFile(const fs::path& a, const fs::path& b) {
+    try {
+        std::error_code e1, e2;
+        const fs::path ra = fs::weakly_canonical(fs::absolute(resolveOutput(a, "").path), e1);
+        const fs::path rb = fs::weakly_canonical(fs::absolute(resolveOutput(b, "").path), e2);
+        return !e1 && !e2 && ra == rb;
+    } catch (const InputError&) {
+        return false;  // the write itself reports what is wrong with the path
+    }
+}
+
 namespace {
 
 FileWriteBody textBody(const fs::path& path, const std::string& what, const std::string& text) {

@@ -35,6 +35,10 @@ std::filesystem::path tempPathFor(const std::filesystem::path& path);
 // temporary is created and removed). `what` names the file in messages ("output", "--stats-json").
 void checkCanCreateBeside(const std::filesystem::path& path, const std::string& what);
 
+// Whether two output paths lead to the same file (after links, "./" and ".."), so that a
+// command can refuse writing one over the other. False where either cannot be resolved.
+bool sameOutputFile(const std::filesystem::path& a, const std::filesystem::path& b);
+
 // body(f, tmp) writes the contents to f (the open temporary `tmp`, or the device written
 // through) and throws on failure.
 using FileWriteBody = std::function<void(std::FILE* f, const std::filesystem::path& tmp)>;
