@@ -354,7 +354,7 @@ TEST(PackedGradientTest, ComponentsWithinOnePart255OfTheLargest) {
         ASSERT_LE(std::fabs(h.z - g.z), m / 255) << i;
         ASSERT_EQ(h.w, 0.0f);
         const double c = shared::dot(g, h) / (shared::length(g) * shared::length(h));
-        worst_angle = std::max(worst_angle, std::acos(std::min(1.0, c)));
+        worst_angle = test::worseOf(worst_angle, std::acos(std::clamp(c, -1.0, 1.0)));  // NaN fails
     }
     EXPECT_LE(worst_angle, std::sqrt(3.0) / 255);
     const auto roundTrip = [](float4 g) { return shared::fv_unpack_gradient(shared::fv_pack_gradient(g)); };

@@ -176,7 +176,7 @@ TEST_F(CliTest, RendersTheDefaultSceneToPngAndExrWithStats) {
             const float clamped = std::min(std::max(linear, 0.0f), 1.0f);
             const int expected = int(std::lround(fracvol::srgbEncode(clamped) * 255.0f));
             const int diff = std::abs(int(px[3 * i + ch]) - expected);
-            worst = std::max(worst, diff);
+            worst = fracvol::test::worseOf(worst, diff);
             EXPECT_LE(diff, 1) << "PNG pixel " << i << " channel " << ch << ": " << int(px[3 * i + ch]) << ", EXR over "
                                << "background gives " << expected;
         }

@@ -2,8 +2,11 @@
 // on both backends.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <random>
+#include <string>
+#include <tuple>
 #include <vector>
 
 #include "host/render/frame_params.h"
@@ -82,43 +85,6 @@ TEST_P(FractalTest, MandelbrotPeriods) {
     EXPECT_LT(r.values[4], 1.0f);
 }
 
-// Truth: the oracle's double-precision escape counts, from the same float 4D
-// points. Points whose orbit passes within 1e-4 (relative) of the bailout are
-// excluded: there float rounding legitimately decides the count.
-TEST_P(FractalTest, EscapeCountsAgreeWithDoublePrecisionOracle) {
-    auto b = backend();
-    const Vec4 c{-0.2, 0.6, 0.2, 0.2};
-    const int max_it = 12;
-    FractalSettings f = julia(c, max_it);
-    f.slice.k = 0.1;
-    const auto p = makeFractalParams(f, LatticeSettings{});
-    std::mt19937 rng(11);
-    std::uniform_real_distribution<float> u(-1.5f, 1.5f);
-    std::vector<float4> pts(20000);
-    for (auto& q : pts) q = {u(rng), u(rng), u(rng), 0};
-    const auto r = b->evaluateFractal(p, pts);
-    int compared = 0, excluded = 0;
-    for (std::size_t i = 0; i < pts.size(); ++i) {
-        const oracle::Quat q0{pts[i].x, pts[i].y, pts[i].z, 0.1f};
-        const auto o = oracle::escape(q0, {c[0], c[1], c[2], c[3]}, max_it, 4.0);
-        if (o.closest_to_bailout < 1e-4) {
-            ++excluded;
-            continue;
-        }
-        ++compared;
-        ASSERT_EQ(r.iterations[i], o.iterations)
-            << "point (" << pts[i].x << ", " << pts[i].y << ", " << pts[i].z << ", 0.1)";
-        ASSERT_EQ(r.values[i] == 1.0f, !o.escaped);
-        if (o.escaped) {
-            // the smooth value lies in the escape count's interval
-            const double nu = double(r.values[i]) * (max_it + 1);
-            EXPECT_GT(nu, o.iterations - 0.05);
-            EXPECT_LE(nu, o.iterations + 1.0 + 1e-4);
-        }
-    }
-    EXPECT_GT(compared, 19000) << "excluded " << excluded;
-}
-
 // Truth: the distance estimate |q| log|q| / |q'| of the c = 0 Julia set (the unit
 // sphere) from outside: |q_n| = r^(2^n), |q_n'| = 2^n r^(2^n - 1), so the estimate is
 // r log r, which for r near 1 approaches the true distance r - 1.
@@ -134,25 +100,43 @@ TEST_P(FractalTest, DistanceEstimateOfTheUnitBall) {
     EXPECT_EQ(r.values[2], 0.0f) << "inside";
 }
 
-// The lattice kernel stores what the point kernel computes, voxel by voxel.
-TEST_P(FractalTest, LatticeMatchesPointEvaluation) {
+// Truth: voxel (x, y, z) of the lattice sits at box_min + (box_max - box_min) * i / (dims - 1)
+// per axis (docs/scene.md: vertex-centred), and the lattice kernel stores there what the point
+// kernel computes: values and periods bit for bit, the useful iterations summed exactly. The
+// positions come from the scene's box and dims, not from makeFractalParams' spacing; the box and
+// dims are chosen so that every position is a float exactly (spacings 1/16, 1/8, 1/4), so a kernel
+// that places its voxels anywhere else (cell centres, extent / dims, box_max first) fails here.
+TEST_P(FractalTest, LatticeVoxelsSitWhereTheSceneBoxPutsThem) {
     auto b = backend();
     LatticeSettings lat;
-    lat.dims = {37, 9, 5};  // x not a multiple of the 16 lanes
-    const auto p = makeFractalParams(julia({-0.2, 0.8, 0, 0}, 24), lat);
+    lat.dims = {49, 25, 13};  // x not a multiple of the 16 lanes nor of the 32 voxels of a work-item
+    lat.box_min = {-1.5, -1.0, -1.25};
+    lat.box_max = {1.5, 2.0, 1.75};
+    FractalSettings f = julia({-0.2, 0.8, 0, 0}, 24);
+    f.slice.k = 0.1;
+    f.slice.rotation_deg = {0, 0, 35, 0, 25, 0};  // no symmetry of the set maps a world axis onto another
+    const auto p = makeFractalParams(f, lat);
     const auto stats = b->generateFractal(p);
     const auto l = b->readLattice();
     std::vector<float4> pts;
-    for (int z = 0; z < 5; ++z)
-        for (int y = 0; y < 9; ++y)
-            for (int x = 0; x < 37; ++x)
-                pts.push_back({p.box_min.x + float(x) * p.spacing.x, p.box_min.y + float(y) * p.spacing.y,
-                               p.box_min.z + float(z) * p.spacing.z, 0});
+    std::array<std::vector<float>, 3> axis;
+    for (int a = 0; a < 3; ++a)
+        for (int i = 0; i < lat.dims[a]; ++i) {
+            const double c = oracle::voxelCoordinate(lat.box_min[a], lat.box_max[a], lat.dims[a], i);
+            ASSERT_EQ(double(float(c)), c) << "axis " << a << " voxel " << i << ": the test needs exact positions";
+            axis[a].push_back(float(c));
+        }
+    for (int z = 0; z < lat.dims[2]; ++z)
+        for (int y = 0; y < lat.dims[1]; ++y)
+            for (int x = 0; x < lat.dims[0]; ++x) pts.push_back({axis[0][x], axis[1][y], axis[2][z], 0});
     const auto r = b->evaluateFractal(p, pts);
+    ASSERT_EQ(l.values.size(), pts.size());
     std::uint64_t its = 0;
     for (std::size_t i = 0; i < pts.size(); ++i) {
-        ASSERT_EQ(l.values[i], r.values[i]) << "voxel " << i;
-        ASSERT_EQ(l.periods[i], r.periods[i]) << "voxel " << i;
+        ASSERT_EQ(l.values[i], r.values[i]) << "voxel " << i << " at (" << pts[i].x << ", " << pts[i].y << ", "
+                                             << pts[i].z << "), bit for bit";
+        ASSERT_EQ(l.periods[i], r.periods[i]) << "voxel " << i << " at (" << pts[i].x << ", " << pts[i].y << ", "
+                                               << pts[i].z << ")";
         its += r.iterations[i];
     }
     EXPECT_EQ(stats.iterations, its);
@@ -161,12 +145,170 @@ TEST_P(FractalTest, LatticeMatchesPointEvaluation) {
 
 INSTANTIATE_TEST_SUITE_P(Backends, FractalTest, ::testing::Values("reference", "opencl"));
 
+// ---- The 4D slice against the double-precision oracle -----------------------
+
+struct SliceCase {
+    std::string name;
+    Formula formula;
+    SliceSettings slice;
+    oracle::Frame frame;  // what docs/scene.md says the slice is, written independently
+    LatticeSettings lattice;
+};
+void PrintTo(const SliceCase& c, std::ostream* os) { *os << c.name; }
+
+// An orthonormal frame whose axes all mix the four 4D axes, with distinct real
+// parts, so that no symmetry of the sets (both depend only on the real part and
+// the length of the imaginary part, for c in the complex plane) hides a swap.
+// The columns 1, i, k of left multiplication by the unit quaternion (1, 2, 2, 4) / 5.
+SliceSettings explicitAxes(Vec4 origin) {
+    SliceSettings s;
+    s.axes = SliceAxes{{0.2, 0.4, 0.4, 0.8}, {-0.4, 0.2, 0.8, -0.4}, {-0.8, 0.4, -0.4, 0.2}};
+    s.origin = origin;
+    s.k = 5;                              // ignored with axes
+    s.rotation_deg = {40, 0, 0, 0, 0, 0};  // ignored with axes
+    return s;
+}
+oracle::Frame frameOf(const SliceSettings& s) {
+    return {*s.origin, (*s.axes).u, (*s.axes).v, (*s.axes).w};
+}
+SliceSettings rotated(double k, std::array<double, 6> deg) {
+    SliceSettings s;
+    s.k = k;
+    s.rotation_deg = deg;
+    return s;
+}
+LatticeSettings oddLattice(Vec3 box_min, Vec3 box_max) {
+    LatticeSettings l;
+    l.dims = {37, 29, 23};  // no spacing a float exactly, x not a multiple of the lanes
+    l.box_min = box_min;
+    l.box_max = box_max;
+    return l;
+}
+
+std::vector<SliceCase> sliceCases() {
+    const auto ja = explicitAxes({0.05, -0.1, 0.15, 0.2}), ma = explicitAxes({-0.6, 0.1, -0.05, 0.15});
+    const auto jr = rotated(0.1, {0, 0, 35, 0, 25, 0}), mr = rotated(-0.05, {10, 0, 30, 20, 0, 15});
+    const auto jbox = oddLattice({-1.45, -1.3, -1.2}, {1.35, 1.4, 1.3});
+    const auto mbox = oddLattice({-1.6, -1.4, -1.3}, {1.4, 1.5, 1.25});
+    return {{"JuliaRotated", Formula::Julia, jr, oracle::rotatedFrame(0.1, jr.rotation_deg), jbox},
+            {"JuliaAxesAndOrigin", Formula::Julia, ja, frameOf(ja), jbox},
+            {"MandelbrotRotated", Formula::Mandelbrot, mr, oracle::rotatedFrame(-0.05, mr.rotation_deg), mbox},
+            {"MandelbrotAxesAndOrigin", Formula::Mandelbrot, ma, frameOf(ma), mbox}};
+}
+
+class SliceOracleTest : public ::testing::TestWithParam<std::tuple<std::string, SliceCase>> {};
+
+// Truth: lattice voxel i (at the scene box's vertex-centred position p) holds the fractal of the
+// 4D point o + p.x u + p.y v + p.z w, computed in double by the oracle with 64 iterations: inside
+// or outside and the escape count exactly (the point kernel's count, at the same p rounded to
+// float), the smooth count within 1e-3 iterations, the period exactly. Compared only where the
+// oracle's first-order bound on the float orbit's error leaves the answer certain (boundary points
+// are chaotic: a float rounding decides them); of those, at most 0.1% may still differ, and at
+// least 90% of the voxels must be compared. (Without the exclusion 30-72 voxels of each case,
+// 0.1-0.3%, differ here.)
+TEST_P(SliceOracleTest, LatticeMatchesTheOracleAtTheSlicePoint) {
+    const auto& [backend_name, sc] = GetParam();
+    auto b = backend_name == "opencl" ? test::openclBackend() : test::referenceBackend();
+    FractalSettings f;
+    f.formula = sc.formula;
+    // Julia: off the complex plane; a rotation of imaginary space takes it to -0.123 + 0.735i, in
+    // the rabbit's bulb, so the inside points have period 3
+    f.c = {-0.123, 0.6, 0.3, 0.3};
+    f.max_iterations = 64;
+    f.max_period = 16;
+    f.slice = sc.slice;
+    const LatticeSettings& lat = sc.lattice;
+    const auto p = makeFractalParams(f, lat);
+    b->generateFractal(p);
+    const auto l = b->readLattice();
+    const auto [nx, ny, nz] = lat.dims;
+    std::vector<float4> pts;
+    std::vector<std::array<double, 3>> world;
+    for (int z = 0; z < nz; ++z)
+        for (int y = 0; y < ny; ++y)
+            for (int x = 0; x < nx; ++x) {
+                world.push_back({oracle::voxelCoordinate(lat.box_min[0], lat.box_max[0], nx, x),
+                                 oracle::voxelCoordinate(lat.box_min[1], lat.box_max[1], ny, y),
+                                 oracle::voxelCoordinate(lat.box_min[2], lat.box_max[2], nz, z)});
+                pts.push_back({float(world.back()[0]), float(world.back()[1]), float(world.back()[2]), 0});
+            }
+    const auto r = b->evaluateFractal(p, pts);
+    ASSERT_EQ(l.values.size(), pts.size());
+
+    const double nu_tolerance = 1e-3;  // smooth count, in iterations
+    const double levels = f.max_iterations + 1;
+    const oracle::Quat c{f.c[0], f.c[1], f.c[2], f.c[3]};
+    const double origin_size = oracle::norm(sc.frame.origin);
+    double box_size = 0;
+    for (int a = 0; a < 3; ++a) box_size = std::max(box_size, std::fabs(lat.box_min[a]));
+    std::size_t counts = 0, smooths = 0, periods = 0, mismatches = 0, inside = 0, with_period = 0;
+    std::string first_mismatch;
+    auto mismatch = [&](std::size_t i, const std::string& what) {
+        ++mismatches;
+        if (first_mismatch.empty())
+            first_mismatch = "voxel " + std::to_string(i) + " at world (" + std::to_string(world[i][0]) + ", " +
+                             std::to_string(world[i][1]) + ", " + std::to_string(world[i][2]) + "): " + what;
+    };
+    for (std::size_t i = 0; i < pts.size(); ++i) {
+        const auto& w = world[i];
+        const oracle::Quat x = oracle::slicePoint(sc.frame, w[0], w[1], w[2]);
+        // the kernels' rounding of p (box_min + i * spacing in float, a few units of roundoff of
+        // |box_min| + |p|) and of o + p.x u + p.y v + p.z w (float axes, three products, three sums)
+        const double x_error = 16 * oracle::kUnitRoundoff *
+                               (origin_size + box_size + std::fabs(w[0]) + std::fabs(w[1]) + std::fabs(w[2]));
+        const auto o = oracle::orbit(sc.formula == Formula::Julia, x, c, f.max_iterations, f.bailout, f.max_period,
+                                     f.period_tolerance, x_error);
+        if (!o.count_certain) continue;
+        ++counts;
+        if (r.iterations[i] != o.iterations)
+            mismatch(i, "point kernel escape count " + std::to_string(r.iterations[i]) + ", oracle " +
+                            std::to_string(o.iterations));
+        if ((l.values[i] == 1.0f) != !o.escaped) {
+            mismatch(i, "lattice value " + std::to_string(l.values[i]) + ", oracle " +
+                            (o.escaped ? "escapes at " + std::to_string(o.iterations) : std::string("inside")));
+            continue;
+        }
+        if (o.escaped) {
+            if (oracle::kSafety * o.smooth_error >= nu_tolerance) continue;
+            ++smooths;
+            const double nu = double(l.values[i]) * levels;
+            if (std::fabs(nu - o.smooth) > nu_tolerance)
+                mismatch(i, "smooth count " + std::to_string(nu) + ", oracle " + std::to_string(o.smooth) +
+                                " (tolerance 1e-3)");
+        } else {
+            ++inside;
+            if (!o.period_certain) continue;
+            ++periods;
+            if (o.period) ++with_period;
+            if (l.periods[i] != o.period)
+                mismatch(i, "period " + std::to_string(l.periods[i]) + ", oracle " + std::to_string(o.period));
+        }
+    }
+    const std::string summary = std::to_string(counts) + " of " + std::to_string(pts.size()) +
+                                " voxels certain (" + std::to_string(smooths) + " smooth counts, " +
+                                std::to_string(periods) + " periods of " + std::to_string(inside) + " inside, " +
+                                std::to_string(with_period) + " non-zero)";
+    EXPECT_LE(mismatches, counts / 1000) << mismatches << " mismatching checks (budget 0.1% of the certain voxels); first: "
+                                         << first_mismatch << "; " << summary;
+    // the exclusions leave most of the lattice, and every kind of answer, compared
+    EXPECT_GE(counts, pts.size() * 9 / 10) << summary;
+    EXPECT_GE(smooths, counts / 2) << summary;
+    EXPECT_GT(with_period, 0u) << summary;
+    RecordProperty("compared", summary + ", " + std::to_string(mismatches) + " mismatching checks");
+}
+
+INSTANTIATE_TEST_SUITE_P(Slices, SliceOracleTest,
+                         ::testing::Combine(::testing::Values("reference", "opencl"), ::testing::ValuesIn(sliceCases())),
+                         [](const auto& info) {
+                             return std::get<1>(info.param).name + "_" + std::get<0>(info.param);
+                         });
+
 // Truth: std::log. The lane log of the smooth count is a series, not libm.
 TEST(LanesLogTest, MatchesTheNaturalLogarithm) {
     double worst = 0;
     for (double x = 1e-3; x < 1e7; x *= 1.0137) {
         const double got = shared::fv_lanes_log(float(x)), want = std::log(double(float(x)));
-        worst = std::max(worst, std::fabs(got - want) / std::max(1.0, std::fabs(want)));
+        worst = test::worseOf(worst, std::fabs(got - want) / std::max(1.0, std::fabs(want)));
     }
     EXPECT_LT(worst, 1e-6);
 }
@@ -177,11 +319,11 @@ TEST(LanesExpTest, MatchExp2ExpAndPow) {
     double worst2 = 0, worst_e = 0, worst_pow = 0;
     for (double x = -125.9; x < 126.9; x += 0.00731) {
         const double got = shared::fv_lanes_exp2(float(x)), want = std::exp2(double(float(x)));
-        worst2 = std::max(worst2, std::fabs(got - want) / want);
+        worst2 = test::worseOf(worst2, std::fabs(got - want) / want);
     }
     for (double x = -80; x < 80; x += 0.00377) {
         const double got = shared::fv_lanes_exp(float(x)), want = std::exp(double(float(x)));
-        worst_e = std::max(worst_e, std::fabs(got - want) / want);
+        worst_e = test::worseOf(worst_e, std::fabs(got - want) / want);
     }
     // absolute errors: the term is added to colours in [0, 1]. Whole exponents
     // go by repeated squaring, whose relative error grows to about y ulps
@@ -195,9 +337,9 @@ TEST(LanesExpTest, MatchExp2ExpAndPow) {
         for (float y : {1.0f, 3.0f, 7.5f, 24.0f, 128.0f, 1024.0f, 1500.0f}) {
             const double got = shared::fv_lanes_pow(float(b), y), want = std::pow(double(float(b)), double(y));
             if (y == std::floor(y) && y <= 1024.0f)
-                worst_squared = std::max(worst_squared, std::fabs(got - want) / (y * std::ldexp(1.0, -23)));
+                worst_squared = test::worseOf(worst_squared, std::fabs(got - want) / (y * std::ldexp(1.0, -23)));
             else
-                worst_pow = std::max(worst_pow, std::fabs(got - want));
+                worst_pow = test::worseOf(worst_pow, std::fabs(got - want));
         }
     EXPECT_LT(worst_squared, 1.0);
     EXPECT_LT(worst2, 4e-7);

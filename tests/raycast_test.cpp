@@ -304,7 +304,7 @@ TEST_P(IsosurfaceNormalTest, NormalsAreRadial) {
                                        std::to_string(g.x) + ", " + std::to_string(g.y) + ", " + std::to_string(g.z) + ")";
                 continue;
             }
-            worst = std::max(worst, std::acos(std::clamp(cosang, -1.0, 1.0)) * 180 / M_PI);
+            worst = test::worseOf(worst, std::acos(std::clamp(cosang, -1.0, 1.0)) * 180 / M_PI);
         }
     EXPECT_GT(hits, 1000);
     EXPECT_EQ(degenerate, 0) << "hits whose gradient is zero or not finite; first: " << first_degenerate;

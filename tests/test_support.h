@@ -1,6 +1,8 @@
 #pragma once
 // Shared helpers for the renderer tests: backends, synthetic lattices and
 // scenes with known answers, and image comparison that writes EXRs on failure.
+#include <algorithm>
+#include <cmath>
 #include <functional>
 #include <memory>
 #include <string>
@@ -43,6 +45,10 @@ Scene denseScene(int n, int image_n);
 // faintly opaque from -0.5 up: skipping does its lookups everywhere.
 HostLattice denseLatticeWithEmptyCorner(int n);
 Scene denseSceneWithEmptyCorner(int n, int image_n);
+
+// The larger of a running worst error and a new one, a NaN counting as infinitely bad:
+// std::max(worst, NaN) keeps `worst`, so a NaN error would vanish from a check.
+inline double worseOf(double worst, double error) { return std::isnan(error) ? INFINITY : std::max(worst, error); }
 
 // A NaN or infinity in either image's colour, or a NaN depth, makes the
 // difference infinite (max_abs and mean_abs) and its pixel not within, so every

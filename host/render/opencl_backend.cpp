@@ -453,4 +453,31 @@ std::vector<unsigned> OpenClBackend::probeLayout() {
     return {out.begin(), out.end()};
 }
 
+HostBrickPool OpenClBackend::readBrickPool() {
+    if (s_->dims[0] == 0) throw RuntimeError("readBrickPool: no lattice has been generated or set");
+    HostBrickPool p;
+    p.layout = s_->layout;
+    p.slots = s_->slots;
+    residentAll(p.layout, p.slots, p.page_table, p.slot_brick);  // as buildBricks uploaded them
+    const std::size_t n = std::size_t(p.slots) * p.layout.slotVoxels();
+    p.values.resize(n);
+    p.gradients.resize(n);
+    p.periods.resize(n);
+    p.slot_periodic.resize(std::size_t(p.slots) + FV_BYTE_GATHER_PAD);
+    try {
+        s_->queue.enqueueReadBuffer(s_->pool_values, CL_FALSE, 0, n * sizeof(float), p.values.data());
+        s_->queue.enqueueReadBuffer(s_->pool_gradients, CL_FALSE, 0, n * sizeof(std::uint32_t), p.gradients.data());
+        s_->queue.enqueueReadBuffer(s_->pool_periods, CL_FALSE, 0, n, p.periods.data());
+        s_->queue.enqueueReadBuffer(s_->slot_periodic, CL_TRUE, 0, p.slot_periodic.size(), p.slot_periodic.data());
+    } catch (const cl::Error& e) {
+        cl_util::rethrow(e, "reading the brick pool back");
+    }
+    return p;
+}
+
+std::vector<float> OpenClBackend::macroMinMax(int shift) {
+    if (s_->dims[0] == 0) throw RuntimeError("macroMinMax: no lattice has been generated or set");
+    return s_->minmaxAt(shift);
+}
+
 }  // namespace fracvol

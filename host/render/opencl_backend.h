@@ -7,6 +7,8 @@
 
 namespace fracvol {
 
+struct HostBrickPool;  // host/render/brick_pool.h
+
 class OpenClBackend : public RenderBackend {
 public:
     // `device_selector` as for cl_util::selectDevice; `extra_build_options` are appended to every
@@ -30,6 +32,14 @@ public:
 
     // Sizes and offsets of the shared structs as the device compiler lays them out.
     std::vector<unsigned> probeLayout();
+
+    // Read-backs of what the volume kernels left on the device, for tests that compare each kernel
+    // with its host twin (the gradients fv_voxel_gradients computed come back with readLattice):
+    // the brick pool fv_build_bricks filled, with the host's page table and slot list (all resident);
+    HostBrickPool readBrickPool();
+    // the min/max fv_macro_minmax_cells computes for cells of 1 << shift voxels over the lattice held,
+    // 2 per cell (min, max), x fastest (the layout of MacroGrid::minmax).
+    std::vector<float> macroMinMax(int shift);
 
 private:
     struct State;
