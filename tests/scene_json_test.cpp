@@ -552,6 +552,13 @@ TEST(SceneJsonEcho, LongKeysAndValuesAreQuotedShortly) {
     EXPECT_LT(m.size(), 800u) << m.substr(0, 800);
 }
 
+TEST(SceneJsonEcho, AHugeNumberInAFileIsQuotedShortly) {
+    const auto path = writeTemp("bignum.json", "{\"render\": {\"width\": " + std::string(1000000, '7') + "}}");
+    const std::string m = inputErrorOf([&] { loadSceneFile(path, defaultScene()); });
+    EXPECT_MESSAGE_HAS(m, "bignum.json:1:22: malformed JSON: number overflow");
+    EXPECT_LT(m.size(), 600u) << m.substr(0, 600);
+}
+
 TEST(SceneJsonEcho, ControlCharactersInKeysAreEscaped) {
     const std::string m = errorOfJson("{\"render\": {\"a\\u001b[31mred\": 1}}");
     EXPECT_EQ(m.find('\x1b'), std::string::npos) << "an ESC reached the message";

@@ -19,8 +19,10 @@ void Reader::object(const Node& n, std::initializer_list<Field> fields) const {
         bool known = std::any_of(fields.begin(), fields.end(), [&](const Field& f) { return key == f.key; });
         if (known) continue;
         std::string message = source_ + ": unknown key '" + childPath(n.path, key) + "'";
+        // a typo is a few characters off a real key; a megabyte key is no typo, and its edit
+        // distance would take seconds
         for (const auto& f : fields) {
-            if (editDistance(key, f.key) <= 2) {
+            if (key.size() <= 64 && editDistance(key, f.key) <= 2) {
                 message += " (did you mean '" + childPath(n.path, f.key) + "'?)";
                 break;
             }
