@@ -13,25 +13,14 @@
 
 #include "host/render/frame_params.h"
 #include "kernels/shared/raycast_lanes.h"
+#include "tests/oracle/vec3.h"
 #include "tests/test_support.h"
 
 namespace fracvol {
 namespace {
 
-Vec3 add(const Vec3& a, const Vec3& b) { return {a[0] + b[0], a[1] + b[1], a[2] + b[2]}; }
-Vec3 sub(const Vec3& a, const Vec3& b) { return {a[0] - b[0], a[1] - b[1], a[2] - b[2]}; }
-Vec3 mul(const Vec3& a, double s) { return {a[0] * s, a[1] * s, a[2] * s}; }
-double dot3(const Vec3& a, const Vec3& b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
-double norm3(const Vec3& a) { return std::sqrt(dot3(a, a)); }
-Vec3 unit(const Vec3& a) { return mul(a, 1.0 / norm3(a)); }
-Vec3 cross3(const Vec3& a, const Vec3& b) {
-    return {a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]};
-}
-std::string str(const Vec3& a) {
-    std::ostringstream o;
-    o << "(" << a[0] << ", " << a[1] << ", " << a[2] << ")";
-    return o.str();
-}
+using namespace oracle;  // double-precision vector arithmetic
+
 
 // The formula of the file comment.
 struct Pinhole {

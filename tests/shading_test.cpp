@@ -18,28 +18,18 @@
 
 #include "host/render/frame_params.h"
 #include "kernels/shared/raycast_lanes.h"
+#include "tests/oracle/vec3.h"
 #include "tests/test_support.h"
 
 namespace fracvol {
 namespace {
 
-Vec3 add(const Vec3& a, const Vec3& b) { return {a[0] + b[0], a[1] + b[1], a[2] + b[2]}; }
-Vec3 sub(const Vec3& a, const Vec3& b) { return {a[0] - b[0], a[1] - b[1], a[2] - b[2]}; }
-Vec3 mul(const Vec3& a, double s) { return {a[0] * s, a[1] * s, a[2] * s}; }
-double dot3(const Vec3& a, const Vec3& b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
-Vec3 unit(const Vec3& a) { return mul(a, 1.0 / std::sqrt(dot3(a, a))); }
-Vec3 cross3(const Vec3& a, const Vec3& b) {
-    return {a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]};
-}
+using namespace oracle;  // double-precision vector arithmetic
+
 // a rotated by `deg` about the unit axis k (Rodrigues)
 Vec3 rotate(const Vec3& a, const Vec3& k, double deg) {
     const double t = deg * std::numbers::pi / 180, c = std::cos(t), s = std::sin(t);
     return add(add(mul(a, c), mul(cross3(k, a), s)), mul(k, dot3(k, a) * (1 - c)));
-}
-std::string str(const Vec3& a) {
-    std::ostringstream o;
-    o << "(" << a[0] << ", " << a[1] << ", " << a[2] << ")";
-    return o.str();
 }
 
 // The formula of the file comment, for unit n (already facing the viewer), v and light directions.
@@ -136,64 +126,59 @@ std::vector<Light> randomLights(std::mt19937& rng, int count) {
 
 shared::float4 f4(const Vec3& a) { return shared::float4{float(a[0]), float(a[1]), float(a[2]), 0.0f}; }
 
+// Runs check(scene, P, case, want, label) for every configuration the formula
+// tests cover: both models, integer and fractional shininess, one to three
+// random lights with and without the headlight, and the random normals, views
+// and colours of directCases; `want` is the formula's colour.
+template <class Check>
+void forEachShadingCase(std::mt19937& rng, Check&& check) {
+    for (ShadingModel model : {ShadingModel::Phong, ShadingModel::BlinnPhong})
+        for (double shininess : {8.0, 12.5})
+            for (int lights = 1; lights <= 3; ++lights)
+                for (bool headlight : {false, true}) {
+                    Scene s = anisotropicScene(model);
+                    s.shading.shininess = shininess;
+                    s.shading.lights = randomLights(rng, lights);
+                    s.shading.headlight = headlight;
+                    const FvRenderParams P = makeRenderParams(s);
+                    const Vec3 forward{P.forward.x, P.forward.y, P.forward.z};
+                    for (const DirectCase& c : directCases(P, rng)) {
+                        const Vec3 want = expectedLit(s.shading, c.rgb, normalFacing(mul(c.n, -1), c.v), c.v, forward);
+                        std::ostringstream label;
+                        label << modelName(model) << " shininess " << shininess << " lights " << lights << " headlight "
+                              << headlight << " n " << str(c.n) << " v " << str(c.v) << " rgb " << str(c.rgb);
+                        check(P, c, want, label.str());
+                        if (::testing::Test::HasFatalFailure()) return;
+                    }
+                }
+}
+
 // Truth: fv_shade (isosurface and back-to-front marches) is the formula, within
 // 2e-5 (float against double), for both models, one to three lights with and
 // without the headlight, integer and fractional shininess.
 TEST(ShadingFormulaTest, PerPixelShadeIsPhongOrBlinnPhong) {
     std::mt19937 rng(11);
-    for (ShadingModel model : {ShadingModel::Phong, ShadingModel::BlinnPhong})
-        for (double shininess : {8.0, 12.5})
-            for (int lights = 1; lights <= 3; ++lights)
-                for (bool headlight : {false, true}) {
-                    Scene s = anisotropicScene(model);
-                    s.shading.shininess = shininess;
-                    s.shading.lights = randomLights(rng, lights);
-                    s.shading.headlight = headlight;
-                    const FvRenderParams P = makeRenderParams(s);
-                    const Vec3 forward{P.forward.x, P.forward.y, P.forward.z};
-                    for (const DirectCase& c : directCases(P, rng)) {
-                        const shared::float4 got = shared::fv_shade(&P, f4(c.rgb), f4(c.g_voxel), f4(c.v), 1.0f);
-                        const Vec3 want = expectedLit(s.shading, c.rgb, normalFacing(mul(c.n, -1), c.v), c.v, forward);
-                        const float g3[3] = {got.x, got.y, got.z};
-                        for (int ch = 0; ch < 3; ++ch)
-                            ASSERT_NEAR(g3[ch], want[ch], 2e-5)
-                                << modelName(model) << " shininess " << shininess << " lights " << lights
-                                << " headlight " << headlight << " channel " << ch << " n " << str(c.n) << " v "
-                                << str(c.v) << " rgb " << str(c.rgb);
-                    }
-                }
+    forEachShadingCase(rng, [](const FvRenderParams& P, const DirectCase& c, const Vec3& want, const std::string& label) {
+        const shared::float4 got = shared::fv_shade(&P, f4(c.rgb), f4(c.g_voxel), f4(c.v), 1.0f);
+        const float g3[3] = {got.x, got.y, got.z};
+        for (int ch = 0; ch < 3; ++ch) ASSERT_NEAR(g3[ch], want[ch], 2e-5) << label << " channel " << ch;
+    });
 }
 
 // Truth: fv_shade_lanes (front-to-back packets) is the same formula, within 2e-5.
 TEST(ShadingFormulaTest, PacketShadeIsPhongOrBlinnPhong) {
     std::mt19937 rng(12);
-    for (ShadingModel model : {ShadingModel::Phong, ShadingModel::BlinnPhong})
-        for (double shininess : {8.0, 12.5})
-            for (int lights = 1; lights <= 3; ++lights)
-                for (bool headlight : {false, true}) {
-                    Scene s = anisotropicScene(model);
-                    s.shading.shininess = shininess;
-                    s.shading.lights = randomLights(rng, lights);
-                    s.shading.headlight = headlight;
-                    const FvRenderParams P = makeRenderParams(s);
-                    const Vec3 forward{P.forward.x, P.forward.y, P.forward.z};
-                    for (const DirectCase& c : directCases(P, rng)) {
-                        shared::FvRayLanes r{};
-                        r.ex = float(c.v[0]);
-                        r.ey = float(c.v[1]);
-                        r.ez = float(c.v[2]);
-                        float cr = float(c.rgb[0]), cg = float(c.rgb[1]), cb = float(c.rgb[2]);
-                        shared::fv_shade_lanes(&P, &r, float(c.g_voxel[0]), float(c.g_voxel[1]), float(c.g_voxel[2]),
-                                               FV_MASK_TRUE, &cr, &cg, &cb);
-                        const Vec3 want = expectedLit(s.shading, c.rgb, normalFacing(mul(c.n, -1), c.v), c.v, forward);
-                        const float g3[3] = {cr, cg, cb};
-                        for (int ch = 0; ch < 3; ++ch)
-                            ASSERT_NEAR(g3[ch], want[ch], 2e-5)
-                                << modelName(model) << " shininess " << shininess << " lights " << lights
-                                << " headlight " << headlight << " channel " << ch << " n " << str(c.n) << " v "
-                                << str(c.v) << " rgb " << str(c.rgb);
-                    }
-                }
+    forEachShadingCase(rng, [](const FvRenderParams& P, const DirectCase& c, const Vec3& want, const std::string& label) {
+        shared::FvRayLanes r{};
+        r.ex = float(c.v[0]);
+        r.ey = float(c.v[1]);
+        r.ez = float(c.v[2]);
+        float cr = float(c.rgb[0]), cg = float(c.rgb[1]), cb = float(c.rgb[2]);
+        shared::fv_shade_lanes(&P, &r, float(c.g_voxel[0]), float(c.g_voxel[1]), float(c.g_voxel[2]), FV_MASK_TRUE, &cr,
+                               &cg, &cb);
+        const float g3[3] = {cr, cg, cb};
+        for (int ch = 0; ch < 3; ++ch) ASSERT_NEAR(g3[ch], want[ch], 2e-5) << label << " channel " << ch;
+    });
 }
 
 // ---------------------------------------------------------------------------
