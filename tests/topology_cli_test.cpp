@@ -383,7 +383,7 @@ TEST_F(TopologyCli, CsvRowMatchesTheLibrarysMetrics) {
 }
 
 // The table's rows without the AMP row, whose eight searches would double the test's time; the
-// AMP entries are checked for the sizes that search fast, and against the seed and the bound for
+// AMP entries are checked for the sizes that search fast, and against the paper and the bound for
 // the rest.
 const std::vector<topo::Kind> kNonAmpKinds = [] {
     std::vector<topo::Kind> kinds;
@@ -394,17 +394,27 @@ const std::vector<topo::Kind> kNonAmpKinds = [] {
 }();
 constexpr int kAmpCheckedUpTo = 23;
 
+// What the tables should show, from the library: every non-AMP entry, and the AMP metrics for the
+// sizes up to kAmpCheckedUpTo (searched here while the command searches its own).
+struct LibraryTables {
+    std::vector<topo::TableEntry> entries;
+    std::map<int, topo::Metrics> amp;
+};
+LibraryTables libraryTables() {
+    LibraryTables t{topo::computePaperTables(kNonAmpKinds), {}};
+    for (int n : topo::kPaperSizes) {
+        if (n <= kAmpCheckedUpTo) t.amp[n] = topo::computeMetrics(topo::searchAmp(n));
+    }
+    return t;
+}
+
 // Truth: computePaperTables() for every row but AMP, computeMetrics(searchAmp(N)) for AMP up to
-// kAmpCheckedUpTo nodes, and for all AMP sizes the seed's diameter (never exceeded) and the
+// kAmpCheckedUpTo nodes, and for all AMP sizes the paper's diameter (never exceeded) and the
 // Moore-type bound (never beaten). One row per existing configuration, in table order.
 TEST_F(TopologyCli, TableCsvMatchesTheLibrary) {
     // The command's AMP searches run while this process computes its own.
     Process command("--table --csv", dir_ / "table.err");
-    const auto entries = topo::computePaperTables(kNonAmpKinds);
-    std::map<int, topo::Metrics> amp;
-    for (int n : topo::kPaperSizes) {
-        if (n <= kAmpCheckedUpTo) amp[n] = topo::computeMetrics(topo::searchAmp(n));
-    }
+    auto [entries, amp] = libraryTables();
     const RunResult r = command.wait();
     ASSERT_EQ(r.code, 0) << r.err;
     const auto lines = splitLines(r.out);
@@ -447,7 +457,7 @@ TEST_F(TopologyCli, TableCsvMatchesTheLibrary) {
 }
 
 // One cell of the printed tables: "-" or a value, "^" where the 64-node hypercube stands in the
-// 63 column, "[x]" where the computed value differs from the seed's x.
+// 63 column, "[x]" where the computed value differs from the paper's x.
 struct Cell {
     std::string value;
     bool substituted = false;
@@ -470,16 +480,12 @@ Cell parseCell(const std::string& text) {
     return cell;
 }
 
-// Truth: as the CSV test, and the seed's printed values (paper_tables.h) for the brackets: a
+// Truth: as the CSV test, and the paper's printed values (paper_tables.h) for the brackets: a
 // bracket appears exactly where the library says the computed value differs, and shows the
-// seed's value.
+// paper's value.
 TEST_F(TopologyCli, PrintedTablesMatchTheLibrary) {
     Process command("--table", dir_ / "table.err");
-    const auto entries = topo::computePaperTables(kNonAmpKinds);
-    std::map<int, topo::Metrics> amp;
-    for (int n : topo::kPaperSizes) {
-        if (n <= kAmpCheckedUpTo) amp[n] = topo::computeMetrics(topo::searchAmp(n));
-    }
+    auto [entries, amp] = libraryTables();
     const RunResult r = command.wait();
     ASSERT_EQ(r.code, 0) << r.err;
     const auto lines = splitLines(r.out);

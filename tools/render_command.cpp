@@ -80,13 +80,12 @@ int run(const RenderOptions& o) {
     if (o.height) sets.push_back(pixelCountSet("--height", "render.height", *o.height));
     if (!sets.empty()) scene = applySceneOverrides(scene, sets);
 
-    // everything that can be refused is refused before the long work starts
+    // everything that can be refused is refused before the long work starts: the outputs here,
+    // the frame and lattice sizes by renderScene before it makes anything
     checkDistinctOutputs(o.output, o.stats_json);
     checkOutputWritable(o.output);
     if (!o.stats_json.empty()) checkCanCreateBeside(o.stats_json, "--stats-json");
     auto backend = makeBackend(o.backend, deviceSelector(o));
-    backend->configureBricks(scene.lattice.brick_size);  // the memory check depends on it
-    checkSceneFits(scene, *backend);
 
     const bool progress = !o.quiet && stderrIsTerminal();
     RenderResult result = renderScene(scene, *backend, progress);

@@ -201,11 +201,7 @@ ImageFormat imageFormatFor(const fs::path& path) {
 
 void checkOutputWritable(const fs::path& path) {
     imageFormatFor(path);
-    std::error_code ec;
-    if (fs::is_directory(path, ec)) {
-        throw InputError("output " + quoted(path) + ": is a directory");
-    }
-    checkCanCreateBeside(path, "output");
+    checkCanCreateBeside(path, "output");  // also refuses a directory, a block device or a socket there
 }
 
 void writeImage(const fs::path& path, const Image& img, const std::array<float, 3>& background) {

@@ -35,6 +35,7 @@ void checkFrameFitsMemory(int width, int height, std::uint64_t host_bytes);
 // checkFrameFitsMemory with this machine's memory, then the backend's checkLatticeFits.
 void checkSceneFits(const Scene& scene, const RenderBackend& backend);
 
+// Configures the bricks and refuses what does not fit (checkSceneFits) before making anything;
 // show_progress: draw progress bars on stderr.
 RenderResult renderScene(const Scene& scene, RenderBackend& backend, bool show_progress);
 

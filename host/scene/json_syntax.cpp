@@ -137,4 +137,11 @@ json parseJsonStrictly(const std::string& text, const std::string& source) {
     }
 }
 
+std::optional<json> parseJsonIfJson(const std::string& text, const std::string& source) {
+    SyntaxChecker checker;
+    if (text.find('\0') == std::string::npos && json::sax_parse(text, &checker)) return json::parse(text);
+    if (!checker.duplicate().empty()) throw InputError(source + ": duplicate key '" + checker.duplicate() + "'");
+    return std::nullopt;
+}
+
 }  // namespace fracvol::scene_io

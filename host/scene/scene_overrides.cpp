@@ -84,9 +84,8 @@ void applySceneOverride(nlohmann::json& doc, const std::string& assignment) {
     // JSON if it parses (numbers, booleans, arrays, objects, "quoted"), else the
     // raw text as a string, so enum values need no shell-escaped quotes.
     // JSON values are held to the file's rules (no duplicate keys).
-    json value = json::parse(text, nullptr, /*allow_exceptions=*/false);
-    if (!value.is_discarded()) value = scene_io::parseJsonStrictly(text, source);
-    *node = value.is_discarded() ? json(text) : std::move(value);
+    std::optional<json> value = scene_io::parseJsonIfJson(text, source);
+    *node = value ? std::move(*value) : json(text);
 }
 
 Scene applySceneOverrides(const Scene& base, const std::vector<std::string>& assignments) {

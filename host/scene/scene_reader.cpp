@@ -311,9 +311,10 @@ void validateScene(const Scene& s, const Reader& r) {
         }
         for (std::size_t a = 0; a < 3; ++a)
             voxels_per_world = std::max(voxels_per_world, (l.dims[a] - 1) / (l.box_max[a] - l.box_min[a]));
+        const double box_samples = far * voxels_per_world / s.render.step;
         const double samples = (far + ortho_extra) * voxels_per_world / s.render.step;
         const double limit = kMaxSamplesFromEye - 4096;
-        if (!(samples <= limit) && far * voxels_per_world / s.render.step <= limit) {
+        if (!(samples <= limit) && box_samples <= limit) {
             // the box alone is near enough: the orthographic image is what is too large
             r.fail("camera.ortho_height", "an orthographic image of height " + formatNumber(c.ortho_height) +
                                               " puts its corner rays up to " + formatNumber(samples) +
