@@ -15,6 +15,7 @@ target_compile_options(fracvol_cl PRIVATE ${FRACVOL_WARNINGS})
 
 add_library(fracvol_render STATIC
   common/progress_bar.cpp
+  render/backend.cpp
   render/frame_params.cpp
   render/brick_pool.cpp
   render/macro_grid.cpp
@@ -26,3 +27,4 @@ target_link_libraries(fracvol_render PUBLIC fracvol_cl fracvol_kernels fracvol_i
                       Imath::Imath nlohmann_json::nlohmann_json Threads::Threads)
 # The twin compiles kernels/shared/*.h: same evaluation order as the device.
 target_compile_options(fracvol_render PRIVATE ${FRACVOL_WARNINGS} ${FRACVOL_FP})
+add_subdirectory(distrib)

@@ -5,5 +5,6 @@
 #include "fractal.cl"
 #include "gradient.cl"
 #include "brick.cl"
+#include "brick_source.cl"
 #include "macro_grid.cl"
 #include "kernel_path.cl"

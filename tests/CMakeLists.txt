@@ -42,6 +42,7 @@ fracvol_test(memory_fit_test LIBS fracvol_render)
 fracvol_test(shading_test OPENCL LIBS fracvol_test_support)
 fracvol_test(camera_test OPENCL LIBS fracvol_test_support)
 fracvol_test(volume_kernels_test OPENCL LIBS fracvol_test_support)
+fracvol_test(distrib_test LIBS fracvol_distrib)
 fracvol_test(topology_cli_test LIBS fracvol_topology nlohmann_json::nlohmann_json)
 add_dependencies(topology_cli_test fracvol)
 

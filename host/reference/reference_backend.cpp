@@ -12,6 +12,7 @@
 #include "host/render/frame_params.h"
 #include "host/render/macro_grid.h"
 #include "host/render/tiles.h"
+#include "kernels/shared/brick_source.h"
 #include "kernels/shared/fractal.h"
 #include "kernels/shared/raycast_lanes.h"
 
@@ -72,7 +73,7 @@ void ReferenceBackend::configureBricks(int brick_size, int pool_slots) {
 
 double ReferenceBackend::buildBricks() {
     const auto t0 = Clock::now();
-    pool_ = buildBrickPool(lattice_, brick_size_, pool_request_, threads_);
+    pools_[0] = buildBrickPool(lattice_, brick_size_, pool_request_, threads_);
     return secondsSince(t0);
 }
 
@@ -149,74 +150,187 @@ void ReferenceBackend::computeGradients() {
     });
 }
 
-FrameStats ReferenceBackend::render(const FvRenderParams& p, const std::vector<FvLutEntry>& lut,
-                                    const std::vector<float4>& palette, Image& out, const ProgressFn& progress) {
-    if (lattice_.values.empty()) throw RuntimeError("render: no lattice has been generated or set");
-    const auto t0 = Clock::now();
-    out.width = p.width;
-    out.height = p.height;
-    out.rgba.assign(std::size_t(p.width) * p.height * 4, 0.0f);
-    out.depth.assign(std::size_t(p.width) * p.height, 0.0f);
+HostBrickPool& ReferenceBackend::pool(int id) {
+    if (id < 0 || id >= static_cast<int>(pools_.size()) || pools_[id].slots == 0)
+        throw RuntimeError("brick pool " + std::to_string(id) + " does not exist");
+    return pools_[id];
+}
 
-    // skip: occupancy of the macro cells under this transfer function
-    const FrameSkipping none;
-    const FrameSkipping* skipping = &none;  // empty tables: the frame does not skip
-    double skip_setup = 0;
-    if (p.skip_empty) {
-        const auto ts = Clock::now();
-        if (grid_.shift != p.macro_shift) grid_ = buildMacroGrid(lattice_.values, lattice_.dims, p.macro_shift);
-        skipping = &grid_.skipping.get(grid_, lut, p);
-        skip_setup = secondsSince(ts);
-    }
-    const std::vector<std::uint8_t>& occupancy = skipping->occupancy;
-    const std::vector<std::uint32_t>& sub_masks = skipping->sub_masks;
-    const std::vector<std::uint32_t> lut_words = packLut(lut);
-    std::vector<std::uint8_t> touched(std::size_t(pool_.layout.count()), 0);
-    unsigned status = 0;
-    shared::FvVolumeView view = brickedView(pool_, touched.data(), &status);
-    // without occupancy in the view the march takes every sample (as the kernel with skip_empty 0)
-    if (!occupancy.empty()) view = skippingView(view, grid_, occupancy.data(), sub_masks.empty() ? nullptr : sub_masks.data());
-    const auto tiles = cutIntoTiles(p.width, p.height, 32);
-    std::atomic<std::uint64_t> samples{0}, skipped{0}, visited{0};
-    std::atomic<int> done{0};
-    std::mutex progress_mutex;
-    parallelFor(threads_, static_cast<int>(tiles.size()), [&](int t) {
-        const Tile& tile = tiles[t];
-        std::uint64_t local = 0, local_skipped = 0, local_cells = 0;
-        for (int py = tile.y; py < tile.y + tile.height; ++py)
-            for (int px = tile.x; px < tile.x + tile.width; ++px) {
-                const auto pix = renderPixel(p, lut_words, palette, view, px, py);
-                const std::size_t i = std::size_t(px) + std::size_t(p.width) * py;
-                out.rgba[4 * i + 0] = pix.rgba.x;
-                out.rgba[4 * i + 1] = pix.rgba.y;
-                out.rgba[4 * i + 2] = pix.rgba.z;
-                out.rgba[4 * i + 3] = pix.rgba.w;
-                out.depth[i] = pix.depth;
-                local += pix.samples;
-                local_skipped += pix.skipped;
-                local_cells += pix.cells;
-            }
-        samples += local;
-        skipped += local_skipped;
-        visited += local_cells;
-        const int finished = ++done;
-        if (progress) {
-            std::lock_guard lock(progress_mutex);
-            progress(double(finished) / tiles.size());
+const HostBrickPool& ReferenceBackend::brickPool(int id) const {
+    return const_cast<ReferenceBackend*>(this)->pool(id);
+}
+
+int ReferenceBackend::createPool(const BrickLayout& layout, int slots) {
+    poolSlots(layout, slots);  // the int indexing
+    HostBrickPool p;
+    p.layout = layout;
+    p.slots = slots;
+    const std::size_t n = std::size_t(slots) * layout.slotVoxels();
+    p.values.assign(n, 0.0f);
+    p.gradients.assign(n, FV_GRADIENT_ZERO);
+    p.periods.assign(n + FV_BYTE_GATHER_PAD, 0);
+    p.slot_periodic.assign(std::size_t(slots) + FV_BYTE_GATHER_PAD, 0);
+    pools_.push_back(std::move(p));
+    return static_cast<int>(pools_.size()) - 1;
+}
+
+ProducedBricks ReferenceBackend::produceFractalBricks(const FvFractalParams& p, int pool_id,
+                                                      const std::vector<BrickPlacement>& placements, int cell_shift) {
+    HostBrickPool& target = pool(pool_id);
+    const BrickLayout& layout = target.layout;
+    if (cell_shift < 1 || cell_shift > layout.shift)
+        throw RuntimeError("produceFractalBricks: cell shift " + std::to_string(cell_shift) + " outside [1, " +
+                           std::to_string(layout.shift) + "]");
+    for (const BrickPlacement& pl : placements)
+        if (pl.brick < 0 || pl.brick >= layout.count() || pl.slot < 0 || pl.slot >= target.slots)
+            throw RuntimeError("produceFractalBricks: brick " + std::to_string(pl.brick) + " in slot " +
+                               std::to_string(pl.slot) + " is outside the pool");
+    const auto t0 = Clock::now();
+    ProducedBricks out;
+    const int per = shared::fv_brick_cells_along(layout.shift, cell_shift);
+    const std::size_t cells = std::size_t(per) * per * per;
+    out.cell_minmax.resize(2 * cells * placements.size());
+    const int nx = layout.dims[0], ny = layout.dims[1], nz = layout.dims[2], shift = layout.shift;
+    const int E = shared::fv_apron_edge(shift), e = shared::fv_slot_edge(shift);
+    std::vector<std::uint64_t> iterations(placements.size(), 0);
+    parallelFor(threads_, static_cast<int>(placements.size()), [&](int k) {
+        const BrickPlacement pl = placements[k];
+        const shared::FvBrickId id = shared::fv_brick_id(pl.brick, nx, ny, nz, shift);
+        const int ox = shared::fv_brick_origin(id.x, shift, 0), oy = shared::fv_brick_origin(id.y, shift, 0),
+                  oz = shared::fv_brick_origin(id.z, shift, 0);
+        std::vector<float> values(std::size_t(E) * E * E);
+        std::vector<std::uint8_t> periods(values.size());
+        std::uint64_t its = 0;
+        for (int jz = 0; jz < E; ++jz)
+            for (int jy = 0; jy < E; ++jy)
+                for (int jx = 0; jx < E; ++jx) {
+                    // the expressions of fv_fractal_apron (and so of the flat lattice), one lane
+                    const int gx = shared::fv_apron_voxel(ox, jx, nx), gy = shared::fv_apron_voxel(oy, jy, ny),
+                              gz = shared::fv_apron_voxel(oz, jz, nz);
+                    const auto f = shared::fv_fractal_lanes(&p, p.box_min.x + float(gx) * p.spacing.x,
+                                                            p.box_min.y + float(gy) * p.spacing.y,
+                                                            p.box_min.z + float(gz) * p.spacing.z);
+                    const std::size_t i = std::size_t(jx) + std::size_t(E) * (jy + std::size_t(E) * jz);
+                    values[i] = f.value;
+                    periods[i] = static_cast<std::uint8_t>(std::min(f.period, 255));
+                    its += static_cast<std::uint64_t>(f.iterations);
+                }
+        iterations[k] = its;
+        target.slot_periodic[pl.slot] = 0;
+        for (int lz = 0; lz < e; ++lz)
+            for (int ly = 0; ly < e; ++ly)
+                shared::fv_brick_fill_row_from_apron(values.data(), periods.data(), nx, ny, nz, shift, pl.brick,
+                                                     pl.slot, ly, lz, target.values.data(), target.gradients.data(),
+                                                     target.periods.data(), target.slot_periodic.data());
+        float* mm = out.cell_minmax.data() + 2 * cells * k;
+        for (int c = 0; c < static_cast<int>(cells); ++c) {
+            mm[2 * c] = FV_INFINITY;
+            mm[2 * c + 1] = -FV_INFINITY;
+            shared::fv_slot_cell_minmax(target.values.data(), pl.slot, nx, ny, nz, shift, pl.brick, cell_shift,
+                                        c % per, (c / per) % per, c / (per * per), &mm[2 * c], &mm[2 * c + 1]);
         }
     });
-    FrameStats s;
-    s.rays = std::uint64_t(p.width) * p.height;
-    s.samples = samples;
-    s.samples_skipped = skipped;
-    s.cells_visited = visited;
-    s.seconds = secondsSince(t0) - skip_setup;
-    s.skip_setup_seconds = skip_setup;
+    for (auto v : iterations) out.iterations += v;
+    out.seconds = secondsSince(t0);
+    return out;
+}
+
+void ReferenceBackend::copyBrick(int from_pool, int from_slot, int to_pool, int to_slot) {
+    HostBrickPool& a = pool(from_pool);
+    HostBrickPool& b = pool(to_pool);
+    if (a.layout.shift != b.layout.shift || a.layout.dims != b.layout.dims)
+        throw RuntimeError("copyBrick: the pools hold bricks of different layouts");
+    if (from_slot < 0 || from_slot >= a.slots || to_slot < 0 || to_slot >= b.slots)
+        throw RuntimeError("copyBrick: slot outside its pool");
+    const std::size_t v = a.layout.slotVoxels();
+    std::copy_n(a.values.begin() + from_slot * v, v, b.values.begin() + to_slot * v);
+    std::copy_n(a.gradients.begin() + from_slot * v, v, b.gradients.begin() + to_slot * v);
+    std::copy_n(a.periods.begin() + from_slot * v, v, b.periods.begin() + to_slot * v);
+    b.slot_periodic[to_slot] = a.slot_periodic[from_slot];
+}
+
+MacroGrid& ReferenceBackend::latticeMacroGrid(int shift) {
+    if (lattice_.values.empty()) throw RuntimeError("render: no lattice has been generated or set");
+    if (grid_.shift != shift) grid_ = buildMacroGrid(lattice_.values, lattice_.dims, shift);
+    return grid_;
+}
+
+void ReferenceBackend::beginFrame(const FvRenderParams& p, const std::vector<FvLutEntry>& lut,
+                                  const std::vector<float4>& palette, const FrameSkipping& skipping) {
+    frame_ = Frame{};
+    frame_.params = p;
+    frame_.lut_words = packLut(lut);
+    frame_.palette = palette;
+    frame_.skipping = skipping;
+    frame_.cells.shift = p.macro_shift;
+    frame_.cells.cells = macroCells({p.dims_x, p.dims_y, p.dims_z}, p.macro_shift);
+    frame_.image.width = p.width;
+    frame_.image.height = p.height;
+    frame_.image.rgba.assign(std::size_t(p.width) * p.height * 4, 0.0f);
+    frame_.image.depth.assign(std::size_t(p.width) * p.height, 0.0f);
+    frame_.active = true;
+}
+
+TileCounts ReferenceBackend::renderTile(const Tile& tile, int pool_id, const std::vector<int>& page_table) {
+    if (!frame_.active) throw RuntimeError("renderTile: no frame has begun");
+    const HostBrickPool& src = pool(pool_id);
+    const int count = src.layout.count();
+    if (static_cast<int>(page_table.size()) != count)
+        throw RuntimeError("renderTile: a page table of " + std::to_string(page_table.size()) + " entries for " +
+                           std::to_string(count) + " bricks");
+    const auto t0 = Clock::now();
+    const FvRenderParams& p = frame_.params;
+    std::vector<std::uint8_t> touched(std::size_t(count), 0);
+    unsigned status = 0;
+    std::mutex merge_mutex;
+    std::vector<std::uint64_t> row_samples(tile.height, 0), row_skipped(tile.height, 0), row_cells(tile.height, 0);
+    Image& img = frame_.image;
+    parallelFor(threads_, tile.height, [&](int row) {
+        // per row: the view's touched flags and status are written without atomics
+        std::vector<std::uint8_t> row_touched(std::size_t(count) + FV_BYTE_GATHER_PAD, 0);
+        unsigned row_status = 0;
+        shared::FvVolumeView view = brickedView(src, row_touched.data(), &row_status);
+        view.page_table = page_table.data();
+        const auto& occupancy = frame_.skipping.occupancy;
+        const auto& sub_masks = frame_.skipping.sub_masks;
+        // without occupancy in the view the march takes every sample (as the kernel with skip_empty 0)
+        if (!occupancy.empty() && p.skip_empty)
+            view = skippingView(view, frame_.cells, occupancy.data(), sub_masks.empty() ? nullptr : sub_masks.data());
+        const int py = tile.y + row;
+        for (int px = tile.x; px < tile.x + tile.width; ++px) {
+            const auto pix = renderPixel(p, frame_.lut_words, frame_.palette, view, px, py);
+            const std::size_t i = std::size_t(px) + std::size_t(p.width) * py;
+            img.rgba[4 * i + 0] = pix.rgba.x;
+            img.rgba[4 * i + 1] = pix.rgba.y;
+            img.rgba[4 * i + 2] = pix.rgba.z;
+            img.rgba[4 * i + 3] = pix.rgba.w;
+            img.depth[i] = pix.depth;
+            row_samples[row] += pix.samples;
+            row_skipped[row] += pix.skipped;
+            row_cells[row] += pix.cells;
+        }
+        std::lock_guard lock(merge_mutex);
+        status |= row_status;
+        for (int b = 0; b < count; ++b) touched[b] |= row_touched[b];
+    });
     if (status & FV_STATUS_BRICK_MISSING)
         throw RuntimeError("render: the ray caster met a brick that is not resident (page table -1)");
-    s.bricks = std::uint64_t(pool_.layout.count());
-    for (auto t : touched) s.bricks_touched += t ? 1 : 0;
-    return s;
+    TileCounts out;
+    for (int r = 0; r < tile.height; ++r) {
+        out.samples += row_samples[r];
+        out.skipped += row_skipped[r];
+        out.cells += row_cells[r];
+    }
+    for (int b = 0; b < count; ++b)
+        if (touched[b]) out.touched.push_back(b);
+    out.seconds = secondsSince(t0);
+    return out;
+}
+
+void ReferenceBackend::finishFrame(Image& out) {
+    if (!frame_.active) throw RuntimeError("finishFrame: no frame has begun");
+    out = std::move(frame_.image);
+    frame_ = Frame{};
 }
 
 }  // namespace fracvol

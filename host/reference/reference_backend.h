@@ -21,8 +21,18 @@ public:
     void setLattice(const HostLattice& lattice) override;
     PointResults evaluateFractal(const FvFractalParams& params, const std::vector<float4>& points) override;
     HostLattice readLattice() override { return lattice_; }
-    FrameStats render(const FvRenderParams& params, const std::vector<FvLutEntry>& lut,
-                      const std::vector<float4>& palette, Image& out, const ProgressFn& progress) override;
+    int brickSize() const override { return brick_size_; }
+    int createPool(const BrickLayout& layout, int slots) override;
+    ProducedBricks produceFractalBricks(const FvFractalParams& params, int pool,
+                                        const std::vector<BrickPlacement>& placements, int cell_shift) override;
+    void copyBrick(int from_pool, int from_slot, int to_pool, int to_slot) override;
+    MacroGrid& latticeMacroGrid(int shift) override;
+    void beginFrame(const FvRenderParams& params, const std::vector<FvLutEntry>& lut,
+                    const std::vector<float4>& palette, const FrameSkipping& skipping) override;
+    TileCounts renderTile(const Tile& tile, int pool, const std::vector<int>& page_table) override;
+    void finishFrame(Image& out) override;
+    // A pool's slots as they are (pool 0: the lattice's), for tests.
+    const HostBrickPool& brickPool(int pool) const;
 
 private:
     void computeGradients();
@@ -30,8 +40,20 @@ private:
     int threads_;
     HostLattice lattice_;  // flat staging lattice, from which pool_ is built
     int brick_size_ = kDefaultBrickSize, pool_request_ = 0;
-    HostBrickPool pool_;   // what the ray caster samples
+    HostBrickPool& pool(int id);
+    // pools_[0]: built from lattice_ (every brick resident); the others made by createPool
+    std::vector<HostBrickPool> pools_ = std::vector<HostBrickPool>(1);
     MacroGrid grid_;  // min/max of lattice_; shift -1 after a lattice change
+    // the frame being rendered
+    struct Frame {
+        bool active = false;
+        FvRenderParams params{};
+        std::vector<std::uint32_t> lut_words;
+        std::vector<float4> palette;
+        FrameSkipping skipping;
+        MacroGrid cells;  // shift and cell counts only, for skippingView
+        Image image;
+    } frame_;
 };
 
 }  // namespace fracvol

@@ -10,6 +10,8 @@
 
 #include "host/image/image.h"
 #include "host/render/frame_params.h"
+#include "host/render/macro_grid.h"
+#include "host/render/tiles.h"
 
 namespace fracvol {
 
@@ -39,6 +41,33 @@ struct HostLattice {
     std::vector<float> values;         // x fastest
     std::vector<std::uint8_t> periods; // same size as values
     std::vector<float4> gradients;     // filled by the backend
+};
+
+struct BrickLayout;  // host/render/brick_pool.h
+
+// A brick (its linear index, kernels/shared/brick.h) to be put in a slot of a pool.
+struct BrickPlacement {
+    int brick = 0;
+    int slot = 0;
+};
+
+// What producing a batch of bricks did.
+struct ProducedBricks {
+    std::uint64_t iterations = 0;  // useful quaternion iterations, apron blocks included
+    double seconds = 0;            // the production kernels (or the twin's loops)
+    // per placement, the cells of 1 << cell_shift voxels it owns (BrickCells), min and max each,
+    // x fastest; +inf / -inf for cells past the lattice's last
+    std::vector<float> cell_minmax;
+};
+
+// One rendered tile: its counts (deterministic: the same whatever renders it) and the bricks its
+// rays sampled.
+struct TileCounts {
+    std::uint64_t samples = 0;
+    std::uint64_t skipped = 0;
+    std::uint64_t cells = 0;
+    double seconds = 0;        // the kernel (or the twin's loop), wall time
+    std::vector<int> touched;  // brick indices, ascending
 };
 
 // Called after each finished tile with the fraction of the frame done.
@@ -86,8 +115,38 @@ public:
     };
     virtual PointResults evaluateFractal(const FvFractalParams& params, const std::vector<float4>& points) = 0;
 
-    virtual FrameStats render(const FvRenderParams& params, const std::vector<FvLutEntry>& lut,
-                              const std::vector<float4>& palette, Image& out, const ProgressFn& progress) = 0;
+    // The brick edge B configureBricks set.
+    virtual int brickSize() const = 0;
+
+    // --- bricks by id, in pools of slots (host/render/brick_cache.h decides what goes where) ---
+    // A new pool of `slots` slots for bricks of `layout`; returns its id. Pool 0 is the one built
+    // from the flat lattice (generateFractal, setLattice): every brick, brick i in slot i.
+    virtual int createPool(const BrickLayout& layout, int slots) = 0;
+    // The fractal's bricks made directly into their slots, apron and gradients included
+    // (kernels/shared/brick_source.h), with the min/max of their cells of 1 << cell_shift voxels
+    // (cell_shift <= the brick shift).
+    virtual ProducedBricks produceFractalBricks(const FvFractalParams& params, int pool,
+                                                const std::vector<BrickPlacement>& placements, int cell_shift) = 0;
+    // A brick's slot copied to a slot of another pool (a brick migrating between nodes).
+    virtual void copyBrick(int from_pool, int from_slot, int to_pool, int to_slot) = 0;
+    // The min/max grid of the flat lattice (pool 0's bricks), for render().
+    virtual MacroGrid& latticeMacroGrid(int shift) = 0;
+
+    // --- a frame in tiles ---
+    // Uploads what every tile of the frame reads (params, LUT, palette, skipping tables) and makes
+    // the frame's image buffers.
+    virtual void beginFrame(const FvRenderParams& params, const std::vector<FvLutEntry>& lut,
+                            const std::vector<float4>& palette, const FrameSkipping& skipping) = 0;
+    // Renders one tile from the bricks of `pool` that page_table (brick -> slot, -1: not resident)
+    // names. A ray that meets a brick that is not resident is a RuntimeError: the caller makes
+    // every brick the tile needs resident first (tileBricks).
+    virtual TileCounts renderTile(const Tile& tile, int pool, const std::vector<int>& page_table) = 0;
+    // The frame's image, once its tiles are rendered.
+    virtual void finishFrame(Image& out) = 0;
+
+    // A whole frame of the lattice in pool 0, in tiles: beginFrame, renderTile for each, finishFrame.
+    FrameStats render(const FvRenderParams& params, const std::vector<FvLutEntry>& lut,
+                      const std::vector<float4>& palette, Image& out, const ProgressFn& progress);
 };
 
 }  // namespace fracvol

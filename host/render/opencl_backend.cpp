@@ -7,11 +7,13 @@
 
 #include "host/cl/cl_error.h"
 #include "host/cl/kernel_path.h"
+#include "host/cl/launch.h"
 #include "host/cl/program_cache.h"
 #include "host/common/error.h"
 #include "host/render/brick_pool.h"
 #include "host/render/macro_grid.h"
 #include "host/render/tiles.h"
+#include "kernels/shared/brick_source.h"
 #include "kernels/shared/macro_grid.h"
 #include "kernels/sources.h"
 
@@ -31,7 +33,6 @@ constexpr int kFractalVoxelsPerItem = 2 * kFractalPairs * kFractalLanes;
 // kernels/volume.cl, whose fractal kernels take them (the other kernels there ignore them)
 const std::string kVolumeOptions =
     "-DFV_LANES=" + std::to_string(kFractalLanes) + " -DFV_LATTICE_PAIRS=" + std::to_string(kFractalPairs);
-constexpr int kTileSize = 128;
 // One work-item per group: the kernel is already vectorised by hand (float16
 // lanes), and larger groups make PoCL wrap it in work-item loops that ran
 // slower in bench/fractal_bench (812 vs 578 M iterations/s at 4x16).
@@ -43,6 +44,25 @@ int roundUp(int n, int m) { return (n + m - 1) / m * m; }
 }  // namespace
 
 
+// A pool of brick slots on the device (host/render/brick_pool.h).
+struct DevicePool {
+    BrickLayout layout;
+    int slots = 0;
+    cl::Buffer values, gradients, periods, slot_periodic;
+};
+
+// What every tile of the frame being rendered reads, and its image buffers.
+struct DeviceFrame {
+    bool active = false;
+    FvRenderParams params{};  // skip_empty off when the frame does not skip (frameOccupancy)
+    cl::Kernel kernel;
+    cl::Buffer params_buf, lut, palette, occupancy, sub_masks, rgba, depth, counts, status;
+    // the page table the last tile read, and the touched flags, sized for its pool's bricks
+    cl::Buffer page_table, touched;
+    int table_bricks = -1;
+    std::vector<int> uploaded_table;
+};
+
 struct OpenClBackend::State {
     cl_util::DeviceInfo info;
     cl::Context context;
@@ -53,11 +73,14 @@ struct OpenClBackend::State {
     std::optional<cl_util::KernelPath> path;  // asked of the device when first needed
     std::array<int, 3> dims{0, 0, 0};
     cl::Buffer values, gradients, periods;  // flat staging lattice, from which the bricks are built
-    // the brick pool and its page table (host/render/brick_pool.h)
     int brick_size = kDefaultBrickSize, pool_request = 0;
-    BrickLayout layout;
-    int slots = 0;
-    cl::Buffer pool_values, pool_gradients, pool_periods, slot_periodic, page_table, touched, status;
+    BrickLayout layout;  // of the lattice's pool, pools[0]
+    // pools[0]: the lattice's, built from the flat lattice (every brick resident); the others
+    // made by createPool
+    std::vector<DevicePool> pools = std::vector<DevicePool>(1);
+    cl::Buffer apron_values, apron_periods;  // produceFractalBricks' scratch
+    std::size_t apron_capacity = 0;          // voxels
+    DeviceFrame frame;
     MacroGrid grid;  // host copy of the lattice's macro min/max; shift -1 after a lattice change
 
     // Min/max per cell of 1 << shift voxels, computed on the device, read
@@ -89,49 +112,43 @@ struct OpenClBackend::State {
         grid = assembleMacroGrid(dims, shift, [&](int s) { return minmaxAt(s); });
     }
 
-    // (Re)builds the pool from the staging lattice: all bricks resident. Returns seconds.
+    DevicePool& pool(int id) {
+        if (id < 0 || id >= static_cast<int>(pools.size()) || pools[id].slots == 0)
+            throw RuntimeError("brick pool " + std::to_string(id) + " does not exist");
+        return pools[id];
+    }
+
+    // (Re)builds pool 0 from the staging lattice: all bricks resident. Returns seconds.
     double buildBricks() {
         const auto t0 = Clock::now();
         layout = brickLayout(dims, brick_size);
-        slots = poolSlots(layout, pool_request);
+        DevicePool& p = pools[0];
+        p = DevicePool{};
+        p.layout = layout;
+        p.slots = poolSlots(layout, pool_request);
         std::vector<int> table, slot_brick;
-        residentAll(layout, slots, table, slot_brick);
-        const std::size_t n = std::size_t(slots) * layout.slotVoxels();
+        residentAll(layout, p.slots, table, slot_brick);
+        const std::size_t n = std::size_t(p.slots) * layout.slotVoxels();
         try {
-            pool_values = cl::Buffer(context, CL_MEM_READ_WRITE, n * sizeof(float));
-            pool_gradients = cl::Buffer(context, CL_MEM_READ_WRITE, n * sizeof(std::uint32_t));
-            pool_periods = cl::Buffer(context, CL_MEM_READ_WRITE, n + FV_BYTE_GATHER_PAD);
-            slot_periodic = cl::Buffer(context, CL_MEM_READ_WRITE, std::size_t(slots) + FV_BYTE_GATHER_PAD);
+            p.values = cl::Buffer(context, CL_MEM_READ_WRITE, n * sizeof(float));
+            p.gradients = cl::Buffer(context, CL_MEM_READ_WRITE, n * sizeof(std::uint32_t));
+            p.periods = cl::Buffer(context, CL_MEM_READ_WRITE, n + FV_BYTE_GATHER_PAD);
+            p.slot_periodic = cl::Buffer(context, CL_MEM_READ_WRITE, std::size_t(p.slots) + FV_BYTE_GATHER_PAD);
         } catch (const cl::Error& e) {
-            cl_util::rethrow(e, "allocating the brick pool (" + std::to_string(slots) + " slots, " +
-                                    formatGiB(poolBytes(layout, slots)) + ")");
+            cl_util::rethrow(e, "allocating the brick pool (" + std::to_string(p.slots) + " slots, " +
+                                    formatGiB(poolBytes(layout, p.slots)) + ")");
         }
         try {
-            page_table = cl::Buffer(context, CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR, table.size() * sizeof(int),
-                                    table.data());
             cl::Buffer sb(context, CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR, slot_brick.size() * sizeof(int),
                           slot_brick.data());
-            touched = cl::Buffer(context, CL_MEM_READ_WRITE, std::size_t(layout.count()));
-            status = cl::Buffer(context, CL_MEM_READ_WRITE, sizeof(cl_uint));
             cl::Kernel k(volumeProgram(), "fv_build_bricks");
-            int a = 0;
-            k.setArg(a++, values);
-            k.setArg(a++, gradients);
-            k.setArg(a++, periods);
-            k.setArg(a++, dims[0]);
-            k.setArg(a++, dims[1]);
-            k.setArg(a++, dims[2]);
-            k.setArg(a++, layout.shift);
-            k.setArg(a++, sb);
-            k.setArg(a++, slots);
-            k.setArg(a++, pool_values);
-            k.setArg(a++, pool_gradients);
-            k.setArg(a++, pool_periods);
-            k.setArg(a++, slot_periodic);
             const cl_uchar zero = 0;
-            queue.enqueueFillBuffer(slot_periodic, zero, 0, std::size_t(slots) + FV_BYTE_GATHER_PAD);
+            queue.enqueueFillBuffer(p.slot_periodic, zero, 0, std::size_t(p.slots) + FV_BYTE_GATHER_PAD);
+            queue.enqueueFillBuffer(p.periods, zero, n, FV_BYTE_GATHER_PAD);
             const int e = shared::fv_slot_edge(layout.shift);
-            queue.enqueueNDRangeKernel(k, cl::NullRange, cl::NDRange(std::size_t(e) * e, std::size_t(slots)));
+            cl_util::launch(queue, k, cl::NDRange(std::size_t(e) * e, std::size_t(p.slots)), cl::NullRange, values,
+                            gradients, periods, dims[0], dims[1], dims[2], layout.shift, sb, p.slots, p.values,
+                            p.gradients, p.periods, p.slot_periodic);
             queue.finish();
         } catch (const cl::Error& e) {
             cl_util::rethrow(e, "kernel fv_build_bricks");
@@ -331,112 +348,253 @@ HostLattice OpenClBackend::readLattice() {
     return l;
 }
 
-FrameStats OpenClBackend::render(const FvRenderParams& p, const std::vector<FvLutEntry>& lut,
-                                 const std::vector<float4>& palette, Image& out, const ProgressFn& progress) {
-    if (s_->dims[0] == 0) throw RuntimeError("render: no lattice has been generated or set");
-    const std::size_t pixels = std::size_t(p.width) * p.height;
-    FrameStats stats;
-    stats.rays = pixels;
-    std::vector<float4> rgba(pixels);
-    std::vector<float> depth(pixels);
-    std::vector<cl_uint> counts(3 * pixels);
-    std::vector<cl_uchar> touched(std::size_t(s_->layout.count()));
-    cl_uint status = 0;
+namespace {
+// A batch of bricks produced at once: enough work-items to fill the device, little scratch memory
+// (an apron block of bricks of 32 is 210 KiB).
+constexpr int kProduceBatch = 32;
+}  // namespace
+
+int OpenClBackend::createPool(const BrickLayout& layout, int slots) {
+    poolSlots(layout, slots);  // the int indexing
+    DevicePool pool;
+    pool.layout = layout;
+    pool.slots = slots;
+    const std::size_t n = std::size_t(slots) * layout.slotVoxels();
     try {
-        const int march = shared::fv_march_of(&p);
-        cl::Kernel k(s_->raycastProgram(march), "fv_render");
-        auto& ctx = s_->context;
-        // skip: occupancy of the macro cells under this transfer function
-        std::vector<std::uint8_t> occupancy(1, 1);  // valid buffers when the kernel reads none
-        std::vector<std::uint32_t> sub_masks;
-        FvRenderParams kp = p;  // skip_empty off unless the frame skips (frameOccupancy)
-        kp.skip_empty = 0;
-        if (p.skip_empty) {
-            const auto ts = Clock::now();
-            s_->buildMacroGrid(p.macro_shift);
-            const FrameSkipping& skipping = s_->grid.skipping.get(s_->grid, lut, p);
-            if (!skipping.occupancy.empty()) {
-                kp.skip_empty = 1;
-                occupancy = skipping.occupancy;
-                sub_masks = skipping.sub_masks;  // the kernel reads them when fv_sub_bits > 0
-            }
-            stats.skip_setup_seconds = secondsSince(ts);
+        pool.values = cl::Buffer(s_->context, CL_MEM_READ_WRITE, n * sizeof(float));
+        pool.gradients = cl::Buffer(s_->context, CL_MEM_READ_WRITE, n * sizeof(std::uint32_t));
+        pool.periods = cl::Buffer(s_->context, CL_MEM_READ_WRITE, n + FV_BYTE_GATHER_PAD);
+        pool.slot_periodic = cl::Buffer(s_->context, CL_MEM_READ_WRITE, std::size_t(slots) + FV_BYTE_GATHER_PAD);
+        const cl_uchar zero = 0;
+        s_->queue.enqueueFillBuffer(pool.slot_periodic, zero, 0, std::size_t(slots) + FV_BYTE_GATHER_PAD);
+        s_->queue.enqueueFillBuffer(pool.periods, zero, n, FV_BYTE_GATHER_PAD);
+    } catch (const cl::Error& e) {
+        cl_util::rethrow(e, "allocating a brick pool (" + std::to_string(slots) + " slots, " +
+                                formatGiB(poolBytes(layout, slots)) + ")");
+    }
+    s_->pools.push_back(std::move(pool));
+    return static_cast<int>(s_->pools.size()) - 1;
+}
+
+ProducedBricks OpenClBackend::produceFractalBricks(const FvFractalParams& p, int pool_id,
+                                                   const std::vector<BrickPlacement>& placements, int cell_shift) {
+    DevicePool& target = s_->pool(pool_id);
+    const BrickLayout& layout = target.layout;
+    if (cell_shift < 1 || cell_shift > layout.shift)
+        throw RuntimeError("produceFractalBricks: cell shift " + std::to_string(cell_shift) + " outside [1, " +
+                           std::to_string(layout.shift) + "]");
+    ProducedBricks out;
+    const int per = shared::fv_brick_cells_along(layout.shift, cell_shift);
+    const std::size_t cells = std::size_t(per) * per * per;
+    out.cell_minmax.resize(2 * cells * placements.size());
+    if (placements.empty()) return out;
+    const int apron = shared::fv_apron_voxels(layout.shift);
+    const int packets = (apron + kFractalLanes - 1) / kFractalLanes;
+    const int e = shared::fv_slot_edge(layout.shift);
+    auto& q = s_->queue;
+    try {
+        const std::size_t scratch = std::size_t(kProduceBatch) * apron;
+        if (s_->apron_capacity < scratch) {
+            s_->apron_values = cl::Buffer(s_->context, CL_MEM_READ_WRITE, scratch * sizeof(float));
+            s_->apron_periods = cl::Buffer(s_->context, CL_MEM_READ_WRITE, scratch);
+            s_->apron_capacity = scratch;
         }
+        cl::Buffer params(s_->context, CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR, sizeof p, const_cast<FvFractalParams*>(&p));
+        cl::Buffer bricks(s_->context, CL_MEM_READ_ONLY, kProduceBatch * sizeof(cl_int));
+        cl::Buffer slots(s_->context, CL_MEM_READ_ONLY, kProduceBatch * sizeof(cl_int));
+        cl::Buffer iterations(s_->context, CL_MEM_WRITE_ONLY, std::size_t(kProduceBatch) * packets * sizeof(cl_uint));
+        cl::Buffer minmax(s_->context, CL_MEM_WRITE_ONLY, std::size_t(kProduceBatch) * 2 * cells * sizeof(float));
+        cl::Kernel apron_kernel(s_->volumeProgram(), "fv_fractal_apron");
+        cl::Kernel clear_kernel(s_->volumeProgram(), "fv_clear_slot_flags");
+        cl::Kernel fill_kernel(s_->volumeProgram(), "fv_bricks_from_apron");
+        cl::Kernel minmax_kernel(s_->volumeProgram(), "fv_slot_cells_minmax");
+        std::vector<cl_uint> its(std::size_t(kProduceBatch) * packets);
+        q.finish();
+        const auto t0 = Clock::now();
+        for (std::size_t first = 0; first < placements.size(); first += kProduceBatch) {
+            const int count = static_cast<int>(std::min<std::size_t>(kProduceBatch, placements.size() - first));
+            std::vector<cl_int> b(count), sl(count);
+            for (int k = 0; k < count; ++k) {
+                const BrickPlacement& pl = placements[first + k];
+                if (pl.brick < 0 || pl.brick >= layout.count() || pl.slot < 0 || pl.slot >= target.slots)
+                    throw RuntimeError("produceFractalBricks: brick " + std::to_string(pl.brick) + " in slot " +
+                                       std::to_string(pl.slot) + " is outside the pool");
+                b[k] = pl.brick;
+                sl[k] = pl.slot;
+            }
+            q.enqueueWriteBuffer(bricks, CL_FALSE, 0, count * sizeof(cl_int), b.data());
+            q.enqueueWriteBuffer(slots, CL_FALSE, 0, count * sizeof(cl_int), sl.data());
+            cl_util::launch(q, apron_kernel, cl::NDRange(packets, count), cl::NDRange(1, 1), params, bricks, count,
+                            layout.shift, s_->apron_values, s_->apron_periods, iterations);
+            cl_util::launch(q, clear_kernel, cl::NDRange(count), cl::NullRange, slots, count, target.slot_periodic);
+            cl_util::launch(q, fill_kernel, cl::NDRange(std::size_t(e) * e, count), cl::NDRange(1, 1),
+                            s_->apron_values, s_->apron_periods, layout.dims[0], layout.dims[1], layout.dims[2],
+                            layout.shift, bricks, slots, count, target.values, target.gradients, target.periods,
+                            target.slot_periodic);
+            cl_util::launch(q, minmax_kernel, cl::NDRange(cells, count), cl::NullRange, target.values,
+                            layout.dims[0], layout.dims[1], layout.dims[2], layout.shift, bricks, slots, count,
+                            cell_shift, minmax);
+            q.enqueueReadBuffer(minmax, CL_FALSE, 0, 2 * cells * count * sizeof(float),
+                                out.cell_minmax.data() + 2 * cells * first);
+            q.enqueueReadBuffer(iterations, CL_TRUE, 0, std::size_t(count) * packets * sizeof(cl_uint), its.data());
+            for (std::size_t i = 0; i < std::size_t(count) * packets; ++i) out.iterations += its[i];
+        }
+        out.seconds = secondsSince(t0);
+    } catch (const cl::Error& e) {
+        cl_util::rethrow(e, "producing fractal bricks");
+    }
+    return out;
+}
+
+void OpenClBackend::copyBrick(int from_pool, int from_slot, int to_pool, int to_slot) {
+    DevicePool& a = s_->pool(from_pool);
+    DevicePool& b = s_->pool(to_pool);
+    if (a.layout.shift != b.layout.shift || a.layout.dims != b.layout.dims)
+        throw RuntimeError("copyBrick: the pools hold bricks of different layouts");
+    if (from_slot < 0 || from_slot >= a.slots || to_slot < 0 || to_slot >= b.slots)
+        throw RuntimeError("copyBrick: slot outside its pool");
+    const std::size_t v = a.layout.slotVoxels();
+    try {
+        auto& q = s_->queue;
+        q.enqueueCopyBuffer(a.values, b.values, from_slot * v * sizeof(float), to_slot * v * sizeof(float),
+                            v * sizeof(float));
+        q.enqueueCopyBuffer(a.gradients, b.gradients, from_slot * v * sizeof(std::uint32_t),
+                            to_slot * v * sizeof(std::uint32_t), v * sizeof(std::uint32_t));
+        q.enqueueCopyBuffer(a.periods, b.periods, from_slot * v, to_slot * v, v);
+        q.enqueueCopyBuffer(a.slot_periodic, b.slot_periodic, from_slot, to_slot, 1);
+    } catch (const cl::Error& e) {
+        cl_util::rethrow(e, "copying a brick between pools");
+    }
+}
+
+MacroGrid& OpenClBackend::latticeMacroGrid(int shift) {
+    if (s_->dims[0] == 0) throw RuntimeError("render: no lattice has been generated or set");
+    s_->buildMacroGrid(shift);
+    return s_->grid;
+}
+
+int OpenClBackend::brickSize() const { return s_->brick_size; }
+
+void OpenClBackend::beginFrame(const FvRenderParams& p, const std::vector<FvLutEntry>& lut,
+                               const std::vector<float4>& palette, const FrameSkipping& skipping) {
+    DeviceFrame& f = s_->frame;
+    f = DeviceFrame{};
+    f.params = p;
+    f.params.skip_empty = skipping.occupancy.empty() ? 0 : p.skip_empty;  // frameOccupancy: nothing to skip
+    const std::size_t pixels = std::size_t(p.width) * p.height;
+    auto& ctx = s_->context;
+    try {
+        f.kernel = cl::Kernel(s_->raycastProgram(shared::fv_march_of(&p)), "fv_render");
+        std::vector<std::uint8_t> occupancy = skipping.occupancy.empty() ? std::vector<std::uint8_t>(1, 1)
+                                                                         : skipping.occupancy;
+        std::vector<std::uint32_t> sub_masks = skipping.sub_masks;  // read when fv_sub_bits > 0
         occupancy.resize(occupancy.size() + FV_BYTE_GATHER_PAD, 0);
         sub_masks.resize(sub_masks.size() + FV_SUB_MASK_WORDS, 0);  // no empty buffer; pairs gathered
-        cl::Buffer occ_buf(ctx, CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR, occupancy.size(), occupancy.data());
-        cl::Buffer sub_buf(ctx, CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR, sub_masks.size() * sizeof(std::uint32_t),
-                           sub_masks.data());
-        cl::Buffer params(ctx, CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR, sizeof kp, &kp);
+        f.occupancy = cl::Buffer(ctx, CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR, occupancy.size(), occupancy.data());
+        f.sub_masks = cl::Buffer(ctx, CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR,
+                                 sub_masks.size() * sizeof(std::uint32_t), sub_masks.data());
+        f.params_buf = cl::Buffer(ctx, CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR, sizeof f.params, &f.params);
         std::vector<std::uint32_t> lut_words = packLut(lut);
-        cl::Buffer lut_buf(ctx, CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR, lut_words.size() * sizeof(std::uint32_t),
+        f.lut = cl::Buffer(ctx, CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR, lut_words.size() * sizeof(std::uint32_t),
                            lut_words.data());
-        // an empty palette still needs a valid buffer
-        std::vector<float4> pal = palette.empty() ? std::vector<float4>(1) : palette;
-        cl::Buffer pal_buf(ctx, CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR, pal.size() * sizeof(float4), pal.data());
-        cl::Buffer rgba_buf(ctx, CL_MEM_WRITE_ONLY, pixels * sizeof(float4));
-        cl::Buffer depth_buf(ctx, CL_MEM_WRITE_ONLY, pixels * sizeof(float));
-        cl::Buffer counts_buf(ctx, CL_MEM_WRITE_ONLY, counts.size() * sizeof(cl_uint));
+        std::vector<float4> pal = palette.empty() ? std::vector<float4>(1) : palette;  // a valid buffer
+        f.palette = cl::Buffer(ctx, CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR, pal.size() * sizeof(float4), pal.data());
+        f.rgba = cl::Buffer(ctx, CL_MEM_WRITE_ONLY, pixels * sizeof(float4));
+        f.depth = cl::Buffer(ctx, CL_MEM_WRITE_ONLY, pixels * sizeof(float));
+        f.counts = cl::Buffer(ctx, CL_MEM_WRITE_ONLY, 3 * pixels * sizeof(cl_uint));
+        f.status = cl::Buffer(ctx, CL_MEM_READ_WRITE, sizeof(cl_uint));
+    } catch (const cl::Error& e) {
+        cl_util::rethrow(e, "setting up the frame's buffers");
+    }
+    f.active = true;
+}
+
+TileCounts OpenClBackend::renderTile(const Tile& tile, int pool_id, const std::vector<int>& page_table) {
+    DeviceFrame& f = s_->frame;
+    if (!f.active) throw RuntimeError("renderTile: no frame has begun");
+    DevicePool& src = s_->pool(pool_id);
+    const int count = src.layout.count();
+    if (static_cast<int>(page_table.size()) != count)
+        throw RuntimeError("renderTile: a page table of " + std::to_string(page_table.size()) + " entries for " +
+                           std::to_string(count) + " bricks");
+    TileCounts out;
+    std::vector<cl_uint> counts(3 * std::size_t(tile.width) * tile.height);
+    std::vector<cl_uchar> touched(count);
+    cl_uint status = 0;
+    auto& q = s_->queue;
+    try {
+        if (f.table_bricks != count) {
+            f.page_table = cl::Buffer(s_->context, CL_MEM_READ_ONLY, std::size_t(count) * sizeof(cl_int));
+            f.touched = cl::Buffer(s_->context, CL_MEM_READ_WRITE, std::size_t(count));
+            f.table_bricks = count;
+            f.uploaded_table.clear();
+        }
+        if (f.uploaded_table != page_table) {
+            q.enqueueWriteBuffer(f.page_table, CL_FALSE, 0, std::size_t(count) * sizeof(cl_int), page_table.data());
+            f.uploaded_table = page_table;
+        }
         const cl_uchar zero_byte = 0;
         const cl_uint zero = 0;
-        s_->queue.enqueueFillBuffer(s_->touched, zero_byte, 0, std::size_t(s_->layout.count()));
-        s_->queue.enqueueFillBuffer(s_->status, zero, 0, sizeof zero);
-        int a = 0;
-        for (const cl::Buffer* b : {&params, &lut_buf, &pal_buf, &s_->pool_values, &s_->pool_gradients,
-                                    &s_->pool_periods, &s_->slot_periodic, &s_->page_table})
-            k.setArg(a++, *b);
-        k.setArg(a++, s_->layout.shift);
-        for (const cl::Buffer* b : {&s_->touched, &s_->status, &occ_buf, &sub_buf, &rgba_buf, &depth_buf, &counts_buf})
-            k.setArg(a++, *b);
-        s_->queue.finish();
+        q.enqueueFillBuffer(f.touched, zero_byte, 0, std::size_t(count));
+        q.enqueueFillBuffer(f.status, zero, 0, sizeof zero);
+        q.finish();
         const auto t0 = Clock::now();
-        const auto tiles = cutIntoTiles(p.width, p.height, kTileSize);
-        for (std::size_t t = 0; t < tiles.size(); ++t) {
-            const Tile& tile = tiles[t];
-            k.setArg(a + 0, tile.x);
-            k.setArg(a + 1, tile.y);
-            k.setArg(a + 2, tile.width);
-            k.setArg(a + 3, tile.height);
-            // one work-item per block of pixels (a packet of rays)
-            s_->queue.enqueueNDRangeKernel(k, cl::NullRange,
-                                           cl::NDRange((tile.width + FV_PACKET_W - 1) / FV_PACKET_W,
-                                                       (tile.height + FV_PACKET_H - 1) / FV_PACKET_H),
-                                           cl::NDRange(1, 1));
-            if (progress) {
-                s_->queue.finish();
-                progress(double(t + 1) / tiles.size());
-            }
-        }
-        s_->queue.finish();
-        stats.seconds = secondsSince(t0);
-        s_->queue.enqueueReadBuffer(rgba_buf, CL_FALSE, 0, pixels * sizeof(float4), rgba.data());
-        s_->queue.enqueueReadBuffer(depth_buf, CL_FALSE, 0, pixels * sizeof(float), depth.data());
-        s_->queue.enqueueReadBuffer(counts_buf, CL_FALSE, 0, counts.size() * sizeof(cl_uint), counts.data());
-        s_->queue.enqueueReadBuffer(s_->touched, CL_FALSE, 0, touched.size(), touched.data());
-        s_->queue.enqueueReadBuffer(s_->status, CL_TRUE, 0, sizeof status, &status);
+        // one work-item per block of pixels (a packet of rays)
+        cl_util::launch(q, f.kernel,
+                        cl::NDRange((tile.width + FV_PACKET_W - 1) / FV_PACKET_W,
+                                    (tile.height + FV_PACKET_H - 1) / FV_PACKET_H),
+                        cl::NDRange(1, 1), f.params_buf, f.lut, f.palette, src.values, src.gradients, src.periods,
+                        src.slot_periodic, f.page_table, src.layout.shift, f.touched, f.status, f.occupancy,
+                        f.sub_masks, f.rgba, f.depth, f.counts, tile.x, tile.y, tile.width, tile.height);
+        q.finish();
+        out.seconds = secondsSince(t0);
+        const std::size_t pixel_bytes = 3 * sizeof(cl_uint);
+        q.enqueueReadBufferRect(f.counts, CL_FALSE, {tile.x * pixel_bytes, std::size_t(tile.y), 0}, {0, 0, 0},
+                                {tile.width * pixel_bytes, std::size_t(tile.height), 1},
+                                std::size_t(f.params.width) * pixel_bytes, 0, tile.width * pixel_bytes, 0,
+                                counts.data());
+        q.enqueueReadBuffer(f.touched, CL_FALSE, 0, touched.size(), touched.data());
+        q.enqueueReadBuffer(f.status, CL_TRUE, 0, sizeof status, &status);
     } catch (const cl::Error& e) {
         cl_util::rethrow(e, "kernel fv_render");
     }
-    out.width = p.width;
-    out.height = p.height;
+    if (status & FV_STATUS_BRICK_MISSING)
+        throw RuntimeError("render: the ray caster met a brick that is not resident (page table -1)");
+    if (status & FV_STATUS_WRONG_MARCH)
+        throw RuntimeError("render: the ray caster was built for another march than the frame's (FV_MARCH)");
+    for (std::size_t i = 0; i < counts.size(); i += 3) {
+        out.samples += counts[i + 0];
+        out.skipped += counts[i + 1];
+        out.cells += counts[i + 2];
+    }
+    for (int b = 0; b < count; ++b)
+        if (touched[b]) out.touched.push_back(b);
+    return out;
+}
+
+void OpenClBackend::finishFrame(Image& out) {
+    DeviceFrame& f = s_->frame;
+    if (!f.active) throw RuntimeError("finishFrame: no frame has begun");
+    const std::size_t pixels = std::size_t(f.params.width) * f.params.height;
+    std::vector<float4> rgba(pixels);
+    std::vector<float> depth(pixels);
+    try {
+        s_->queue.enqueueReadBuffer(f.rgba, CL_FALSE, 0, pixels * sizeof(float4), rgba.data());
+        s_->queue.enqueueReadBuffer(f.depth, CL_TRUE, 0, pixels * sizeof(float), depth.data());
+    } catch (const cl::Error& e) {
+        cl_util::rethrow(e, "reading the frame back");
+    }
+    out.width = f.params.width;
+    out.height = f.params.height;
     out.rgba.resize(pixels * 4);
     for (std::size_t i = 0; i < pixels; ++i) {
         out.rgba[4 * i + 0] = rgba[i].x;
         out.rgba[4 * i + 1] = rgba[i].y;
         out.rgba[4 * i + 2] = rgba[i].z;
         out.rgba[4 * i + 3] = rgba[i].w;
-        stats.samples += counts[3 * i + 0];
-        stats.samples_skipped += counts[3 * i + 1];
-        stats.cells_visited += counts[3 * i + 2];
     }
     out.depth = std::move(depth);
-    if (status & FV_STATUS_BRICK_MISSING)
-        throw RuntimeError("render: the ray caster met a brick that is not resident (page table -1)");
-    if (status & FV_STATUS_WRONG_MARCH)
-        throw RuntimeError("render: the ray caster was built for another march than the frame's (FV_MARCH)");
-    stats.bricks = std::uint64_t(s_->layout.count());
-    for (auto t : touched) stats.bricks_touched += t ? 1 : 0;
-    return stats;
+    f = DeviceFrame{};
 }
 
 std::vector<unsigned> OpenClBackend::probeLayout() {
@@ -453,22 +611,23 @@ std::vector<unsigned> OpenClBackend::probeLayout() {
     return {out.begin(), out.end()};
 }
 
-HostBrickPool OpenClBackend::readBrickPool() {
-    if (s_->dims[0] == 0) throw RuntimeError("readBrickPool: no lattice has been generated or set");
+HostBrickPool OpenClBackend::readBrickPool(int pool_id) {
+    if (pool_id == 0 && s_->dims[0] == 0) throw RuntimeError("readBrickPool: no lattice has been generated or set");
+    const DevicePool& pool = s_->pool(pool_id);
     HostBrickPool p;
-    p.layout = s_->layout;
-    p.slots = s_->slots;
-    residentAll(p.layout, p.slots, p.page_table, p.slot_brick);  // as buildBricks uploaded them
+    p.layout = pool.layout;
+    p.slots = pool.slots;
+    residentAll(p.layout, p.slots, p.page_table, p.slot_brick);  // as buildBricks uploaded them (pool 0)
     const std::size_t n = std::size_t(p.slots) * p.layout.slotVoxels();
     p.values.resize(n);
     p.gradients.resize(n);
     p.periods.resize(n);
     p.slot_periodic.resize(std::size_t(p.slots) + FV_BYTE_GATHER_PAD);
     try {
-        s_->queue.enqueueReadBuffer(s_->pool_values, CL_FALSE, 0, n * sizeof(float), p.values.data());
-        s_->queue.enqueueReadBuffer(s_->pool_gradients, CL_FALSE, 0, n * sizeof(std::uint32_t), p.gradients.data());
-        s_->queue.enqueueReadBuffer(s_->pool_periods, CL_FALSE, 0, n, p.periods.data());
-        s_->queue.enqueueReadBuffer(s_->slot_periodic, CL_TRUE, 0, p.slot_periodic.size(), p.slot_periodic.data());
+        s_->queue.enqueueReadBuffer(pool.values, CL_FALSE, 0, n * sizeof(float), p.values.data());
+        s_->queue.enqueueReadBuffer(pool.gradients, CL_FALSE, 0, n * sizeof(std::uint32_t), p.gradients.data());
+        s_->queue.enqueueReadBuffer(pool.periods, CL_FALSE, 0, n, p.periods.data());
+        s_->queue.enqueueReadBuffer(pool.slot_periodic, CL_TRUE, 0, p.slot_periodic.size(), p.slot_periodic.data());
     } catch (const cl::Error& e) {
         cl_util::rethrow(e, "reading the brick pool back");
     }

@@ -27,16 +27,25 @@ public:
     void setLattice(const HostLattice& lattice) override;
     PointResults evaluateFractal(const FvFractalParams& params, const std::vector<float4>& points) override;
     HostLattice readLattice() override;
-    FrameStats render(const FvRenderParams& params, const std::vector<FvLutEntry>& lut,
-                      const std::vector<float4>& palette, Image& out, const ProgressFn& progress) override;
+    int brickSize() const override;
+    int createPool(const BrickLayout& layout, int slots) override;
+    ProducedBricks produceFractalBricks(const FvFractalParams& params, int pool,
+                                        const std::vector<BrickPlacement>& placements, int cell_shift) override;
+    void copyBrick(int from_pool, int from_slot, int to_pool, int to_slot) override;
+    MacroGrid& latticeMacroGrid(int shift) override;
+    void beginFrame(const FvRenderParams& params, const std::vector<FvLutEntry>& lut,
+                    const std::vector<float4>& palette, const FrameSkipping& skipping) override;
+    TileCounts renderTile(const Tile& tile, int pool, const std::vector<int>& page_table) override;
+    void finishFrame(Image& out) override;
 
     // Sizes and offsets of the shared structs as the device compiler lays them out.
     std::vector<unsigned> probeLayout();
 
     // Read-backs of what the volume kernels left on the device, for tests that compare each kernel
     // with its host twin (the gradients fv_voxel_gradients computed come back with readLattice):
-    // the brick pool fv_build_bricks filled, with the host's page table and slot list (all resident);
-    HostBrickPool readBrickPool();
+    // a pool: 0, the one fv_build_bricks filled, with the host's page table and slot list (all
+    // resident), or one createPool made (its page table as for pool 0: read it as slot i, brick i);
+    HostBrickPool readBrickPool(int pool = 0);
     // the min/max fv_macro_minmax_cells computes for cells of 1 << shift voxels over the lattice held,
     // 2 per cell (min, max), x fastest (the layout of MacroGrid::minmax).
     std::vector<float> macroMinMax(int shift);
