@@ -4,7 +4,7 @@
 function(fracvol_bench name)
   cmake_parse_arguments(B "" "" "LIBS" ${ARGN})
   if(NOT B_LIBS)
-    set(B_LIBS fracvol_render)
+    set(B_LIBS fracvol_job)
   endif()
   add_executable(${name} ${name}.cpp)
   target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR})
@@ -21,7 +21,7 @@ fracvol_bench(amp_bench LIBS fracvol_topology)
 # Two kernel builds side by side, frames interleaved (not a Google Benchmark).
 add_executable(raycast_ab raycast_ab.cpp)
 target_include_directories(raycast_ab PRIVATE ${PROJECT_SOURCE_DIR})
-target_link_libraries(raycast_ab PRIVATE fracvol_render)
+target_link_libraries(raycast_ab PRIVATE fracvol_job)
 target_compile_options(raycast_ab PRIVATE ${FRACVOL_WARNINGS})
 
 # --- issue 4: empty-space skipping (bench/skipping_bench.cpp) ---------------

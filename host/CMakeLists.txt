@@ -19,8 +19,8 @@ add_library(fracvol_render STATIC
   render/frame_params.cpp
   render/brick_pool.cpp
   render/macro_grid.cpp
+  render/tile_bricks.cpp
   render/opencl_backend.cpp
-  render/render_job.cpp
   reference/reference_backend.cpp)
 target_include_directories(fracvol_render PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(fracvol_render PUBLIC fracvol_cl fracvol_kernels fracvol_image fracvol_scene
@@ -28,3 +28,9 @@ target_link_libraries(fracvol_render PUBLIC fracvol_cl fracvol_kernels fracvol_i
 # The twin compiles kernels/shared/*.h: same evaluation order as the device.
 target_compile_options(fracvol_render PRIVATE ${FRACVOL_WARNINGS} ${FRACVOL_FP})
 add_subdirectory(distrib)
+
+# One render of a scene, on one node or many (host/distrib/cluster_render.h).
+add_library(fracvol_job STATIC render/render_job.cpp distrib/cluster_render.cpp)
+target_include_directories(fracvol_job PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(fracvol_job PUBLIC fracvol_render fracvol_distrib)
+target_compile_options(fracvol_job PRIVATE ${FRACVOL_WARNINGS})

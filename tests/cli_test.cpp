@@ -21,6 +21,11 @@ namespace fs = std::filesystem;
 
 namespace {
 
+std::string readFile(const std::string& path) {
+    std::ifstream in(path, std::ios::binary);
+    return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
+}
+
 struct RunResult {
     int code;
     std::string output;  // stdout and stderr
@@ -131,8 +136,7 @@ TEST_F(CliTest, RendersTheDefaultSceneToPngAndExrWithStats) {
     // the summary's times are parts of the wall time the user waited, and add up to it
     const double total = stats.at("seconds_total");
     double parts = 0;
-    for (const char* key : {"setup_seconds", "lattice_seconds", "gradient_seconds", "brick_seconds", "frame_seconds",
-                            "output_seconds"}) {
+    for (const char* key : {"setup_seconds", "produce_seconds", "frame_seconds", "output_seconds"}) {
         const double v = stats.at(key);
         EXPECT_GE(v, 0.0) << key;
         parts += v;
@@ -298,17 +302,35 @@ void expectSmallDevice() {
     ASSERT_NE(r.output.find("1.0 GiB global memory"), std::string::npos)
         << "the device ignores POCL_MEMORY_LIMIT (not PoCL?): " << r.output;
 }
-// 384^3: 1.1 GiB staging + 0.5 GiB pool
-TEST_F(CliTest, LatticeLargerThanDeviceMemory) {
+// 384^3 in bricks of 32: 1728 bricks of 0.31 MiB, 0.53 GiB, more than the half of the 1 GiB
+// device the default cache may take. The cache is then smaller than the volume, which is no longer
+// refused: the node evicts and produces bricks again, and the image is the one a cache that holds
+// everything renders.
+TEST_F(CliTest, CacheSmallerThanTheVolumeRendersTheSameImage) {
     expectSmallDevice();
-    expectRefused("--set lattice.dims=[384,384,384]", "of memory; device", kSmallDevice);
-    expectRefused("--set lattice.dims=[384,384,384]", "has 1.00 GiB", kSmallDevice);
+    const std::string args = "--set lattice.dims=[384,384,384] --width 48 --height 40 --stats-json ";
+    auto r = run("render " + args + path("small.json") + " -q -o " + path("small.exr"), kSmallDevice);
+    ASSERT_EQ(r.code, 0) << r.output;
+    r = run("render " + args + path("big.json") + " -q -o " + path("big.exr"));
+    ASSERT_EQ(r.code, 0) << r.output;
+    const auto small = nlohmann::json::parse(readFile(path("small.json")));
+    const auto big = nlohmann::json::parse(readFile(path("big.json")));
+    EXPECT_LT(int(small.at("cache_slots_per_node")), 1728) << small.dump();
+    EXPECT_EQ(int(big.at("cache_slots_per_node")), 1728) << big.dump();
+    EXPECT_GT(std::uint64_t(small.at("per_node").at(0).at("evictions")), 0u) << small.dump();
+    EXPECT_EQ(std::uint64_t(big.at("per_node").at(0).at("evictions")), 0u) << big.dump();
+    EXPECT_EQ(readFile(path("small.exr")), readFile(path("big.exr"))) << "the image depends on the cache";
 }
-// 260^3: 0.56 GiB in all, but 268 MiB of flat gradients in one buffer
-TEST_F(CliTest, LatticeLargerThanDeviceBuffers) {
+// Caches the device cannot hold are refused before any work, naming the option.
+TEST_F(CliTest, CacheLargerThanDeviceMemory) {
     expectSmallDevice();
-    expectRefused("--set lattice.dims=[260,260,260]", "gradient buffer; device", kSmallDevice);
-    expectRefused("--set lattice.dims=[260,260,260]", "allows buffers up to 0.25 GiB", kSmallDevice);
+    expectRefused("--set lattice.dims=[400,400,400] --nodes 2 --cache-mb 600", "has 1.00 GiB", kSmallDevice);
+    expectRefused("--set lattice.dims=[400,400,400] --nodes 2 --cache-mb 600", "--cache-mb", kSmallDevice);
+}
+// 400^3: 2197 bricks, 677 MiB, fit the 1 GiB, but their values (301 MiB) not one 256 MiB buffer
+TEST_F(CliTest, CacheLargerThanDeviceBuffers) {
+    expectSmallDevice();
+    expectRefused("--set lattice.dims=[400,400,400] --cache-mb 700", "largest buffer (0.25 GiB)", kSmallDevice);
 }
 // The pool's int indexing, a limit of the program on every machine (checked before memory):
 // 1024^3 voxels, within the scene's limit, in bricks of 2 (27-voxel slots) is 3.6e9 pool voxels.

@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cctype>
+#include <cstdlib>
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
@@ -13,6 +14,9 @@
 #include "host/common/atomic_file.h"
 #include "host/common/error.h"
 #include "host/common/progress_bar.h"
+#include "host/distrib/scheduler.h"
+#include "host/distrib/sim_clock.h"
+#include "topology/generators.h"
 #include "host/image/image_io.h"
 #include "host/render/render_job.h"
 #include "host/scene/scene_json.h"
@@ -30,7 +34,52 @@ struct RenderOptions {
     std::string backend = "opencl";
     std::string stats_json;
     bool quiet = false;
+    // the nodes (host/distrib/cluster_render.h)
+    std::optional<std::string> nodes, tile, cache_mb;
+    std::string topology = "amp";
+    std::string schedule = "dynamic";
+    std::string network = "cluster";
+    bool calibrate = false;
 };
+
+// A whole number in decimal digits for `flag`, in [lo, hi].
+int wholeNumber(const char* flag, const std::string& text, int lo, int hi) {
+    const bool digits = !text.empty() && text.size() <= 9 &&
+                        std::all_of(text.begin(), text.end(), [](unsigned char c) { return c >= '0' && c <= '9'; });
+    const long v = digits ? std::stol(text) : -1;
+    if (!digits || v < lo || v > hi)
+        throw InputError(std::string(flag) + " '" + text.substr(0, 40) + "': expected a whole number in " +
+                         std::to_string(lo) + ".." + std::to_string(hi));
+    return static_cast<int>(v);
+}
+
+distrib::ClusterConfig clusterConfig(const RenderOptions& o) {
+    distrib::ClusterConfig c;
+    if (o.nodes) c.nodes = wholeNumber("--nodes", *o.nodes, 1, topology::kMaxNodes);
+    const auto kind = topology::parseKind(o.topology);
+    if (!kind)
+        throw InputError("--topology '" + o.topology.substr(0, 40) + "': expected one of " + topology::kindNameList());
+    c.topology = *kind;
+    const auto schedule = distrib::parseSchedule(o.schedule);
+    if (!schedule)
+        throw InputError("--schedule '" + o.schedule.substr(0, 40) + "': expected dynamic, static or interleaved");
+    c.schedule = *schedule;
+    const auto network = distrib::networkPreset(o.network);
+    if (!network) throw InputError("--network '" + o.network.substr(0, 40) + "': expected cluster or transputer");
+    c.network = *network;
+    if (o.tile) c.tile = wholeNumber("--tile", *o.tile, 1, 16384);
+    if (o.cache_mb) {
+        char* end = nullptr;
+        const double mb = std::strtod(o.cache_mb->c_str(), &end);
+        if (o.cache_mb->empty() || end != o.cache_mb->c_str() + o.cache_mb->size() || !(mb > 0) || mb > 1e9)
+            throw InputError("--cache-mb '" + o.cache_mb->substr(0, 40) + "': expected a positive number of MiB");
+        c.cache_bytes = static_cast<std::uint64_t>(mb * double(1 << 20));
+        if (c.cache_bytes == 0) c.cache_bytes = 1;  // smaller than any brick: refused as such
+    }
+    if (auto why = topology::unavailableReason(c.topology, c.nodes))
+        throw InputError("--topology " + o.topology + " with --nodes " + std::to_string(c.nodes) + ": " + *why);
+    return c;
+}
 
 // "--width 640" -> "render.width=640", through the scene's own range check; only plain
 // decimal digits are a number of pixels.
@@ -82,20 +131,29 @@ int run(const RenderOptions& o) {
 
     // everything that can be refused is refused before the long work starts: the outputs here,
     // the frame and lattice sizes by renderScene before it makes anything
+    const distrib::ClusterConfig cluster = clusterConfig(o);
     checkDistinctOutputs(o.output, o.stats_json);
     checkOutputWritable(o.output);
     if (!o.stats_json.empty()) checkCanCreateBeside(o.stats_json, "--stats-json");
     auto backend = makeBackend(o.backend, deviceSelector(o));
 
     const bool progress = !o.quiet && stderrIsTerminal();
-    RenderResult result = renderScene(scene, *backend, progress);
+    RenderResult result = renderScene(scene, *backend, progress, cluster);
     const auto& bg = scene.render.background;
     const auto t_write = std::chrono::steady_clock::now();
     writeImage(o.output, result.image, {float(bg[0]), float(bg[1]), float(bg[2])});
     result.output_seconds = since(t_write);
     result.wall_seconds = since(t0);  // from the scene read to the image in place
     if (!o.stats_json.empty()) writeTextFileAtomically(o.stats_json, "--stats-json", statsJson(result));
-    if (!o.quiet) std::fprintf(stderr, "fracvol: wrote %s: %s\n", o.output.c_str(), summaryLine(result).c_str());
+    if (!o.quiet) {
+        std::fprintf(stderr, "fracvol: wrote %s: %s\n", o.output.c_str(), summaryLine(result).c_str());
+        std::fputs(nodeTable(result).c_str(), stderr);
+    }
+    if (o.calibrate) {
+        const auto& c = result.cluster;
+        const distrib::WorkCosts fit = distrib::fitWorkCosts(c.tile_counts, c.tile_seconds, c.iterations, c.produce_real_s);
+        std::printf("work costs %s\n", distrib::describeWorkCosts(fit).c_str());
+    }
     return 0;
 }
 
@@ -118,6 +176,22 @@ std::function<int()> addRenderCommand(CLI::App& app) {
         ->capture_default_str();
     sub->add_option("--stats-json", o->stats_json, "Also write the run's figures (times, samples, iterations) as JSON");
     sub->add_flag("-q,--quiet", o->quiet, "No progress bar and no summary line");
+    // the "Fractal Volumes" paper's parallel renderer (docs/nodes.md)
+    sub->add_option("--nodes", o->nodes, "Virtual nodes that render the tiles (default 1); they share the device "
+                                         "and run in simulated time");
+    sub->add_option("--topology", o->topology, "How the nodes are wired: " + topology::kindNameList())
+        ->capture_default_str();
+    sub->add_option("--schedule", o->schedule, "dynamic (tiles on demand, next to the node's last), static "
+                                               "(contiguous blocks) or interleaved (round robin)")
+        ->capture_default_str();
+    sub->add_option("--tile", o->tile, "Tile edge in pixels (default 32)");
+    sub->add_option("--cache-mb", o->cache_mb, "Brick cache per node in MiB (default: the whole volume, as memory "
+                                               "allows); it must hold what one tile needs");
+    sub->add_option("--network", o->network, "Link model of the simulated time: cluster (100 Gb/s) or transputer "
+                                             "(T800 links, 1.7 MB/s)")
+        ->capture_default_str();
+    sub->add_flag("--calibrate", o->calibrate, "Print the work costs fitted to this render's tile times (the "
+                                               "simulated time's model) on stdout");
     return [o] { return run(*o); };
 }
 

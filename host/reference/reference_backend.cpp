@@ -150,6 +150,11 @@ void ReferenceBackend::computeGradients() {
     });
 }
 
+RenderBackend::Memory ReferenceBackend::memory() const {
+    const std::uint64_t host = std::uint64_t(sysconf(_SC_PHYS_PAGES)) * std::uint64_t(sysconf(_SC_PAGE_SIZE));
+    return {host / 2, host / 2, "the host (half of its memory)"};
+}
+
 HostBrickPool& ReferenceBackend::pool(int id) {
     if (id < 0 || id >= static_cast<int>(pools_.size()) || pools_[id].slots == 0)
         throw RuntimeError("brick pool " + std::to_string(id) + " does not exist");
@@ -161,7 +166,7 @@ const HostBrickPool& ReferenceBackend::brickPool(int id) const {
 }
 
 int ReferenceBackend::createPool(const BrickLayout& layout, int slots) {
-    poolSlots(layout, slots);  // the int indexing
+    checkSlotIndexing(layout, slots);
     HostBrickPool p;
     p.layout = layout;
     p.slots = slots;

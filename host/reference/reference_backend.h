@@ -22,6 +22,7 @@ public:
     PointResults evaluateFractal(const FvFractalParams& params, const std::vector<float4>& points) override;
     HostLattice readLattice() override { return lattice_; }
     int brickSize() const override { return brick_size_; }
+    Memory memory() const override;
     int createPool(const BrickLayout& layout, int slots) override;
     ProducedBricks produceFractalBricks(const FvFractalParams& params, int pool,
                                         const std::vector<BrickPlacement>& placements, int cell_shift) override;

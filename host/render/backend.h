@@ -117,6 +117,13 @@ public:
 
     // The brick edge B configureBricks set.
     virtual int brickSize() const = 0;
+    // Memory the backend's pools live in: all of it, and the largest single buffer.
+    struct Memory {
+        std::uint64_t total_bytes = 0;
+        std::uint64_t max_buffer_bytes = 0;
+        std::string where;  // "device NAME", "the host (half of its memory)"
+    };
+    virtual Memory memory() const = 0;
 
     // --- bricks by id, in pools of slots (host/render/brick_cache.h decides what goes where) ---
     // A new pool of `slots` slots for bricks of `layout`; returns its id. Pool 0 is the one built

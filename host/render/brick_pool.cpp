@@ -25,16 +25,21 @@ BrickLayout brickLayout(const std::array<int, 3>& dims, int brick_size) {
     return l;
 }
 
+void checkSlotIndexing(const BrickLayout& layout, int slots) {
+    if (slots < 1) throw InputError("brick pool of " + std::to_string(slots) + " slots: expected at least 1");
+    if (std::uint64_t(slots) * layout.slotVoxels() > std::uint64_t(std::numeric_limits<int>::max()))
+        throw InputError("brick pool of " + std::to_string(slots) + " slots of " +
+                         std::to_string(layout.slotVoxels()) +
+                         " voxels exceeds 2^31 - 1 voxels (the kernels index the pool with int)");
+}
+
 int poolSlots(const BrickLayout& layout, int pool_slots) {
     const int slots = pool_slots == 0 ? layout.count() : pool_slots;
     if (slots < layout.count())
         throw InputError("brick pool of " + std::to_string(slots) + " slots is smaller than the lattice's " +
                          std::to_string(layout.count()) + " bricks of " + std::to_string(layout.size()) +
-                         "^3; partial residency is not implemented yet");
-    if (std::uint64_t(slots) * layout.slotVoxels() > std::uint64_t(std::numeric_limits<int>::max()))
-        throw InputError("brick pool of " + std::to_string(slots) + " slots of " +
-                         std::to_string(layout.slotVoxels()) +
-                         " voxels exceeds 2^31 - 1 voxels (the kernels index the pool with int)");
+                         "^3; the flat lattice's pool holds every brick (caches of fewer slots: createPool)");
+    checkSlotIndexing(layout, slots);
     return slots;
 }
 
@@ -109,18 +114,23 @@ std::string formatGiB(std::uint64_t bytes) {
     return buf;
 }
 
+void checkPoolIndexing(const std::array<int, 3>& dims, int brick_size) {
+    const BrickLayout layout = brickLayout(dims, brick_size);
+    try {
+        poolSlots(layout, 0);
+    } catch (const InputError& e) {
+        throw InputError("lattice.dims " + std::to_string(dims[0]) + "x" + std::to_string(dims[1]) + "x" +
+                         std::to_string(dims[2]) + " in bricks of " + std::to_string(brick_size) + ": " + e.what());
+    }
+}
+
 void checkLatticeFitsMemory(const std::array<int, 3>& dims, std::uint64_t global_mem_bytes,
                             std::uint64_t max_alloc_bytes, const std::string& device_name, int brick_size) {
     const std::uint64_t voxels = std::uint64_t(dims[0]) * dims[1] * dims[2];
     const std::string what = "lattice.dims " + std::to_string(dims[0]) + "x" + std::to_string(dims[1]) + "x" +
                              std::to_string(dims[2]);
     const BrickLayout layout = brickLayout(dims, brick_size);
-    // the kernels' int indexing first: a limit of the program, the same on every machine
-    try {
-        poolSlots(layout, 0);
-    } catch (const InputError& e) {
-        throw InputError(what + " in bricks of " + std::to_string(brick_size) + ": " + e.what());
-    }
+    checkPoolIndexing(dims, brick_size);  // first: the same on every machine
     const int slots = layout.count();
     const std::uint64_t pool_voxels = std::uint64_t(slots) * layout.slotVoxels();
     const std::uint64_t need = voxels * kBytesPerVoxel + poolBytes(layout, slots);

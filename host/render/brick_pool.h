@@ -28,11 +28,12 @@ struct BrickLayout {
 };
 BrickLayout brickLayout(const std::array<int, 3>& dims, int brick_size);
 
-// pool_slots = 0: one slot per brick. Fewer slots than bricks is refused
-// (InputError) until residency is partial (the brick cache issue); the page
-// table and the kernels already handle "not resident". Also refuses pools
-// whose voxel count does not fit the kernels' int indexing.
+// The flat lattice's pool (pool 0 of a backend): pool_slots = 0, one slot per brick; fewer slots
+// than bricks is refused (InputError), since it is built with every brick resident. Also refuses
+// pools whose voxel count does not fit the kernels' int indexing (checkSlotIndexing).
 int poolSlots(const BrickLayout& layout, int pool_slots);
+// InputError for a pool of fewer than 1 slot, or one the kernels' int indexing cannot address.
+void checkSlotIndexing(const BrickLayout& layout, int slots);
 
 // Bytes of device memory the pool of `slots` slots takes (value, gradient,
 // period per voxel; a periodic flag per slot).
@@ -63,6 +64,11 @@ shared::FvVolumeView brickedView(const HostBrickPool& pool, std::uint8_t* touche
 
 // "1.25 GiB", for messages about memory.
 std::string formatGiB(std::uint64_t bytes);
+
+// Throws InputError ("lattice.dims WxHxD in bricks of B: ...") when a pool holding every brick of
+// the lattice would outgrow the kernels' int indexing (poolSlots): a limit of the program, the same
+// on every machine.
+void checkPoolIndexing(const std::array<int, 3>& dims, int brick_size);
 
 // Throws InputError when a lattice of these dimensions, as flat staging
 // arrays plus a pool of bricks of brick_size holding all of it, cannot fit in

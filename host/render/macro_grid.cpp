@@ -2,9 +2,12 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <string>
 
 #include "host/common/error.h"
+#include "host/render/brick_pool.h"
+#include "kernels/shared/brick_source.h"
 #include "kernels/shared/macro_grid.h"
 #include "kernels/shared/raycast_lanes.h"
 
@@ -284,6 +287,63 @@ shared::FvVolumeView skippingView(shared::FvVolumeView v, const MacroGrid& grid,
     v.distance_offset = v.coarse_offset + c[0] * c[1] * c[2];
     v.sub_masks = sub_masks;
     return v;
+}
+
+BrickCellMinMax::BrickCellMinMax(const BrickLayout& layout, int cell_shift)
+    : dims_(layout.dims), brick_shift_(layout.shift), bricks_(layout.bricks), cell_shift_(cell_shift) {
+    const auto cells = macroCells(dims_, cell_shift);
+    minmax_.resize(2 * std::size_t(cells[0]) * cells[1] * cells[2]);
+    for (std::size_t i = 0; i < minmax_.size(); i += 2) {
+        minmax_[i] = std::numeric_limits<float>::infinity();  // a brick not yet added bounds nothing
+        minmax_[i + 1] = -std::numeric_limits<float>::infinity();
+    }
+}
+
+void BrickCellMinMax::add(int brick, const float* cell_minmax) {
+    const auto cells = macroCells(dims_, cell_shift_);
+    const int per = shared::fv_brick_cells_along(brick_shift_, cell_shift_);
+    const int bx = brick % bricks_[0], by = (brick / bricks_[0]) % bricks_[1], bz = brick / (bricks_[0] * bricks_[1]);
+    for (int cz = 0; cz < per; ++cz)
+        for (int cy = 0; cy < per; ++cy)
+            for (int cx = 0; cx < per; ++cx) {
+                const int gx = bx * per + cx, gy = by * per + cy, gz = bz * per + cz;
+                if (gx >= cells[0] || gy >= cells[1] || gz >= cells[2]) continue;
+                const std::size_t from = 2 * (cx + std::size_t(per) * (cy + std::size_t(per) * cz));
+                const std::size_t to = 2 * (gx + std::size_t(cells[0]) * (gy + std::size_t(cells[1]) * gz));
+                minmax_[to] = cell_minmax[from];
+                minmax_[to + 1] = cell_minmax[from + 1];
+            }
+}
+
+std::vector<float> BrickCellMinMax::at(int shift) const {
+    if (shift < cell_shift_) throw RuntimeError("BrickCellMinMax::at: a level finer than the one gathered");
+    std::vector<float> level = minmax_;
+    for (int s = cell_shift_; s < shift; ++s) level = coarsenMinMax(level, dims_, s);
+    return level;
+}
+
+std::vector<float> coarsenMinMax(const std::vector<float>& minmax, const std::array<int, 3>& dims, int shift) {
+    const auto fine = macroCells(dims, shift);
+    const auto coarse = macroCells(dims, shift + 1);
+    std::vector<float> out(2 * std::size_t(coarse[0]) * coarse[1] * coarse[2]);
+    for (int z = 0; z < coarse[2]; ++z)
+        for (int y = 0; y < coarse[1]; ++y)
+            for (int x = 0; x < coarse[0]; ++x) {
+                float lo = std::numeric_limits<float>::infinity(), hi = -std::numeric_limits<float>::infinity();
+                for (int dz = 0; dz < 2; ++dz)
+                    for (int dy = 0; dy < 2; ++dy)
+                        for (int dx = 0; dx < 2; ++dx) {
+                            const int fx = 2 * x + dx, fy = 2 * y + dy, fz = 2 * z + dz;
+                            if (fx >= fine[0] || fy >= fine[1] || fz >= fine[2]) continue;
+                            const std::size_t i = 2 * (fx + std::size_t(fine[0]) * (fy + std::size_t(fine[1]) * fz));
+                            lo = std::min(lo, minmax[i]);  // infinities of NaN cells carry over
+                            hi = std::max(hi, minmax[i + 1]);
+                        }
+                const std::size_t o = 2 * (x + std::size_t(coarse[0]) * (y + std::size_t(coarse[1]) * z));
+                out[o] = lo;
+                out[o + 1] = hi;
+            }
+    return out;
 }
 
 }  // namespace fracvol

@@ -124,3 +124,33 @@ shared::FvVolumeView skippingView(shared::FvVolumeView v, const MacroGrid& grid,
                                   const std::uint32_t* sub_masks);
 
 }  // namespace fracvol
+
+namespace fracvol {
+
+struct BrickLayout;  // host/render/brick_pool.h
+
+// The min/max of the lattice's cells of 1 << cell_shift voxels, gathered brick by brick as bricks
+// are produced (ProducedBricks::cell_minmax), without a flat lattice; coarser levels are the
+// unions of their 2^3 children's (a cell of 2M voxels covers exactly the voxels of its two
+// children of M per axis, kernels/shared/macro_grid.h).
+class BrickCellMinMax {
+public:
+    BrickCellMinMax(const BrickLayout& layout, int cell_shift);
+    int cellShift() const { return cell_shift_; }
+    // One brick's cells as produceFractalBricks reports them ((B >> cell_shift)^3, x fastest).
+    void add(int brick, const float* cell_minmax);
+    // The grid at `shift` >= cellShift(): MacroGrid::minmax's layout.
+    std::vector<float> at(int shift) const;
+
+private:
+    std::array<int, 3> dims_;
+    int brick_shift_;
+    std::array<int, 3> bricks_;
+    int cell_shift_;
+    std::vector<float> minmax_;
+};
+
+// The grid's min/max one level coarser (shift + 1) from a level at `shift`.
+std::vector<float> coarsenMinMax(const std::vector<float>& minmax, const std::array<int, 3>& dims, int shift);
+
+}  // namespace fracvol

@@ -355,7 +355,7 @@ constexpr int kProduceBatch = 32;
 }  // namespace
 
 int OpenClBackend::createPool(const BrickLayout& layout, int slots) {
-    poolSlots(layout, slots);  // the int indexing
+    checkSlotIndexing(layout, slots);
     DevicePool pool;
     pool.layout = layout;
     pool.slots = slots;
@@ -474,6 +474,9 @@ MacroGrid& OpenClBackend::latticeMacroGrid(int shift) {
 }
 
 int OpenClBackend::brickSize() const { return s_->brick_size; }
+RenderBackend::Memory OpenClBackend::memory() const {
+    return {s_->info.global_mem_bytes, s_->info.max_alloc_bytes, "device " + s_->info.name};
+}
 
 void OpenClBackend::beginFrame(const FvRenderParams& p, const std::vector<FvLutEntry>& lut,
                                const std::vector<float4>& palette, const FrameSkipping& skipping) {

@@ -28,6 +28,7 @@ public:
     PointResults evaluateFractal(const FvFractalParams& params, const std::vector<float4>& points) override;
     HostLattice readLattice() override;
     int brickSize() const override;
+    Memory memory() const override;
     int createPool(const BrickLayout& layout, int slots) override;
     ProducedBricks produceFractalBricks(const FvFractalParams& params, int pool,
                                         const std::vector<BrickPlacement>& placements, int cell_shift) override;

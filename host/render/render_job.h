@@ -4,6 +4,7 @@
 #include <memory>
 #include <string>
 
+#include "host/distrib/cluster_render.h"
 #include "host/render/backend.h"
 #include "host/scene/scene.h"
 
@@ -11,8 +12,10 @@ namespace fracvol {
 
 struct RenderResult {
     Image image;
-    LatticeStats lattice;
     FrameStats frame;
+    // the nodes' run: bricks produced, tiles, messages, simulated time (host/distrib)
+    distrib::ClusterReport cluster;
+    std::uint64_t lattice_voxels = 0;
     std::string backend;
     std::string device;
     std::string kernel_path;  // RenderBackend::kernelPath
@@ -31,18 +34,20 @@ std::unique_ptr<RenderBackend> makeBackend(const std::string& backend, const std
 // in render_job.cpp) need more than half of host_bytes.
 void checkFrameFitsMemory(int width, int height, std::uint64_t host_bytes);
 
-// Refuses scenes whose image or lattice cannot be held, before allocating anything:
-// checkFrameFitsMemory with this machine's memory, then the backend's checkLatticeFits.
-void checkSceneFits(const Scene& scene, const RenderBackend& backend);
-
-// Configures the bricks and refuses what does not fit (checkSceneFits) before making anything;
+// Configures the bricks and refuses what does not fit (checkFrameFitsMemory, checkClusterConfig)
+// before making anything, then renders on config.nodes nodes (distrib::renderOnNodes);
 // show_progress: draw progress bars on stderr.
-RenderResult renderScene(const Scene& scene, RenderBackend& backend, bool show_progress);
+RenderResult renderScene(const Scene& scene, RenderBackend& backend, bool show_progress,
+                         const distrib::ClusterConfig& config = {});
 
-// "768x768 in 1.97 s (set-up 0.71 s of which kernel builds 0.05 s, lattice 0.08 s + gradients 0.27 s + bricks
-// 0.20 s, frame 0.58 s, output 0.13 s) on DEVICE (kernel path avx512): 589824 rays, ..."; set-up is the
-// rest of the wall time (device, buffers, program builds, skipping tables, read-backs).
+// "768x768 in 1.97 s (set-up 0.71 s of which kernel builds 0.05 s, bricks 0.50 s, frame 0.58 s, output
+// 0.13 s) on DEVICE (kernel path avx512): 589824 rays, ..."; set-up is the rest of the wall time
+// (device, buffers, program builds, read-backs).
 std::string summaryLine(const RenderResult& r);
+// With more than one node: a table per node (tiles, samples, busy %, hits/misses, messages,
+// hop-bytes, real seconds) and the simulated figures (makespan, efficiency, imbalance,
+// communication), several lines. Empty for one node.
+std::string nodeTable(const RenderResult& r);
 // The same figures as a JSON text.
 std::string statsJson(const RenderResult& r);
 

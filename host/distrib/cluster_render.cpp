@@ -1,0 +1,361 @@
+#include "host/distrib/cluster_render.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <limits>
+
+#include "host/common/error.h"
+#include "host/distrib/lru_slots.h"
+#include "host/distrib/owner.h"
+#include "host/render/brick_pool.h"
+#include "host/render/tile_bricks.h"
+#include "kernels/shared/brick_source.h"
+#include "topology/routing.h"
+
+namespace fracvol::distrib {
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+double secondsSince(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
+
+// Bricks produced per call: enough to fill the device, little scratch memory.
+constexpr int kProduceBatch = 32;
+// The nodes' pools together take at most this share of the backend's memory by default.
+constexpr double kDefaultMemoryShare = 0.5;
+
+std::string mib(std::uint64_t bytes) {
+    char buf[32];
+    std::snprintf(buf, sizeof buf, "%.2f MiB", bytes / double(1 << 20));
+    return buf;
+}
+
+int defaultSlots(const ClusterConfig& c, const BrickLayout& layout, const RenderBackend::Memory& memory) {
+    const std::uint64_t per_node = std::uint64_t(memory.total_bytes * kDefaultMemoryShare) / std::uint64_t(c.nodes);
+    const std::uint64_t by_memory = per_node / brickBytes(layout);
+    const std::uint64_t by_buffer = memory.max_buffer_bytes / (std::uint64_t(layout.slotVoxels()) * sizeof(float));
+    return static_cast<int>(std::min<std::uint64_t>({std::uint64_t(layout.count()), by_memory, by_buffer}));
+}
+
+int cacheSlots(const ClusterConfig& c, const BrickLayout& layout, const RenderBackend::Memory& memory) {
+    if (c.cache_bytes == 0) return defaultSlots(c, layout, memory);
+    return static_cast<int>(std::min<std::uint64_t>(c.cache_bytes / brickBytes(layout), std::uint64_t(layout.count())));
+}
+
+struct Node {
+    int pool = 0;
+    LruSlots cache;
+    double clock = 0;
+    bool done = false;
+    NodeReport report;
+};
+
+class NodeRun {
+public:
+    NodeRun(RenderBackend& backend, const ClusterConfig& config, const FvFractalParams& fractal,
+            const BrickLayout& layout, int slots, int cell_shift)
+        : backend_(backend),
+          config_(config),
+          fractal_(fractal),
+          layout_(layout),
+          graph_(topology::generate(config.topology, config.nodes)),
+          traffic_(graph_),
+          links_(graph_, config.network),
+          cells_(layout, cell_shift),
+          cell_shift_(cell_shift),
+          brick_bytes_(brickBytes(layout)) {
+        for (int n = 0; n < config.nodes; ++n) {
+            Node node{backend.createPool(layout, slots), LruSlots(layout.count(), slots), 0, false, {}};
+            node.report.id = n;
+            node.report.bricks_owned = std::uint64_t(ownedBricks(n, layout.count(), config.nodes).size());
+            nodes_.push_back(std::move(node));
+        }
+    }
+
+    std::vector<Node>& nodes() { return nodes_; }
+    Traffic& traffic() { return traffic_; }
+    const BrickCellMinMax& cells() const { return cells_; }
+    std::uint64_t iterations() const { return iterations_; }
+
+    // Produces bricks into node n's cache (evicting its least recently used unpinned ones);
+    // `pin`: they are the current tile's. Returns the simulated seconds it took, which count as
+    // the node's work when `as_work` (its own clock waits for them), and otherwise only as the
+    // requester's wait (an owner serving a request from central storage).
+    double produce(int n, const std::vector<int>& bricks, bool pin, bool as_work = true) {
+        Node& node = nodes_[n];
+        double seconds = 0;
+        const int batch = std::min(kProduceBatch, node.cache.slots());
+        for (std::size_t first = 0; first < bricks.size(); first += batch) {
+            std::vector<BrickPlacement> placements;
+            for (std::size_t i = first; i < std::min(bricks.size(), first + batch); ++i) {
+                const LruSlots::Placement p = node.cache.insert(bricks[i]);
+                if (p.evicted >= 0) node.report.evictions++;
+                if (pin) node.cache.pin(bricks[i]);
+                placements.push_back({bricks[i], p.slot});
+            }
+            const ProducedBricks made = backend_.produceFractalBricks(fractal_, node.pool, placements, cell_shift_);
+            const std::size_t per = made.cell_minmax.size() / placements.size();
+            for (std::size_t k = 0; k < placements.size(); ++k)
+                cells_.add(placements[k].brick, made.cell_minmax.data() + k * per);
+            iterations_ += made.iterations;
+            node.report.produced += placements.size();
+            WorkCounts w;
+            w.iterations = made.iterations;
+            seconds += workSeconds(config_.costs, w, 0);
+        }
+        if (as_work) node.report.produce_s += seconds;
+        return seconds;
+    }
+
+    // Makes every brick of a tile resident in node n's cache, pinned; returns the simulated time
+    // at which the last one has arrived, from `t`.
+    double fetch(int n, const std::vector<int>& bricks, double t) {
+        Node& node = nodes_[n];
+        std::vector<int> missing;
+        for (int b : bricks) {
+            node.report.bricks_requested++;
+            if (node.cache.slotOf(b) >= 0) {
+                node.report.hits++;
+                node.cache.touch(b);
+                node.cache.pin(b);
+            } else {
+                node.report.misses++;
+                missing.push_back(b);
+            }
+        }
+        std::vector<int> own;  // bricks of its own block it no longer holds: central storage again
+        for (int b : missing) {
+            const int o = ownerOf(b, layout_.count(), config_.nodes);
+            if (o == n) {
+                own.push_back(b);
+                continue;
+            }
+            t = send({MessageKind::kBrickRequest, n, o, 0}, t);
+            Node& owner = nodes_[o];
+            int slot = owner.cache.slotOf(b);
+            if (slot < 0) {
+                t += produce(o, {b}, false, false);  // the owner asks central storage for it
+                slot = owner.cache.slotOf(b);
+            } else {
+                owner.cache.touch(b);
+            }
+            owner.report.served++;
+            const LruSlots::Placement p = node.cache.insert(b);
+            if (p.evicted >= 0) node.report.evictions++;
+            node.cache.pin(b);
+            backend_.copyBrick(owner.pool, slot, node.pool, p.slot);
+            t = send({MessageKind::kBrickReply, o, n, brick_bytes_}, t);
+        }
+        if (!own.empty()) t += produce(n, own, true);
+        return t;
+    }
+
+    // Counts a message and returns when it arrives.
+    double send(const Message& m, double t) {
+        if (m.from == m.to) return t;
+        traffic_.send(m);
+        return links_.transfer(traffic_.route(m.from, m.to), m.bytes(), t);
+    }
+
+private:
+    RenderBackend& backend_;
+    const ClusterConfig& config_;
+    const FvFractalParams& fractal_;
+    BrickLayout layout_;
+    topology::Graph graph_;
+    Traffic traffic_;
+    LinkClock links_;
+    BrickCellMinMax cells_;
+    int cell_shift_;
+    std::uint64_t brick_bytes_;
+    std::uint64_t iterations_ = 0;
+    std::vector<Node> nodes_;
+};
+
+// The node whose clock is earliest among those with work left (ties: the lowest id), or -1.
+int nextNode(const std::vector<Node>& nodes) {
+    int best = -1;
+    for (int n = 0; n < static_cast<int>(nodes.size()); ++n)
+        if (!nodes[n].done && (best < 0 || nodes[n].clock < nodes[best].clock)) best = n;
+    return best;
+}
+
+}  // namespace
+
+std::uint64_t brickBytes(const BrickLayout& layout) {
+    return std::uint64_t(layout.slotVoxels()) * kPoolBytesPerVoxel + 1;
+}
+
+void checkClusterConfig(const ClusterConfig& c, const BrickLayout& layout, const RenderBackend::Memory& memory) {
+    if (c.nodes < 1) throw InputError("--nodes " + std::to_string(c.nodes) + ": expected at least 1");
+    if (const auto why = topology::unavailableReason(c.topology, c.nodes))
+        throw InputError("--topology " + std::string(topology::kindName(c.topology)) + " with --nodes " +
+                         std::to_string(c.nodes) + ": " + *why);
+    if (c.tile < 1) throw InputError("--tile " + std::to_string(c.tile) + ": expected at least 1 pixel");
+    const std::uint64_t brick = brickBytes(layout);
+    if (c.cache_bytes != 0 && c.cache_bytes < brick)
+        throw InputError("--cache-mb " + mib(c.cache_bytes) + " is smaller than one brick (" + mib(brick) +
+                         " for bricks of " + std::to_string(layout.size()) + ")");
+    const int slots = cacheSlots(c, layout, memory);
+    if (slots < 1)
+        throw InputError("--nodes " + std::to_string(c.nodes) + ": " + memory.where + " cannot hold one brick per node");
+    const std::uint64_t pools = std::uint64_t(c.nodes) * slots * brick;
+    if (pools > memory.total_bytes)
+        throw InputError("--nodes " + std::to_string(c.nodes) + " x --cache-mb " + mib(std::uint64_t(slots) * brick) +
+                         " needs " + formatGiB(pools) + "; " + memory.where + " has " + formatGiB(memory.total_bytes));
+    if (std::uint64_t(slots) * layout.slotVoxels() * sizeof(float) > memory.max_buffer_bytes)
+        throw InputError("--cache-mb " + mib(std::uint64_t(slots) * brick) + ": a pool's value buffer would exceed " +
+                         memory.where + "'s largest buffer (" + formatGiB(memory.max_buffer_bytes) + ")");
+    checkSlotIndexing(layout, slots);
+}
+
+ClusterReport renderOnNodes(RenderBackend& backend, const ClusterConfig& config, const FvFractalParams& fractal,
+                            const FvRenderParams& params, const std::vector<FvLutEntry>& lut,
+                            const std::vector<float4>& palette, Image& out, const PhaseProgress& produce_progress,
+                            const PhaseProgress& frame_progress) {
+    const BrickLayout layout = brickLayout({params.dims_x, params.dims_y, params.dims_z}, backend.brickSize());
+    checkClusterConfig(config, layout, backend.memory());
+    ClusterReport r;
+    r.config = config;
+    r.bricks = layout.count();
+    r.brick_bytes = brickBytes(layout);
+    r.slots = cacheSlots(config, layout, backend.memory());
+    const int N = config.nodes;
+    // the finest cells skipping reads (the sub-cells), within a brick
+    const int cell_shift = std::min(shared::fv_sub_shift(params.macro_shift), layout.shift);
+    NodeRun run(backend, config, fractal, layout, r.slots, cell_shift);
+    auto& nodes = run.nodes();
+
+    // at start every node produces its block of bricks (the paper's initial distribution), which
+    // also yields the min/max the skipping tables need
+    const auto t_produce = Clock::now();
+    for (int n = 0; n < N; ++n) {
+        const auto t0 = Clock::now();
+        const BrickRange range = ownedBricks(n, layout.count(), N);
+        for (int first = range.first; first < range.end; first += 256) {
+            std::vector<int> block;
+            for (int b = first; b < std::min(range.end, first + 256); ++b) block.push_back(b);
+            nodes[n].clock += run.produce(n, block, false);
+            if (produce_progress) produce_progress(double(std::min(range.end, first + 256)) / layout.count());
+        }
+        nodes[n].report.real_s += secondsSince(t0);
+    }
+    r.produce_real_s = secondsSince(t_produce);
+
+    // the frame's skipping tables, from the gathered min/max
+    const auto t_frame = Clock::now();
+    MacroGrid grid;
+    FrameSkipping none;
+    const FrameSkipping* skipping = &none;
+    if (params.skip_empty) {
+        grid.shift = params.macro_shift;
+        grid.cells = macroCells(layout.dims, params.macro_shift);
+        grid.minmax = run.cells().at(params.macro_shift);
+        if (shared::fv_sub_bits(params.macro_shift) > 0) {
+            grid.sub_cells = macroCells(layout.dims, shared::fv_sub_shift(params.macro_shift));
+            grid.sub_minmax = run.cells().at(shared::fv_sub_shift(params.macro_shift));
+        }
+        skipping = &grid.skipping.get(grid, lut, params);
+    }
+    const std::vector<std::uint8_t> may_sample = bricksThatMaySample(layout, *skipping, params.macro_shift);
+    const std::vector<Tile> tiles = cutIntoTiles(params.width, params.height, config.tile);
+    r.tiles = static_cast<int>(tiles.size());
+    std::vector<std::vector<int>> tile_bricks(tiles.size());
+    std::vector<std::uint8_t> needed(std::size_t(layout.count()), 0);
+    int worst_tile = 0;
+    for (std::size_t t = 0; t < tiles.size(); ++t) {
+        tile_bricks[t] = tileBricks(params, layout, tiles[t], may_sample);
+        for (int b : tile_bricks[t]) needed[b] = 1;
+        if (tile_bricks[t].size() > tile_bricks[worst_tile].size()) worst_tile = static_cast<int>(t);
+    }
+    r.max_tile_bricks = static_cast<int>(tile_bricks[worst_tile].size());
+    r.bricks_needed = static_cast<int>(std::count(needed.begin(), needed.end(), 1));
+    if (r.max_tile_bricks > r.slots) {
+        const Tile& w = tiles[worst_tile];
+        throw InputError("--cache-mb " + mib(std::uint64_t(r.slots) * r.brick_bytes) + " holds " +
+                         std::to_string(r.slots) + " bricks, but the tile at (" + std::to_string(w.x) + ", " +
+                         std::to_string(w.y) + ") needs " + std::to_string(r.max_tile_bricks) +
+                         ": give --cache-mb at least " + mib(std::uint64_t(r.max_tile_bricks) * r.brick_bytes));
+    }
+
+    backend.beginFrame(params, lut, palette, *skipping);
+    const int tiles_x = (params.width + config.tile - 1) / config.tile;
+    const int tiles_y = (params.height + config.tile - 1) / config.tile;
+    TileScheduler scheduler(config.schedule, tiles_x, tiles_y, N);
+    std::vector<std::uint8_t> touched(std::size_t(layout.count()), 0);
+    double results_arrive = 0;
+    int tiles_done = 0;
+    // the scheduler runs on node 0; the others ask it for tiles and send it their pixels
+    for (int n = nextNode(nodes); n >= 0; n = nextNode(nodes)) {
+        Node& node = nodes[n];
+        const auto t0 = Clock::now();
+        double t = run.send({MessageKind::kTileRequest, n, 0, 0}, node.clock);
+        const int index = scheduler.next(n);
+        t = run.send({MessageKind::kTileAssignment, 0, n, 0}, t);
+        if (index < 0) {
+            node.report.wait_s += t - node.clock;
+            node.clock = t;
+            node.done = true;
+            node.report.finish_s = t;
+            node.report.real_s += secondsSince(t0);
+            continue;
+        }
+        const Tile& tile = tiles[index];
+        const double fetched = run.fetch(n, tile_bricks[index], t);
+        node.report.wait_s += fetched - node.clock;
+        const TileCounts c = backend.renderTile(tile, node.pool, node.cache.pageTable());
+        node.cache.unpinAll();
+        WorkCounts w;
+        w.rays = std::uint64_t(tile.width) * tile.height;
+        w.samples = c.samples;
+        w.skipped = c.skipped;
+        w.cells = c.cells;
+        const double work = workSeconds(config.costs, w, 1);
+        node.report.render_s += work;
+        node.report.tiles++;
+        node.report.work.rays += w.rays;
+        node.report.work.samples += w.samples;
+        node.report.work.skipped += w.skipped;
+        node.report.work.cells += w.cells;
+        node.clock = fetched + work;
+        // rgba and depth of each pixel
+        results_arrive = std::max(results_arrive, run.send({MessageKind::kTileResult, n, 0, w.rays * 20}, node.clock));
+        for (int b : c.touched) touched[b] = 1;
+        r.kernel_real_s += c.seconds;
+        r.tile_counts.push_back(w);
+        r.tile_seconds.push_back(c.seconds);
+        node.report.real_s += secondsSince(t0);
+        if (frame_progress) frame_progress(double(++tiles_done) / tiles.size());
+    }
+    backend.finishFrame(out);
+    r.frame_real_s = secondsSince(t_frame);
+    r.bricks_touched = std::uint64_t(std::count(touched.begin(), touched.end(), 1));
+    r.iterations = run.iterations();
+
+    // the figures of the run
+    double work_sum = 0, work_max = 0, wait_sum = 0;
+    for (Node& node : nodes) {
+        node.report.traffic = run.traffic().nodes()[node.report.id];
+        r.makespan_s = std::max(r.makespan_s, node.report.finish_s);
+        const double work = node.report.render_s + node.report.produce_s;
+        work_sum += work;
+        work_max = std::max(work_max, work);
+        wait_sum += node.report.wait_s;
+        r.nodes.push_back(node.report);
+    }
+    r.makespan_s = std::max(r.makespan_s, results_arrive);
+    if (r.makespan_s > 0) {
+        r.efficiency = work_sum / (N * r.makespan_s);
+        r.comm_share = wait_sum / (N * r.makespan_s);
+    }
+    r.imbalance = work_sum > 0 ? work_max / (work_sum / N) : 1.0;
+    r.messages = run.traffic().totalMessages();
+    r.bytes = run.traffic().totalBytes();
+    r.hop_bytes = run.traffic().totalHopBytes();
+    r.kinds = run.traffic().kinds();
+    r.links = run.traffic().links();
+    return r;
+}
+
+}  // namespace fracvol::distrib

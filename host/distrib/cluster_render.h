@@ -1,0 +1,102 @@
+#pragma once
+// The "Fractal Volumes" paper's parallel renderer on one machine: virtual
+// nodes wired as a processor network (AMP by default) render the image in
+// tiles handed out by a scheduler, each from the bricks in its own cache;
+// bricks are owned in blocks by id and fetched from their owner over the
+// network's shortest paths, or produced by the volume source (central
+// storage) when no node holds them. The nodes share the one device and run
+// one at a time in the order of their simulated clocks, so the schedule, the
+// messages and every simulated figure are pure functions of the scene and the
+// configuration, and so is the image: each pixel is rendered once, from the
+// same bricks, whichever node renders it.
+#include <cstdint>
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "host/distrib/scheduler.h"
+#include "host/distrib/sim_clock.h"
+#include "host/distrib/traffic.h"
+#include "host/distrib/work_cost.h"
+#include "host/render/backend.h"
+#include "topology/generators.h"
+
+namespace fracvol::distrib {
+
+struct ClusterConfig {
+    int nodes = 1;
+    topology::Kind topology = topology::Kind::kAmp;
+    Schedule schedule = Schedule::kDynamic;
+    int tile = 32;                  // pixels per tile edge
+    std::uint64_t cache_bytes = 0;  // per node; 0: every brick of the volume, as memory allows
+    NetworkModel network = clusterNetwork();
+    WorkCosts costs = defaultWorkCosts();
+};
+
+// Per node: what it did, in deterministic counts, simulated seconds and real seconds.
+struct NodeReport {
+    int id = 0;
+    int tiles = 0;
+    WorkCounts work;                     // of its tiles
+    std::uint64_t bricks_owned = 0;      // its block of the ids
+    std::uint64_t bricks_requested = 0;  // brick lookups for its tiles
+    std::uint64_t hits = 0;              // found in its own cache
+    std::uint64_t misses = 0;            // fetched from the owner (or produced, when it is the owner)
+    std::uint64_t evictions = 0;
+    std::uint64_t produced = 0;          // bricks it produced (its block at start, and again on demand)
+    std::uint64_t served = 0;            // bricks it sent to other nodes
+    NodeTraffic traffic;
+    double render_s = 0;    // simulated: its tiles' work
+    double produce_s = 0;   // simulated: producing bricks
+    double wait_s = 0;      // simulated: waiting for tiles and bricks
+    double finish_s = 0;    // simulated clock when it had nothing left to do
+    double real_s = 0;      // host wall time spent on its behalf (kernels, copies, bookkeeping)
+};
+
+struct ClusterReport {
+    ClusterConfig config;
+    std::vector<NodeReport> nodes;
+    int tiles = 0;
+    int bricks = 0;                 // in the volume
+    int bricks_needed = 0;          // in some tile's set
+    int max_tile_bricks = 0;        // the most one tile needs
+    int slots = 0;                  // per node
+    std::uint64_t brick_bytes = 0;  // one brick as stored and sent
+    std::uint64_t iterations = 0;   // quaternion iterations, every production
+    std::uint64_t bricks_touched = 0;
+    // simulated time
+    double makespan_s = 0;
+    double efficiency = 0;     // sum of work / (nodes x makespan)
+    double imbalance = 0;      // max / mean of the nodes' work
+    double comm_share = 0;     // sum of wait / (nodes x makespan)
+    // traffic
+    std::uint64_t messages = 0, bytes = 0, hop_bytes = 0;
+    std::array<KindTraffic, kMessageKindCount> kinds{};
+    std::vector<LinkTraffic> links;
+    // real time, host wall clock
+    double produce_real_s = 0;  // production at start (the census)
+    double frame_real_s = 0;    // the tiles, fetches included
+    double kernel_real_s = 0;   // the ray-casting kernels alone
+    // the costs fitted to this run's tiles (render --calibrate)
+    std::vector<WorkCounts> tile_counts;
+    std::vector<double> tile_seconds;
+};
+
+// Checks what can be checked before any work (InputError naming the option): nodes >= 1, the
+// topology exists for that many nodes, tile >= 1, the cache holds at least one brick and the
+// nodes' pools fit the backend's memory.
+void checkClusterConfig(const ClusterConfig& config, const BrickLayout& layout, const RenderBackend::Memory& memory);
+
+using PhaseProgress = std::function<void(double fraction)>;
+
+// Renders one frame of the fractal on config.nodes virtual nodes. Throws InputError (before any
+// tile) when a tile needs more bricks than a node's cache holds, naming the budget it needs.
+ClusterReport renderOnNodes(RenderBackend& backend, const ClusterConfig& config, const FvFractalParams& fractal,
+                            const FvRenderParams& params, const std::vector<FvLutEntry>& lut,
+                            const std::vector<float4>& palette, Image& out, const PhaseProgress& produce_progress = {},
+                            const PhaseProgress& frame_progress = {});
+
+// Bytes one brick takes in a pool and in a message (values, packed gradients, periods, flag).
+std::uint64_t brickBytes(const BrickLayout& layout);
+
+}  // namespace fracvol::distrib
