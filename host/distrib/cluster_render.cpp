@@ -4,6 +4,7 @@
 #include <chrono>
 #include <cmath>
 #include <limits>
+#include <optional>
 
 #include "host/common/error.h"
 #include "host/distrib/lru_slots.h"
@@ -51,31 +52,44 @@ struct Node {
     NodeReport report;
 };
 
+// The node whose clock is earliest among those with work left (ties: the lowest id), or -1.
+int nextNode(const std::vector<Node>& nodes) {
+    int best = -1;
+    for (int n = 0; n < static_cast<int>(nodes.size()); ++n)
+        if (!nodes[n].done && (best < 0 || nodes[n].clock < nodes[best].clock)) best = n;
+    return best;
+}
+
 class NodeRun {
 public:
-    NodeRun(RenderBackend& backend, const ClusterConfig& config, const FvFractalParams& fractal,
-            const BrickLayout& layout, int slots, int cell_shift)
+    // backend null: a replay of `trace`, which then says what producing each brick took; else a
+    // render, which records it there.
+    NodeRun(RenderBackend* backend, const ClusterConfig& config, const FvFractalParams* fractal, int bricks,
+            std::uint64_t brick_bytes, int slots, int cell_shift, FrameTrace& trace,
+            const BrickLayout* layout)
         : backend_(backend),
           config_(config),
           fractal_(fractal),
-          layout_(layout),
+          bricks_(bricks),
           graph_(topology::generate(config.topology, config.nodes)),
           traffic_(graph_),
           links_(graph_, config.network),
-          cells_(layout, cell_shift),
           cell_shift_(cell_shift),
-          brick_bytes_(brickBytes(layout)) {
+          brick_bytes_(brick_bytes),
+          trace_(trace) {
+        if (backend_) cells_.emplace(*layout, cell_shift);
         for (int n = 0; n < config.nodes; ++n) {
-            Node node{backend.createPool(layout, slots), LruSlots(layout.count(), slots), 0, false, {}};
+            Node node{backend_ ? backend_->createPool(*layout, slots) : 0, LruSlots(bricks, slots), 0, false, {}};
             node.report.id = n;
-            node.report.bricks_owned = std::uint64_t(ownedBricks(n, layout.count(), config.nodes).size());
+            node.report.bricks_owned = std::uint64_t(ownedBricks(n, bricks, config.nodes).size());
             nodes_.push_back(std::move(node));
         }
     }
+    RenderBackend* backend() { return backend_; }
 
     std::vector<Node>& nodes() { return nodes_; }
     Traffic& traffic() { return traffic_; }
-    const BrickCellMinMax& cells() const { return cells_; }
+    const BrickCellMinMax& cells() const { return *cells_; }
     std::uint64_t iterations() const { return iterations_; }
 
     // Produces bricks into node n's cache (evicting its least recently used unpinned ones);
@@ -94,14 +108,19 @@ public:
                 if (pin) node.cache.pin(bricks[i]);
                 placements.push_back({bricks[i], p.slot});
             }
-            const ProducedBricks made = backend_.produceFractalBricks(fractal_, node.pool, placements, cell_shift_);
-            const std::size_t per = made.cell_minmax.size() / placements.size();
-            for (std::size_t k = 0; k < placements.size(); ++k)
-                cells_.add(placements[k].brick, made.cell_minmax.data() + k * per);
-            iterations_ += made.iterations;
-            node.report.produced += placements.size();
             WorkCounts w;
-            w.iterations = made.iterations;
+            if (backend_) {
+                const ProducedBricks made =
+                    backend_->produceFractalBricks(*fractal_, node.pool, placements, cell_shift_);
+                const std::size_t per = made.cell_minmax.size() / placements.size();
+                for (std::size_t k = 0; k < placements.size(); ++k) {
+                    cells_->add(placements[k].brick, made.cell_minmax.data() + k * per);
+                    trace_.brick_iterations[placements[k].brick] = made.brick_iterations[k];
+                }
+            }
+            for (const BrickPlacement& p : placements) w.iterations += trace_.brick_iterations[p.brick];
+            iterations_ += w.iterations;
+            node.report.produced += placements.size();
             seconds += workSeconds(config_.costs, w, 0);
         }
         if (as_work) node.report.produce_s += seconds;
@@ -126,7 +145,7 @@ public:
         }
         std::vector<int> own;  // bricks of its own block it no longer holds: central storage again
         for (int b : missing) {
-            const int o = ownerOf(b, layout_.count(), config_.nodes);
+            const int o = ownerOf(b, bricks_, config_.nodes);
             if (o == n) {
                 own.push_back(b);
                 continue;
@@ -144,7 +163,7 @@ public:
             const LruSlots::Placement p = node.cache.insert(b);
             if (p.evicted >= 0) node.report.evictions++;
             node.cache.pin(b);
-            backend_.copyBrick(owner.pool, slot, node.pool, p.slot);
+            if (backend_) backend_->copyBrick(owner.pool, slot, node.pool, p.slot);
             t = send({MessageKind::kBrickReply, o, n, brick_bytes_}, t);
         }
         if (!own.empty()) t += produce(n, own, true);
@@ -159,26 +178,150 @@ public:
     }
 
 private:
-    RenderBackend& backend_;
+    RenderBackend* backend_;
     const ClusterConfig& config_;
-    const FvFractalParams& fractal_;
-    BrickLayout layout_;
+    const FvFractalParams* fractal_;
+    int bricks_;
     topology::Graph graph_;
     Traffic traffic_;
     LinkClock links_;
-    BrickCellMinMax cells_;
+    std::optional<BrickCellMinMax> cells_;  // a render's: the min/max of the bricks produced
     int cell_shift_;
     std::uint64_t brick_bytes_;
+    FrameTrace& trace_;
     std::uint64_t iterations_ = 0;
     std::vector<Node> nodes_;
 };
 
-// The node whose clock is earliest among those with work left (ties: the lowest id), or -1.
-int nextNode(const std::vector<Node>& nodes) {
-    int best = -1;
-    for (int n = 0; n < static_cast<int>(nodes.size()); ++n)
-        if (!nodes[n].done && (best < 0 || nodes[n].clock < nodes[best].clock)) best = n;
-    return best;
+// At start every node produces its block of bricks (the paper's initial distribution); in a
+// render that also yields the min/max the skipping tables need.
+void produceBlocks(NodeRun& run, int bricks, const PhaseProgress& progress) {
+    auto& nodes = run.nodes();
+    const int N = static_cast<int>(nodes.size());
+    for (int n = 0; n < N; ++n) {
+        const auto t0 = Clock::now();
+        const BrickRange range = ownedBricks(n, bricks, N);
+        for (int first = range.first; first < range.end; first += 256) {
+            std::vector<int> block;
+            for (int b = first; b < std::min(range.end, first + 256); ++b) block.push_back(b);
+            nodes[n].clock += run.produce(n, block, false);
+            if (progress) progress(double(std::min(range.end, first + 256)) / bricks);
+        }
+        nodes[n].report.real_s += secondsSince(t0);
+    }
+}
+
+// The tiles in simulated time: each node, when its clock is the earliest, asks node 0 (which runs
+// the scheduler) for a tile, fetches the bricks it lacks, renders it (or replays its counts) and
+// sends its pixels back.
+void runTiles(NodeRun& run, const ClusterConfig& config, const std::vector<Tile>& tiles, int width, int height,
+              FrameTrace& trace, ClusterReport& r, std::vector<std::uint8_t>& touched,
+              const PhaseProgress& progress) {
+    auto& nodes = run.nodes();
+    RenderBackend* backend = run.backend();
+    const int tiles_x = (width + config.tile - 1) / config.tile;
+    const int tiles_y = (height + config.tile - 1) / config.tile;
+    TileScheduler scheduler(config.schedule, tiles_x, tiles_y, config.nodes);
+    double results_arrive = 0;
+    int tiles_done = 0;
+    for (int n = nextNode(nodes); n >= 0; n = nextNode(nodes)) {
+        Node& node = nodes[n];
+        const auto t0 = Clock::now();
+        double t = run.send({MessageKind::kTileRequest, n, 0, 0}, node.clock);
+        const int index = scheduler.next(n);
+        t = run.send({MessageKind::kTileAssignment, 0, n, 0}, t);
+        if (index < 0) {
+            node.report.wait_s += t - node.clock;
+            node.clock = t;
+            node.done = true;
+            node.report.finish_s = t;
+            node.report.real_s += secondsSince(t0);
+            continue;
+        }
+        const Tile& tile = tiles[index];
+        const double fetched = run.fetch(n, trace.tile_bricks[index], t);
+        node.report.wait_s += fetched - node.clock;
+        WorkCounts w;
+        if (backend) {
+            const TileCounts c = backend->renderTile(tile, node.pool, node.cache.pageTable());
+            w.rays = std::uint64_t(tile.width) * tile.height;
+            w.samples = c.samples;
+            w.skipped = c.skipped;
+            w.cells = c.cells;
+            trace.tiles[index] = w;
+            for (int b : c.touched) touched[b] = 1;
+            r.kernel_real_s += c.seconds;
+            r.tile_counts.push_back(w);
+            r.tile_seconds.push_back(c.seconds);
+        } else {
+            w = trace.tiles[index];
+        }
+        node.cache.unpinAll();
+        const double work = workSeconds(config.costs, w, 1);
+        node.report.render_s += work;
+        node.report.tiles++;
+        node.report.work.rays += w.rays;
+        node.report.work.samples += w.samples;
+        node.report.work.skipped += w.skipped;
+        node.report.work.cells += w.cells;
+        node.clock = fetched + work;
+        // rgba and depth of each pixel
+        results_arrive = std::max(results_arrive, run.send({MessageKind::kTileResult, n, 0, w.rays * 20}, node.clock));
+        node.report.real_s += secondsSince(t0);
+        if (progress) progress(double(++tiles_done) / tiles.size());
+    }
+    r.makespan_s = results_arrive;
+}
+
+// The run's figures from the nodes' reports and the traffic.
+void summarise(NodeRun& run, ClusterReport& r) {
+    double work_sum = 0, work_max = 0, wait_sum = 0;
+    const int N = static_cast<int>(run.nodes().size());
+    for (Node& node : run.nodes()) {
+        node.report.traffic = run.traffic().nodes()[node.report.id];
+        r.makespan_s = std::max(r.makespan_s, node.report.finish_s);
+        const double work = node.report.render_s + node.report.produce_s;
+        work_sum += work;
+        work_max = std::max(work_max, work);
+        wait_sum += node.report.wait_s;
+        r.nodes.push_back(node.report);
+    }
+    if (r.makespan_s > 0) {
+        r.efficiency = work_sum / (N * r.makespan_s);
+        r.comm_share = wait_sum / (N * r.makespan_s);
+    }
+    r.imbalance = work_sum > 0 ? work_max / (work_sum / N) : 1.0;
+    r.iterations = run.iterations();
+    r.messages = run.traffic().totalMessages();
+    r.bytes = run.traffic().totalBytes();
+    r.hop_bytes = run.traffic().totalHopBytes();
+    r.kinds = run.traffic().kinds();
+    r.links = run.traffic().links();
+}
+
+// InputError when a tile needs more bricks than a cache holds.
+void checkTilesFit(const ClusterReport& r, const std::vector<Tile>& tiles, const FrameTrace& trace) {
+    int worst = 0;
+    for (std::size_t t = 0; t < tiles.size(); ++t)
+        if (trace.tile_bricks[t].size() > trace.tile_bricks[worst].size()) worst = static_cast<int>(t);
+    const int need = static_cast<int>(trace.tile_bricks[worst].size());
+    if (need > r.slots) {
+        const Tile& w = tiles[worst];
+        throw InputError("--cache-mb " + mib(std::uint64_t(r.slots) * r.brick_bytes) + " holds " +
+                         std::to_string(r.slots) + " bricks, but the tile at (" + std::to_string(w.x) + ", " +
+                         std::to_string(w.y) + ") needs " + std::to_string(need) + ": give --cache-mb at least " +
+                         mib(std::uint64_t(need) * r.brick_bytes));
+    }
+}
+
+void countNeeds(ClusterReport& r, const FrameTrace& trace) {
+    std::vector<std::uint8_t> needed(std::size_t(trace.bricks), 0);
+    r.max_tile_bricks = 0;
+    for (const auto& set : trace.tile_bricks) {
+        for (int b : set) needed[b] = 1;
+        r.max_tile_bricks = std::max(r.max_tile_bricks, static_cast<int>(set.size()));
+    }
+    r.bricks_needed = static_cast<int>(std::count(needed.begin(), needed.end(), 1));
 }
 
 }  // namespace
@@ -221,29 +364,22 @@ ClusterReport renderOnNodes(RenderBackend& backend, const ClusterConfig& config,
     r.bricks = layout.count();
     r.brick_bytes = brickBytes(layout);
     r.slots = cacheSlots(config, layout, backend.memory());
-    const int N = config.nodes;
+    FrameTrace& trace = r.trace;
+    trace.width = params.width;
+    trace.height = params.height;
+    trace.tile = config.tile;
+    trace.bricks = r.bricks;
+    trace.brick_bytes = r.brick_bytes;
+    trace.brick_iterations.assign(std::size_t(r.bricks), 0);
     // the finest cells skipping reads (the sub-cells), within a brick
     const int cell_shift = std::min(shared::fv_sub_shift(params.macro_shift), layout.shift);
-    NodeRun run(backend, config, fractal, layout, r.slots, cell_shift);
-    auto& nodes = run.nodes();
+    NodeRun run(&backend, config, &fractal, r.bricks, r.brick_bytes, r.slots, cell_shift, trace, &layout);
 
-    // at start every node produces its block of bricks (the paper's initial distribution), which
-    // also yields the min/max the skipping tables need
     const auto t_produce = Clock::now();
-    for (int n = 0; n < N; ++n) {
-        const auto t0 = Clock::now();
-        const BrickRange range = ownedBricks(n, layout.count(), N);
-        for (int first = range.first; first < range.end; first += 256) {
-            std::vector<int> block;
-            for (int b = first; b < std::min(range.end, first + 256); ++b) block.push_back(b);
-            nodes[n].clock += run.produce(n, block, false);
-            if (produce_progress) produce_progress(double(std::min(range.end, first + 256)) / layout.count());
-        }
-        nodes[n].report.real_s += secondsSince(t0);
-    }
+    produceBlocks(run, r.bricks, produce_progress);
     r.produce_real_s = secondsSince(t_produce);
 
-    // the frame's skipping tables, from the gathered min/max
+    // the frame's skipping tables, from the gathered min/max, and the bricks each tile needs
     const auto t_frame = Clock::now();
     MacroGrid grid;
     FrameSkipping none;
@@ -261,100 +397,51 @@ ClusterReport renderOnNodes(RenderBackend& backend, const ClusterConfig& config,
     const std::vector<std::uint8_t> may_sample = bricksThatMaySample(layout, *skipping, params.macro_shift);
     const std::vector<Tile> tiles = cutIntoTiles(params.width, params.height, config.tile);
     r.tiles = static_cast<int>(tiles.size());
-    std::vector<std::vector<int>> tile_bricks(tiles.size());
-    std::vector<std::uint8_t> needed(std::size_t(layout.count()), 0);
-    int worst_tile = 0;
-    for (std::size_t t = 0; t < tiles.size(); ++t) {
-        tile_bricks[t] = tileBricks(params, layout, tiles[t], may_sample);
-        for (int b : tile_bricks[t]) needed[b] = 1;
-        if (tile_bricks[t].size() > tile_bricks[worst_tile].size()) worst_tile = static_cast<int>(t);
-    }
-    r.max_tile_bricks = static_cast<int>(tile_bricks[worst_tile].size());
-    r.bricks_needed = static_cast<int>(std::count(needed.begin(), needed.end(), 1));
-    if (r.max_tile_bricks > r.slots) {
-        const Tile& w = tiles[worst_tile];
-        throw InputError("--cache-mb " + mib(std::uint64_t(r.slots) * r.brick_bytes) + " holds " +
-                         std::to_string(r.slots) + " bricks, but the tile at (" + std::to_string(w.x) + ", " +
-                         std::to_string(w.y) + ") needs " + std::to_string(r.max_tile_bricks) +
-                         ": give --cache-mb at least " + mib(std::uint64_t(r.max_tile_bricks) * r.brick_bytes));
-    }
+    trace.tiles.assign(tiles.size(), {});
+    trace.tile_bricks.resize(tiles.size());
+    for (std::size_t t = 0; t < tiles.size(); ++t) trace.tile_bricks[t] = tileBricks(params, layout, tiles[t], may_sample);
+    countNeeds(r, trace);
+    checkTilesFit(r, tiles, trace);
 
     backend.beginFrame(params, lut, palette, *skipping);
-    const int tiles_x = (params.width + config.tile - 1) / config.tile;
-    const int tiles_y = (params.height + config.tile - 1) / config.tile;
-    TileScheduler scheduler(config.schedule, tiles_x, tiles_y, N);
     std::vector<std::uint8_t> touched(std::size_t(layout.count()), 0);
-    double results_arrive = 0;
-    int tiles_done = 0;
-    // the scheduler runs on node 0; the others ask it for tiles and send it their pixels
-    for (int n = nextNode(nodes); n >= 0; n = nextNode(nodes)) {
-        Node& node = nodes[n];
-        const auto t0 = Clock::now();
-        double t = run.send({MessageKind::kTileRequest, n, 0, 0}, node.clock);
-        const int index = scheduler.next(n);
-        t = run.send({MessageKind::kTileAssignment, 0, n, 0}, t);
-        if (index < 0) {
-            node.report.wait_s += t - node.clock;
-            node.clock = t;
-            node.done = true;
-            node.report.finish_s = t;
-            node.report.real_s += secondsSince(t0);
-            continue;
-        }
-        const Tile& tile = tiles[index];
-        const double fetched = run.fetch(n, tile_bricks[index], t);
-        node.report.wait_s += fetched - node.clock;
-        const TileCounts c = backend.renderTile(tile, node.pool, node.cache.pageTable());
-        node.cache.unpinAll();
-        WorkCounts w;
-        w.rays = std::uint64_t(tile.width) * tile.height;
-        w.samples = c.samples;
-        w.skipped = c.skipped;
-        w.cells = c.cells;
-        const double work = workSeconds(config.costs, w, 1);
-        node.report.render_s += work;
-        node.report.tiles++;
-        node.report.work.rays += w.rays;
-        node.report.work.samples += w.samples;
-        node.report.work.skipped += w.skipped;
-        node.report.work.cells += w.cells;
-        node.clock = fetched + work;
-        // rgba and depth of each pixel
-        results_arrive = std::max(results_arrive, run.send({MessageKind::kTileResult, n, 0, w.rays * 20}, node.clock));
-        for (int b : c.touched) touched[b] = 1;
-        r.kernel_real_s += c.seconds;
-        r.tile_counts.push_back(w);
-        r.tile_seconds.push_back(c.seconds);
-        node.report.real_s += secondsSince(t0);
-        if (frame_progress) frame_progress(double(++tiles_done) / tiles.size());
-    }
+    runTiles(run, config, tiles, params.width, params.height, trace, r, touched, frame_progress);
     backend.finishFrame(out);
     r.frame_real_s = secondsSince(t_frame);
     r.bricks_touched = std::uint64_t(std::count(touched.begin(), touched.end(), 1));
-    r.iterations = run.iterations();
+    summarise(run, r);
+    return r;
+}
 
-    // the figures of the run
-    double work_sum = 0, work_max = 0, wait_sum = 0;
-    for (Node& node : nodes) {
-        node.report.traffic = run.traffic().nodes()[node.report.id];
-        r.makespan_s = std::max(r.makespan_s, node.report.finish_s);
-        const double work = node.report.render_s + node.report.produce_s;
-        work_sum += work;
-        work_max = std::max(work_max, work);
-        wait_sum += node.report.wait_s;
-        r.nodes.push_back(node.report);
-    }
-    r.makespan_s = std::max(r.makespan_s, results_arrive);
-    if (r.makespan_s > 0) {
-        r.efficiency = work_sum / (N * r.makespan_s);
-        r.comm_share = wait_sum / (N * r.makespan_s);
-    }
-    r.imbalance = work_sum > 0 ? work_max / (work_sum / N) : 1.0;
-    r.messages = run.traffic().totalMessages();
-    r.bytes = run.traffic().totalBytes();
-    r.hop_bytes = run.traffic().totalHopBytes();
-    r.kinds = run.traffic().kinds();
-    r.links = run.traffic().links();
+ClusterReport simulateOnNodes(const ClusterConfig& config, const FrameTrace& recorded) {
+    if (config.tile != recorded.tile)
+        throw InputError("--tile " + std::to_string(config.tile) + ": the trace was recorded with tiles of " +
+                         std::to_string(recorded.tile));
+    // the checks of checkClusterConfig that do not need a device
+    if (config.nodes < 1) throw InputError("--nodes " + std::to_string(config.nodes) + ": expected at least 1");
+    if (const auto why = topology::unavailableReason(config.topology, config.nodes))
+        throw InputError("--topology " + std::string(topology::kindName(config.topology)) + " with --nodes " +
+                         std::to_string(config.nodes) + ": " + *why);
+    if (config.cache_bytes != 0 && config.cache_bytes < recorded.brick_bytes)
+        throw InputError("--cache-mb " + mib(config.cache_bytes) + " is smaller than one brick (" +
+                         mib(recorded.brick_bytes) + ")");
+    FrameTrace trace = recorded;
+    ClusterReport r;
+    r.config = config;
+    r.bricks = trace.bricks;
+    r.brick_bytes = trace.brick_bytes;
+    r.slots = config.cache_bytes == 0
+                  ? trace.bricks
+                  : static_cast<int>(std::min<std::uint64_t>(config.cache_bytes / trace.brick_bytes, trace.bricks));
+    const std::vector<Tile> tiles = cutIntoTiles(trace.width, trace.height, trace.tile);
+    r.tiles = static_cast<int>(tiles.size());
+    countNeeds(r, trace);
+    checkTilesFit(r, tiles, trace);
+    NodeRun run(nullptr, config, nullptr, r.bricks, r.brick_bytes, r.slots, 0, trace, nullptr);
+    produceBlocks(run, r.bricks, {});
+    std::vector<std::uint8_t> touched;
+    runTiles(run, config, tiles, trace.width, trace.height, trace, r, touched, {});
+    summarise(run, r);
     return r;
 }
 

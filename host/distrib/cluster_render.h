@@ -33,6 +33,19 @@ struct ClusterConfig {
     WorkCosts costs = defaultWorkCosts();
 };
 
+// A frame's work as a render found it: per tile its counts and the bricks it needs, per brick the
+// iterations producing it took. Every entry is a pure function of the scene and the tile size, so
+// a recorded trace replays any node count, topology, schedule and cache budget exactly as a
+// render of them would count and time it (simulateOnNodes), without a device.
+struct FrameTrace {
+    int width = 0, height = 0, tile = 0;
+    int bricks = 0;
+    std::uint64_t brick_bytes = 0;
+    std::vector<WorkCounts> tiles;               // cutIntoTiles order
+    std::vector<std::vector<int>> tile_bricks;   // the same order
+    std::vector<std::uint64_t> brick_iterations; // per brick index
+};
+
 // Per node: what it did, in deterministic counts, simulated seconds and real seconds.
 struct NodeReport {
     int id = 0;
@@ -80,6 +93,7 @@ struct ClusterReport {
     // the costs fitted to this run's tiles (render --calibrate)
     std::vector<WorkCounts> tile_counts;
     std::vector<double> tile_seconds;
+    FrameTrace trace;  // what this render found, for simulateOnNodes
 };
 
 // Checks what can be checked before any work (InputError naming the option): nodes >= 1, the
@@ -95,6 +109,11 @@ ClusterReport renderOnNodes(RenderBackend& backend, const ClusterConfig& config,
                             const FvRenderParams& params, const std::vector<FvLutEntry>& lut,
                             const std::vector<float4>& palette, Image& out, const PhaseProgress& produce_progress = {},
                             const PhaseProgress& frame_progress = {});
+
+// The run renderOnNodes would make of `trace`'s frame with `config` (its tile size must be the
+// trace's), counted and timed the same way, without rendering anything: the real-time figures
+// stay 0. InputError as renderOnNodes for bad configurations and caches too small for a tile.
+ClusterReport simulateOnNodes(const ClusterConfig& config, const FrameTrace& trace);
 
 // Bytes one brick takes in a pool and in a message (values, packed gradients, periods, flag).
 std::uint64_t brickBytes(const BrickLayout& layout);

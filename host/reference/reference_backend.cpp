@@ -236,6 +236,7 @@ ProducedBricks ReferenceBackend::produceFractalBricks(const FvFractalParams& p, 
         }
     });
     for (auto v : iterations) out.iterations += v;
+    out.brick_iterations = iterations;
     out.seconds = secondsSince(t0);
     return out;
 }

@@ -54,6 +54,7 @@ struct BrickPlacement {
 // What producing a batch of bricks did.
 struct ProducedBricks {
     std::uint64_t iterations = 0;  // useful quaternion iterations, apron blocks included
+    std::vector<std::uint64_t> brick_iterations;  // the same per placement
     double seconds = 0;            // the production kernels (or the twin's loops)
     // per placement, the cells of 1 << cell_shift voxels it owns (BrickCells), min and max each,
     // x fastest; +inf / -inf for cells past the lattice's last

@@ -437,7 +437,12 @@ ProducedBricks OpenClBackend::produceFractalBricks(const FvFractalParams& p, int
             q.enqueueReadBuffer(minmax, CL_FALSE, 0, 2 * cells * count * sizeof(float),
                                 out.cell_minmax.data() + 2 * cells * first);
             q.enqueueReadBuffer(iterations, CL_TRUE, 0, std::size_t(count) * packets * sizeof(cl_uint), its.data());
-            for (std::size_t i = 0; i < std::size_t(count) * packets; ++i) out.iterations += its[i];
+            for (int k = 0; k < count; ++k) {
+                std::uint64_t brick = 0;
+                for (int i = 0; i < packets; ++i) brick += its[std::size_t(k) * packets + i];
+                out.brick_iterations.push_back(brick);
+                out.iterations += brick;
+            }
         }
         out.seconds = secondsSince(t0);
     } catch (const cl::Error& e) {
