@@ -9,6 +9,7 @@
 #include "tools/devices_command.h"
 #include "tools/render_command.h"
 #include "tools/scene_command.h"
+#include "tools/simulate_command.h"
 #include "tools/topology_command.h"
 
 int main(int argc, char** argv) {
@@ -22,6 +23,7 @@ int main(int argc, char** argv) {
     auto scene = fracvol::cli::addSceneCommand(app);
     auto devices = fracvol::cli::addDevicesCommand(app);
     auto topology = fracvol::cli::addTopologyCommand(app);
+    auto simulate = fracvol::cli::addSimulateCommand(app);
 
     try {
         app.parse(argc, argv);
@@ -36,6 +38,7 @@ int main(int argc, char** argv) {
             if (name == "scene") return scene();
             if (name == "devices") return devices();
             if (name == "topology") return topology();
+            if (name == "simulate") return simulate();
         }
         return 2;
     } catch (const fracvol::InputError& e) {

@@ -20,6 +20,7 @@
 #include "host/image/image_io.h"
 #include "host/render/render_job.h"
 #include "host/scene/scene_json.h"
+#include "tools/cluster_options.h"
 
 namespace fracvol::cli {
 namespace {
@@ -42,43 +43,9 @@ struct RenderOptions {
     bool calibrate = false;
 };
 
-// A whole number in decimal digits for `flag`, in [lo, hi].
-int wholeNumber(const char* flag, const std::string& text, int lo, int hi) {
-    const bool digits = !text.empty() && text.size() <= 9 &&
-                        std::all_of(text.begin(), text.end(), [](unsigned char c) { return c >= '0' && c <= '9'; });
-    const long v = digits ? std::stol(text) : -1;
-    if (!digits || v < lo || v > hi)
-        throw InputError(std::string(flag) + " '" + text.substr(0, 40) + "': expected a whole number in " +
-                         std::to_string(lo) + ".." + std::to_string(hi));
-    return static_cast<int>(v);
-}
-
+// The nodes' options, parsed as `fracvol simulate` parses them (tools/cluster_options.h).
 distrib::ClusterConfig clusterConfig(const RenderOptions& o) {
-    distrib::ClusterConfig c;
-    if (o.nodes) c.nodes = wholeNumber("--nodes", *o.nodes, 1, topology::kMaxNodes);
-    const auto kind = topology::parseKind(o.topology);
-    if (!kind)
-        throw InputError("--topology '" + o.topology.substr(0, 40) + "': expected one of " + topology::kindNameList());
-    c.topology = *kind;
-    const auto schedule = distrib::parseSchedule(o.schedule);
-    if (!schedule)
-        throw InputError("--schedule '" + o.schedule.substr(0, 40) + "': expected dynamic, static or interleaved");
-    c.schedule = *schedule;
-    const auto network = distrib::networkPreset(o.network);
-    if (!network) throw InputError("--network '" + o.network.substr(0, 40) + "': expected cluster or transputer");
-    c.network = *network;
-    if (o.tile) c.tile = wholeNumber("--tile", *o.tile, 1, 16384);
-    if (o.cache_mb) {
-        char* end = nullptr;
-        const double mb = std::strtod(o.cache_mb->c_str(), &end);
-        if (o.cache_mb->empty() || end != o.cache_mb->c_str() + o.cache_mb->size() || !(mb > 0) || mb > 1e9)
-            throw InputError("--cache-mb '" + o.cache_mb->substr(0, 40) + "': expected a positive number of MiB");
-        c.cache_bytes = static_cast<std::uint64_t>(mb * double(1 << 20));
-        if (c.cache_bytes == 0) c.cache_bytes = 1;  // smaller than any brick: refused as such
-    }
-    if (auto why = topology::unavailableReason(c.topology, c.nodes))
-        throw InputError("--topology " + o.topology + " with --nodes " + std::to_string(c.nodes) + ": " + *why);
-    return c;
+    return cli::clusterConfig(ClusterOptionText{o.nodes, o.tile, o.cache_mb, o.topology, o.schedule, o.network});
 }
 
 // "--width 640" -> "render.width=640", through the scene's own range check; only plain

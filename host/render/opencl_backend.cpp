@@ -92,13 +92,8 @@ struct OpenClBackend::State {
         try {
             cl::Kernel k(volumeProgram(), "fv_macro_minmax_cells");
             cl::Buffer mm(context, CL_MEM_WRITE_ONLY, minmax.size() * sizeof(float));
-            k.setArg(0, values);
-            k.setArg(1, mm);
-            k.setArg(2, dims[0]);
-            k.setArg(3, dims[1]);
-            k.setArg(4, dims[2]);
-            k.setArg(5, shift);
-            queue.enqueueNDRangeKernel(k, cl::NullRange, cl::NDRange(cells[0], cells[1], cells[2]));
+            cl_util::launch(queue, k, cl::NDRange(cells[0], cells[1], cells[2]), cl::NullRange, values, mm, dims[0],
+                            dims[1], dims[2], shift);
             queue.enqueueReadBuffer(mm, CL_TRUE, 0, minmax.size() * sizeof(float), minmax.data());
         } catch (const cl::Error& e) {
             cl_util::rethrow(e, "kernel fv_macro_minmax_cells");
@@ -185,12 +180,8 @@ struct OpenClBackend::State {
         const auto t0 = Clock::now();
         try {
             cl::Kernel k(volumeProgram(), "fv_voxel_gradients");
-            k.setArg(0, values);
-            k.setArg(1, gradients);
-            k.setArg(2, dims[0]);
-            k.setArg(3, dims[1]);
-            k.setArg(4, dims[2]);
-            queue.enqueueNDRangeKernel(k, cl::NullRange, cl::NDRange(dims[0], dims[1], dims[2]));
+            cl_util::launch(queue, k, cl::NDRange(dims[0], dims[1], dims[2]), cl::NullRange, values, gradients, dims[0],
+                            dims[1], dims[2]);
             queue.finish();
         } catch (const cl::Error& e) {
             cl_util::rethrow(e, "kernel fv_voxel_gradients");
@@ -251,20 +242,16 @@ LatticeStats OpenClBackend::generateFractal(const FvFractalParams& p, const Prog
         cl::Buffer params(s_->context, CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR, sizeof p,
                           const_cast<FvFractalParams*>(&p));
         cl::Buffer iterations(s_->context, CL_MEM_WRITE_ONLY, items * sizeof(cl_uint));
-        k.setArg(0, params);
-        k.setArg(1, s_->values);
-        k.setArg(2, s_->periods);
-        k.setArg(3, iterations);
         s_->queue.finish();
         const auto t0 = Clock::now();
         // in z slabs, so that a long generation shows progress
         const int slab = std::max(1, p.dims_z / 16);
         for (int z0 = 0; z0 < p.dims_z; z0 += slab) {
             const int nz = std::min(slab, p.dims_z - z0);
-            k.setArg(4, z0);
-            s_->queue.enqueueNDRangeKernel(k, cl::NullRange,
-                                           cl::NDRange(roundUp(packets, kFractalGroup[0]), roundUp(p.dims_y, kFractalGroup[1]), nz),
-                                           cl::NDRange(kFractalGroup[0], kFractalGroup[1], 1));
+            cl_util::launch(s_->queue, k,
+                            cl::NDRange(roundUp(packets, kFractalGroup[0]), roundUp(p.dims_y, kFractalGroup[1]), nz),
+                            cl::NDRange(kFractalGroup[0], kFractalGroup[1], 1), params, s_->values, s_->periods,
+                            iterations, z0);
             if (progress) {
                 s_->queue.finish();
                 progress(double(z0 + nz) / p.dims_z);
@@ -300,13 +287,8 @@ RenderBackend::PointResults OpenClBackend::evaluateFractal(const FvFractalParams
         cl::Buffer vals(ctx, CL_MEM_WRITE_ONLY, count * sizeof(float));
         cl::Buffer pers(ctx, CL_MEM_WRITE_ONLY, count * sizeof(int));
         cl::Buffer its(ctx, CL_MEM_WRITE_ONLY, count * sizeof(int));
-        k.setArg(0, params);
-        k.setArg(1, pts);
-        k.setArg(2, count);
-        k.setArg(3, vals);
-        k.setArg(4, pers);
-        k.setArg(5, its);
-        s_->queue.enqueueNDRangeKernel(k, cl::NullRange, cl::NDRange((count + kFractalLanes - 1) / kFractalLanes));
+        cl_util::launch(s_->queue, k, cl::NDRange((count + kFractalLanes - 1) / kFractalLanes), cl::NullRange, params,
+                        pts, count, vals, pers, its);
         s_->queue.enqueueReadBuffer(vals, CL_FALSE, 0, count * sizeof(float), r.values.data());
         s_->queue.enqueueReadBuffer(pers, CL_FALSE, 0, count * sizeof(int), r.periods.data());
         s_->queue.enqueueReadBuffer(its, CL_TRUE, 0, count * sizeof(int), r.iterations.data());
@@ -427,7 +409,7 @@ ProducedBricks OpenClBackend::produceFractalBricks(const FvFractalParams& p, int
             cl_util::launch(q, apron_kernel, cl::NDRange(packets, count), cl::NDRange(1, 1), params, bricks, count,
                             layout.shift, s_->apron_values, s_->apron_periods, iterations);
             cl_util::launch(q, clear_kernel, cl::NDRange(count), cl::NullRange, slots, count, target.slot_periodic);
-            cl_util::launch(q, fill_kernel, cl::NDRange(std::size_t(e) * e, count), cl::NDRange(1, 1),
+            cl_util::launch(q, fill_kernel, cl::NDRange(std::size_t(e) * e, count), cl::NullRange,
                             s_->apron_values, s_->apron_periods, layout.dims[0], layout.dims[1], layout.dims[2],
                             layout.shift, bricks, slots, count, target.values, target.gradients, target.periods,
                             target.slot_periodic);
@@ -610,8 +592,7 @@ std::vector<unsigned> OpenClBackend::probeLayout() {
     try {
         cl::Kernel k(s_->programs->get(kernels::klayout_probeSource, "layout_probe.cl"), "fv_layout_probe");
         cl::Buffer buf(s_->context, CL_MEM_WRITE_ONLY, out.size() * sizeof(cl_uint));
-        k.setArg(0, buf);
-        s_->queue.enqueueNDRangeKernel(k, cl::NullRange, cl::NDRange(1));
+        cl_util::launch(s_->queue, k, cl::NDRange(1), cl::NullRange, buf);
         s_->queue.enqueueReadBuffer(buf, CL_TRUE, 0, out.size() * sizeof(cl_uint), out.data());
     } catch (const cl::Error& e) {
         cl_util::rethrow(e, "kernel fv_layout_probe");

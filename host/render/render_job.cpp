@@ -220,6 +220,9 @@ std::string statsJson(const RenderResult& r) {
                          {"finish_s", n.finish_s},
                          {"real_s", n.real_s}});
     j["per_node"] = nodes;
+    nlohmann::ordered_json links = nlohmann::ordered_json::array();
+    for (const auto& l : c.links) links.push_back({{"a", l.a}, {"b", l.b}, {"messages", l.messages}, {"bytes", l.bytes}});
+    j["per_link"] = links;
     return j.dump(2) + "\n";
 }
 
