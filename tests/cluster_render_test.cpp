@@ -12,6 +12,7 @@
 #include <functional>
 #include <map>
 #include <numeric>
+#include <set>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -115,8 +116,8 @@ std::unique_ptr<RenderBackend> clusterBackend() {
 //     take, in turn (index i over all N > 1 runs), schedule i % 3 (static, interleaved,
 //     dynamic) and tile (i / 2) % 4 of {8, 64, 6, 13}, with the default cache for even i and
 //     the smallest cache a tile allows (max_tile_bricks x brick_bytes of the N=1 run with that
-//     tile) for odd i; so every schedule, tile size and cache kind meets N > 1 many times, and
-//     every (tile, cache) pair at least once.
+//     tile) for odd i; (schedule, tile, cache) repeats with period 24 in i and there are more
+//     than 24 runs, so every combination of the three meets N > 1 at least once (checked).
 // The smallest caches must evict somewhere (else they would not test the LRU path).
 TEST(ClusterRender, EveryConfigurationRendersTheSingleNodeImageBitForBit) {
     const Scene s = clusterScene();
@@ -164,6 +165,7 @@ TEST(ClusterRender, EveryConfigurationRendersTheSingleNodeImageBitForBit) {
     const std::array<Schedule, 3> schedules{Schedule::kStatic, Schedule::kInterleaved, Schedule::kDynamic};
     std::uint64_t small_cache_evictions = 0;
     int runs = 0, i = 0;
+    std::set<std::string> combos;
     for (int N : {2, 5, 16, 63}) {
         for (Kind k : topology::allKinds()) {
             if (!topology::exists(k, N)) continue;
@@ -173,6 +175,7 @@ TEST(ClusterRender, EveryConfigurationRendersTheSingleNodeImageBitForBit) {
             c.schedule = schedules[i % 3];
             c.tile = tile_sizes[(i / 2) % 4];
             c.cache_bytes = i % 2 ? min_cache[c.tile] : 0;
+            combos.insert(std::to_string(i % 3) + "/" + std::to_string(c.tile) + "/" + std::to_string(i % 2));
             ++i;
             Image img;
             ClusterReport r;
@@ -185,10 +188,47 @@ TEST(ClusterRender, EveryConfigurationRendersTheSingleNodeImageBitForBit) {
             }
         }
     }
-    EXPECT_GT(runs, 24);
+    EXPECT_EQ(combos.size(), 24u) << "schedule x tile x cache combinations with N > 1";
     EXPECT_GT(small_cache_evictions, 0u) << "the smallest caches never evicted: the LRU path went untested";
     std::printf("bit-identity: %d multi-node runs, %llu evictions with the smallest caches, %d bricks\n", runs,
                 static_cast<unsigned long long>(small_cache_evictions), base.bricks);
+}
+
+// 1b. Truth: as 1, for the isosurface march with skipping (its own occupancy: cells that cannot
+// hold the iso value) on 4 AMP nodes and on one node with the smallest cache, where a brick that
+// tileBricks leaves out is not resident by accident: the same bits as the flat render, no
+// missing-brick error.
+TEST(ClusterRender, IsosurfaceWithSkippingRendersTheSingleNodeImage) {
+    Scene s = clusterScene();
+    s.render.mode = RenderMode::Isosurface;
+    s.render.iso_value = 0.9;
+    const Frame f = frameOf(s);
+    ASSERT_EQ(f.params.skip_empty, 1);
+    Image flat;
+    {
+        auto b = clusterBackend();
+        b->generateFractal(f.fractal);
+        b->render(f.params, f.lut, f.palette, flat, {});
+    }
+    auto backend = clusterBackend();
+    ClusterConfig one;
+    one.tile = 16;
+    Image img;
+    const ClusterReport rec = renderWith(*backend, one, f, img);
+    EXPECT_TRUE(sameBits(img, flat)) << describe(one) << ": " << firstDifference(img, flat);
+    std::vector<ClusterConfig> configs(2);
+    configs[0].nodes = 4;
+    configs[0].tile = 16;
+    configs[1].tile = 16;
+    configs[1].cache_bytes = std::uint64_t(rec.max_tile_bricks) * rec.brick_bytes;
+    for (const ClusterConfig& c : configs) {
+        try {
+            renderWith(*backend, c, f, img);
+            EXPECT_TRUE(sameBits(img, flat)) << describe(c) << ": " << firstDifference(img, flat);
+        } catch (const std::exception& e) {
+            ADD_FAILURE() << describe(c) << ": " << e.what();
+        }
+    }
 }
 
 // 2. Truth: the smallest cache that holds one tile's bricks is max_tile_bricks x brick_bytes; a byte
@@ -377,6 +417,7 @@ TEST(ClusterRender, TileFrustumNeverMissesATouchedBrick) {
                 p.skip_empty ? ref.latticeMacroGrid(p.macro_shift).skipping.get(ref.latticeMacroGrid(p.macro_shift), lut, p)
                              : none;
             const auto may = bricksThatMaySample(layout, skipping, p.macro_shift);
+            const std::vector<std::uint8_t> all(std::size_t(layout.count()), 1);
             ref.beginFrame(p, lut, pal, skipping);
             const auto tiles8 = cutIntoTiles(p.width, p.height, 8);
             std::vector<std::vector<int>> touched8;
@@ -390,7 +431,7 @@ TEST(ClusterRender, TileFrustumNeverMissesATouchedBrick) {
             EXPECT_GT(any_touched, 0u) << name << ": no ray touched a brick";
             for (int size : {8, 16}) {
                 double ratio_sum = 0, named = 0, touched_total = 0;
-                int ratio_tiles = 0, missed = 0;
+                int ratio_tiles = 0, missed = 0, frustum_missed = 0, may_missed = 0;
                 for (const Tile& t : cutIntoTiles(p.width, p.height, size)) {
                     std::vector<std::uint8_t> in(std::size_t(layout.count()), 0);
                     for (std::size_t k = 0; k < tiles8.size(); ++k) {
@@ -401,16 +442,22 @@ TEST(ClusterRender, TileFrustumNeverMissesATouchedBrick) {
                     const std::vector<int> set = tileBricks(p, layout, t, may);
                     std::vector<std::uint8_t> named_set(std::size_t(layout.count()), 0);
                     for (int b : set) named_set[b] = 1;
+                    // the frustum alone (every brick may sample), to tell its misses from may_sample's
+                    std::vector<std::uint8_t> in_frustum(std::size_t(layout.count()), 0);
+                    for (int b : tileBricks(p, layout, t, all)) in_frustum[b] = 1;
                     int touched = 0;
                     for (int b = 0; b < layout.count(); ++b) {
                         if (!in[b]) continue;
                         ++touched;
-                        if (!named_set[b] && missed++ < 5)
+                        if (!in_frustum[b]) ++frustum_missed;
+                        if (!may[b]) ++may_missed;
+                        if (!named_set[b] && missed++ < 3)
                             ADD_FAILURE() << name << " tile " << size << " at (" << t.x << ", " << t.y << ") "
                                           << t.width << "x" << t.height << ": brick " << b << " ("
                                           << b % layout.bricks[0] << ", " << b / layout.bricks[0] % layout.bricks[1]
                                           << ", " << b / (layout.bricks[0] * layout.bricks[1])
-                                          << ") touched but not in tileBricks (" << set.size() << " named), may_sample "
+                                          << ") touched but not in tileBricks (" << set.size()
+                                          << " named); in the frustum " << int(in_frustum[b]) << ", may_sample "
                                           << int(may[b]);
                     }
                     named += set.size();
@@ -420,7 +467,9 @@ TEST(ClusterRender, TileFrustumNeverMissesATouchedBrick) {
                         ++ratio_tiles;
                     }
                 }
-                EXPECT_EQ(missed, 0) << name << " tile " << size;
+                EXPECT_EQ(missed, 0) << name << " tile " << size << ": " << frustum_missed
+                                     << " (tile, touched brick) pairs outside the frustum, " << may_missed
+                                     << " touched bricks bricksThatMaySample calls empty";
                 std::printf("frustum %-42s tile %2d: mean |tileBricks|/|touched| %.2f over %d tiles (totals %.0f / %.0f)\n",
                             name.c_str(), size, ratio_tiles ? ratio_sum / ratio_tiles : 0.0, ratio_tiles, named,
                             touched_total);
@@ -451,6 +500,18 @@ TEST(ClusterRender, DynamicSchedulingBalancesBetterThanStaticOnTheDefaultScene) 
     std::printf("default scene 384x384, 16 AMP nodes: static efficiency %.3f imbalance %.3f makespan %.4f s; "
                 "dynamic efficiency %.3f imbalance %.3f makespan %.4f s\n",
                 st.efficiency, st.imbalance, st.makespan_s, dy.efficiency, dy.imbalance, dy.makespan_s);
+    for (const ClusterReport* r : {&st, &dy}) {
+        std::uint64_t misses = 0;
+        double wait = 0, work = 0;
+        for (const auto& n : r->nodes) {
+            misses += n.misses;
+            wait += n.wait_s;
+            work += n.render_s + n.produce_s;
+        }
+        std::printf("  %s: comm share %.3f, brick misses %llu, brick bytes %llu, work %.4f s, wait %.4f s\n",
+                    r == &st ? "static" : "dynamic", r->comm_share, static_cast<unsigned long long>(misses),
+                    static_cast<unsigned long long>(r->kinds[std::size_t(MessageKind::kBrickReply)].bytes), work, wait);
+    }
     EXPECT_LT(dy.imbalance, st.imbalance) << "static " << st.imbalance << " dynamic " << dy.imbalance;
 }
 
@@ -471,10 +532,10 @@ TEST(ClusterRender, TrafficAccountingAddsUp) {
     Image img;
     const ClusterReport rec = renderWith(*backend, one, f, img);
     std::vector<ClusterConfig> configs(3);
-    configs[0].nodes = 5;
+    configs[0].nodes = 6;
     configs[0].topology = Kind::kMesh;
     configs[0].schedule = Schedule::kStatic;
-    configs[1].nodes = 6;
+    configs[1].nodes = 5;
     configs[1].topology = Kind::kAmp;
     configs[1].schedule = Schedule::kDynamic;
     configs[2].nodes = 7;

@@ -38,7 +38,8 @@ std::vector<std::string> split(const std::string& text, char sep) {
 }
 
 // The scene of every run here: small, so a recording render takes well under a second.
-const std::string kScene = "--set lattice.dims=[48,48,48] --width 64 --height 64 --tile 16";
+const std::string kSmall = "--set lattice.dims=[48,48,48] --width 64 --height 64";
+const std::string kScene = kSmall + " --tile 16";
 const std::string kGrid = kScene + " --nodes 2,4 --topology amp,ring --schedule static,dynamic";
 const std::vector<std::string> kColumns = {"nodes",      "topology", "schedule", "makespan_s", "efficiency", "imbalance",
                                            "comm_share", "messages", "bytes",    "hop_bytes",  "hits",       "misses"};
@@ -70,7 +71,7 @@ protected:
 
     // Refused with exit code 2, before any render, by one message naming `culprit`.
     void expectRefused(const std::string& args, const std::string& culprit) const {
-        const RunResult r = run("simulate " + kScene + " --csv " + args);
+        const RunResult r = run("simulate " + kSmall + " --csv " + args);
         EXPECT_EQ(r.code, 2) << args << "\n" << r.err;
         EXPECT_NE(r.err.find(culprit), std::string::npos) << "message should name " << culprit << ": " << r.err;
         EXPECT_TRUE(r.out.empty()) << args << ": " << r.out;

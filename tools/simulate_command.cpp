@@ -66,9 +66,10 @@ std::uint64_t total(const distrib::ClusterReport& r, std::uint64_t distrib::Node
 }
 
 std::string describeNetwork(const distrib::NetworkModel& m) {
+    const bool giga = m.link_bytes_per_s >= 1e9;
     char buf[200];
-    std::snprintf(buf, sizeof buf, "%s network (%.3g us per hop, %.3g MB/s per link direction, %s)", m.name.c_str(),
-                  m.hop_latency_s * 1e6, m.link_bytes_per_s / 1e6,
+    std::snprintf(buf, sizeof buf, "%s network (%.3g us per hop, %.4g %s per link direction, %s)", m.name.c_str(),
+                  m.hop_latency_s * 1e6, m.link_bytes_per_s / (giga ? 1e9 : 1e6), giga ? "GB/s" : "MB/s",
                   m.contention ? "store-and-forward with contention" : "store-and-forward, no contention");
     return buf;
 }
@@ -78,10 +79,10 @@ std::string headerLine(const SimulateOptions& o, const Scene& scene, const Rende
     const auto& c = rec.cluster;
     char buf[2048];
     std::snprintf(buf, sizeof buf,
-                  "\"Fractal Volumes\" (after Chalmers 1991) parallel renderer in simulated time: scene %s "
+                  "\"Fractal Volumes\" (after Chalmers 1991) parallel renderer in simulated time: %s "
                   "(%dx%d, lattice %dx%dx%d, %d tiles of %d px, %d bricks of %.1f KiB, %d needed); %s; "
                   "work costs %s; %s; recorded by one render on 1 node in %.2f s on %s",
-                  o.scene_file.empty() ? "(default)" : o.scene_file.c_str(), scene.render.width, scene.render.height,
+                  o.scene_file.empty() ? "the default scene" : ("scene " + o.scene_file).c_str(), scene.render.width, scene.render.height,
                   scene.lattice.dims[0], scene.lattice.dims[1], scene.lattice.dims[2], c.tiles, base.tile, c.bricks,
                   c.brick_bytes / 1024.0, c.bricks_needed, describeNetwork(base.network).c_str(),
                   distrib::describeWorkCosts(base.costs).c_str(),
@@ -103,7 +104,7 @@ void printTable(const std::vector<Run>& runs) {
             continue;
         }
         const auto& r = run.report;
-        std::printf("%5d %-12s %-11s %12.6g %10.4f %9.4f %7.2f %9llu %12.6g %12.6g %9llu %9llu\n", run.config.nodes,
+        std::printf("%5d %-12s %-11s %12.6g %10.4g %9.4f %7.2f %9llu %12.6g %12.6g %9llu %9llu\n", run.config.nodes,
                     topo.c_str(), sched.c_str(), r.makespan_s, r.efficiency, r.imbalance, 100.0 * r.comm_share,
                     static_cast<unsigned long long>(r.messages), double(r.bytes), double(r.hop_bytes),
                     static_cast<unsigned long long>(total(r, &distrib::NodeReport::hits)),

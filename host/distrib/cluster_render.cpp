@@ -89,7 +89,7 @@ public:
 
     std::vector<Node>& nodes() { return nodes_; }
     Traffic& traffic() { return traffic_; }
-    const BrickCellMinMax& cells() const { return *cells_; }
+    BrickCellMinMax& cells() { return *cells_; }
     std::uint64_t iterations() const { return iterations_; }
 
     // Produces bricks into node n's cache (evicting its least recently used unpinned ones);
@@ -127,8 +127,9 @@ public:
         return seconds;
     }
 
-    // Makes every brick of a tile resident in node n's cache, pinned; returns the simulated time
-    // at which the last one has arrived, from `t`.
+    // Makes every brick of a tile resident in node n's cache, pinned, from `t`: the node sends
+    // its requests for the bricks it lacks to their owners at once, and produces those of its own
+    // block it no longer holds meanwhile. Returns when the last has arrived.
     double fetch(int n, const std::vector<int>& bricks, double t) {
         Node& node = nodes_[n];
         std::vector<int> missing;
@@ -144,17 +145,18 @@ public:
             }
         }
         std::vector<int> own;  // bricks of its own block it no longer holds: central storage again
+        double arrived = t;
         for (int b : missing) {
             const int o = ownerOf(b, bricks_, config_.nodes);
             if (o == n) {
                 own.push_back(b);
                 continue;
             }
-            t = send({MessageKind::kBrickRequest, n, o, 0}, t);
+            double at = send({MessageKind::kBrickRequest, n, o, 0}, t);
             Node& owner = nodes_[o];
             int slot = owner.cache.slotOf(b);
             if (slot < 0) {
-                t += produce(o, {b}, false, false);  // the owner asks central storage for it
+                at += produce(o, {b}, false, false);  // the owner asks central storage for it
                 slot = owner.cache.slotOf(b);
             } else {
                 owner.cache.touch(b);
@@ -164,10 +166,10 @@ public:
             if (p.evicted >= 0) node.report.evictions++;
             node.cache.pin(b);
             if (backend_) backend_->copyBrick(owner.pool, slot, node.pool, p.slot);
-            t = send({MessageKind::kBrickReply, o, n, brick_bytes_}, t);
+            arrived = std::max(arrived, send({MessageKind::kBrickReply, o, n, brick_bytes_}, at));
         }
-        if (!own.empty()) t += produce(n, own, true);
-        return t;
+        const double own_done = own.empty() ? t : t + produce(n, own, true);
+        return std::max(arrived, own_done);
     }
 
     // Counts a message and returns when it arrives.
@@ -213,10 +215,10 @@ void produceBlocks(NodeRun& run, int bricks, const PhaseProgress& progress) {
 
 // The tiles in simulated time: each node, when its clock is the earliest, asks node 0 (which runs
 // the scheduler) for a tile, fetches the bricks it lacks, renders it (or replays its counts) and
-// sends its pixels back.
+// sends its pixels back. With one node nothing waits for a tile's counts (no other node's clock
+// depends on them), so its tiles are enqueued back to back and counted afterwards.
 void runTiles(NodeRun& run, const ClusterConfig& config, const std::vector<Tile>& tiles, int width, int height,
-              FrameTrace& trace, ClusterReport& r, std::vector<std::uint8_t>& touched,
-              const PhaseProgress& progress) {
+              FrameTrace& trace, ClusterReport& r, const PhaseProgress& progress) {
     auto& nodes = run.nodes();
     RenderBackend* backend = run.backend();
     const int tiles_x = (width + config.tile - 1) / config.tile;
@@ -224,6 +226,38 @@ void runTiles(NodeRun& run, const ClusterConfig& config, const std::vector<Tile>
     TileScheduler scheduler(config.schedule, tiles_x, tiles_y, config.nodes);
     double results_arrive = 0;
     int tiles_done = 0;
+    const bool pipelined = backend && config.nodes == 1;
+    std::vector<int> deferred;  // pipelined: tiles enqueued, counts not yet taken
+    // a tile's work once its counts are known: the node's clock, its counters, the pixels sent
+    const auto account = [&](Node& node, int index, const WorkCounts& w) {
+        const double work = workSeconds(config.costs, w, 1);
+        node.report.render_s += work;
+        node.report.tiles++;
+        node.report.work.rays += w.rays;
+        node.report.work.samples += w.samples;
+        node.report.work.skipped += w.skipped;
+        node.report.work.cells += w.cells;
+        node.clock += work;
+        // rgba and depth of each pixel
+        const int n = node.report.id;
+        results_arrive = std::max(results_arrive, run.send({MessageKind::kTileResult, n, 0, w.rays * 20}, node.clock));
+        if (progress) progress(double(++tiles_done) / tiles.size());
+        (void)index;
+    };
+    const auto take = [&](int index) {
+        const Tile& tile = tiles[index];
+        const TileCounts c = backend->takeTile();
+        WorkCounts w;
+        w.rays = std::uint64_t(tile.width) * tile.height;
+        w.samples = c.samples;
+        w.skipped = c.skipped;
+        w.cells = c.cells;
+        trace.tiles[index] = w;
+        r.kernel_real_s += c.seconds;
+        r.tile_counts.push_back(w);
+        r.tile_seconds.push_back(c.seconds);
+        return w;
+    };
     for (int n = nextNode(nodes); n >= 0; n = nextNode(nodes)) {
         Node& node = nodes[n];
         const auto t0 = Clock::now();
@@ -234,42 +268,29 @@ void runTiles(NodeRun& run, const ClusterConfig& config, const std::vector<Tile>
             node.report.wait_s += t - node.clock;
             node.clock = t;
             node.done = true;
-            node.report.finish_s = t;
             node.report.real_s += secondsSince(t0);
             continue;
         }
-        const Tile& tile = tiles[index];
+        const double produced_before = node.report.produce_s;
         const double fetched = run.fetch(n, trace.tile_bricks[index], t);
-        node.report.wait_s += fetched - node.clock;
-        WorkCounts w;
-        if (backend) {
-            const TileCounts c = backend->renderTile(tile, node.pool, node.cache.pageTable());
-            w.rays = std::uint64_t(tile.width) * tile.height;
-            w.samples = c.samples;
-            w.skipped = c.skipped;
-            w.cells = c.cells;
-            trace.tiles[index] = w;
-            for (int b : c.touched) touched[b] = 1;
-            r.kernel_real_s += c.seconds;
-            r.tile_counts.push_back(w);
-            r.tile_seconds.push_back(c.seconds);
-        } else {
-            w = trace.tiles[index];
-        }
+        // waiting: for the tile, and for bricks beyond the node's own producing
+        node.report.wait_s += (fetched - node.clock) - (node.report.produce_s - produced_before);
+        node.clock = fetched;
+        if (backend) backend->enqueueTile(tiles[index], node.pool, node.cache.pageTable());
         node.cache.unpinAll();
-        const double work = workSeconds(config.costs, w, 1);
-        node.report.render_s += work;
-        node.report.tiles++;
-        node.report.work.rays += w.rays;
-        node.report.work.samples += w.samples;
-        node.report.work.skipped += w.skipped;
-        node.report.work.cells += w.cells;
-        node.clock = fetched + work;
-        // rgba and depth of each pixel
-        results_arrive = std::max(results_arrive, run.send({MessageKind::kTileResult, n, 0, w.rays * 20}, node.clock));
+        if (pipelined) {
+            deferred.push_back(index);
+        } else {
+            account(node, index, backend ? take(index) : trace.tiles[index]);
+        }
         node.report.real_s += secondsSince(t0);
-        if (progress) progress(double(++tiles_done) / tiles.size());
     }
+    for (int index : deferred) {
+        const auto t0 = Clock::now();
+        account(nodes[0], index, take(index));
+        nodes[0].report.real_s += secondsSince(t0);
+    }
+    for (Node& node : nodes) node.report.finish_s = node.clock;
     r.makespan_s = results_arrive;
 }
 
@@ -387,14 +408,14 @@ ClusterReport renderOnNodes(RenderBackend& backend, const ClusterConfig& config,
     if (params.skip_empty) {
         grid.shift = params.macro_shift;
         grid.cells = macroCells(layout.dims, params.macro_shift);
-        grid.minmax = run.cells().at(params.macro_shift);
+        grid.minmax = run.cells().take(params.macro_shift);  // the coarser first (take)
         if (shared::fv_sub_bits(params.macro_shift) > 0) {
             grid.sub_cells = macroCells(layout.dims, shared::fv_sub_shift(params.macro_shift));
-            grid.sub_minmax = run.cells().at(shared::fv_sub_shift(params.macro_shift));
+            grid.sub_minmax = run.cells().take(shared::fv_sub_shift(params.macro_shift));
         }
         skipping = &grid.skipping.get(grid, lut, params);
     }
-    const std::vector<std::uint8_t> may_sample = bricksThatMaySample(layout, *skipping, params.macro_shift);
+    const std::vector<std::uint8_t> may_sample = bricksThatMaySample(layout, *skipping, params);
     const std::vector<Tile> tiles = cutIntoTiles(params.width, params.height, config.tile);
     r.tiles = static_cast<int>(tiles.size());
     trace.tiles.assign(tiles.size(), {});
@@ -404,11 +425,9 @@ ClusterReport renderOnNodes(RenderBackend& backend, const ClusterConfig& config,
     checkTilesFit(r, tiles, trace);
 
     backend.beginFrame(params, lut, palette, *skipping);
-    std::vector<std::uint8_t> touched(std::size_t(layout.count()), 0);
-    runTiles(run, config, tiles, params.width, params.height, trace, r, touched, frame_progress);
-    backend.finishFrame(out);
+    runTiles(run, config, tiles, params.width, params.height, trace, r, frame_progress);
+    r.bricks_touched = backend.finishFrame(out);
     r.frame_real_s = secondsSince(t_frame);
-    r.bricks_touched = std::uint64_t(std::count(touched.begin(), touched.end(), 1));
     summarise(run, r);
     return r;
 }
@@ -439,8 +458,7 @@ ClusterReport simulateOnNodes(const ClusterConfig& config, const FrameTrace& rec
     checkTilesFit(r, tiles, trace);
     NodeRun run(nullptr, config, nullptr, r.bricks, r.brick_bytes, r.slots, 0, trace, nullptr);
     produceBlocks(run, r.bricks, {});
-    std::vector<std::uint8_t> touched;
-    runTiles(run, config, tiles, trace.width, trace.height, trace, r, touched, {});
+    runTiles(run, config, tiles, trace.width, trace.height, trace, r, {});
     summarise(run, r);
     return r;
 }

@@ -1,6 +1,8 @@
 #include "host/reference/reference_backend.h"
 
+#include <algorithm>
 #include <atomic>
+#include <deque>
 #include <chrono>
 #include <mutex>
 #include <thread>
@@ -277,12 +279,13 @@ void ReferenceBackend::beginFrame(const FvRenderParams& p, const std::vector<FvL
     frame_.active = true;
 }
 
-TileCounts ReferenceBackend::renderTile(const Tile& tile, int pool_id, const std::vector<int>& page_table) {
-    if (!frame_.active) throw RuntimeError("renderTile: no frame has begun");
+void ReferenceBackend::enqueueTile(const Tile& tile, int pool_id, const std::vector<int>& page_table,
+                                   bool record_touched) {
+    if (!frame_.active) throw RuntimeError("enqueueTile: no frame has begun");
     const HostBrickPool& src = pool(pool_id);
     const int count = src.layout.count();
     if (static_cast<int>(page_table.size()) != count)
-        throw RuntimeError("renderTile: a page table of " + std::to_string(page_table.size()) + " entries for " +
+        throw RuntimeError("enqueueTile: a page table of " + std::to_string(page_table.size()) + " entries for " +
                            std::to_string(count) + " bricks");
     const auto t0 = Clock::now();
     const FvRenderParams& p = frame_.params;
@@ -319,24 +322,40 @@ TileCounts ReferenceBackend::renderTile(const Tile& tile, int pool_id, const std
         status |= row_status;
         for (int b = 0; b < count; ++b) touched[b] |= row_touched[b];
     });
-    if (status & FV_STATUS_BRICK_MISSING)
-        throw RuntimeError("render: the ray caster met a brick that is not resident (page table -1)");
+    frame_.status |= status;
     TileCounts out;
     for (int r = 0; r < tile.height; ++r) {
         out.samples += row_samples[r];
         out.skipped += row_skipped[r];
         out.cells += row_cells[r];
     }
+    if (frame_.touched.size() < touched.size()) frame_.touched.resize(touched.size(), 0);
     for (int b = 0; b < count; ++b)
-        if (touched[b]) out.touched.push_back(b);
+        if (touched[b]) {
+            frame_.touched[b] = 1;
+            if (record_touched) out.touched.push_back(b);
+        }
     out.seconds = secondsSince(t0);
-    return out;
+    frame_.pending.push_back(std::move(out));
 }
 
-void ReferenceBackend::finishFrame(Image& out) {
+TileCounts ReferenceBackend::takeTile() {
+    if (frame_.pending.empty()) throw RuntimeError("takeTile: no tile is pending");
+    TileCounts c = std::move(frame_.pending.front());
+    frame_.pending.pop_front();
+    return c;
+}
+
+std::uint64_t ReferenceBackend::finishFrame(Image& out) {
     if (!frame_.active) throw RuntimeError("finishFrame: no frame has begun");
+    if (!frame_.pending.empty()) throw RuntimeError("finishFrame: tiles are pending (takeTile)");
+    const unsigned status = frame_.status;
+    const std::uint64_t touched = std::uint64_t(std::count(frame_.touched.begin(), frame_.touched.end(), 1));
     out = std::move(frame_.image);
     frame_ = Frame{};
+    if (status & FV_STATUS_BRICK_MISSING)
+        throw RuntimeError("render: the ray caster met a brick that is not resident (page table -1)");
+    return touched;
 }
 
 }  // namespace fracvol

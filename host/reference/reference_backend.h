@@ -2,6 +2,8 @@
 // The twin: the shared kernel math compiled as C++, looping over voxels and
 // pixels on host threads. Same results as the OpenCL backend within rounding;
 // it also runs under ASan/UBSan and gdb, which cannot see into PoCL's JIT code.
+#include <deque>
+
 #include "host/render/backend.h"
 #include "host/render/brick_pool.h"
 #include "host/render/macro_grid.h"
@@ -30,8 +32,9 @@ public:
     MacroGrid& latticeMacroGrid(int shift) override;
     void beginFrame(const FvRenderParams& params, const std::vector<FvLutEntry>& lut,
                     const std::vector<float4>& palette, const FrameSkipping& skipping) override;
-    TileCounts renderTile(const Tile& tile, int pool, const std::vector<int>& page_table) override;
-    void finishFrame(Image& out) override;
+    void enqueueTile(const Tile& tile, int pool, const std::vector<int>& page_table, bool record_touched) override;
+    TileCounts takeTile() override;
+    std::uint64_t finishFrame(Image& out) override;
     // A pool's slots as they are (pool 0: the lattice's), for tests.
     const HostBrickPool& brickPool(int pool) const;
 
@@ -54,6 +57,9 @@ private:
         FrameSkipping skipping;
         MacroGrid cells;  // shift and cell counts only, for skippingView
         Image image;
+        unsigned status = 0;                 // FV_STATUS_* of every tile
+        std::vector<std::uint8_t> touched;   // per brick, of every tile
+        std::deque<TileCounts> pending;      // rendered at once, taken in order
     } frame_;
 };
 

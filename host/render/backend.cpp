@@ -29,20 +29,18 @@ FrameStats RenderBackend::render(const FvRenderParams& p, const std::vector<FvLu
     residentAll(layout, layout.count(), page_table, slot_brick);
     beginFrame(p, lut, palette, *skipping);
     const auto tiles = cutIntoTiles(p.width, p.height, kFrameTileSize);
-    std::vector<std::uint8_t> touched(std::size_t(layout.count()), 0);
+    for (const Tile& tile : tiles) enqueueTile(tile, 0, page_table);
     for (std::size_t t = 0; t < tiles.size(); ++t) {
-        const TileCounts c = renderTile(tiles[t], 0, page_table);
+        const TileCounts c = takeTile();
         stats.samples += c.samples;
         stats.samples_skipped += c.skipped;
         stats.cells_visited += c.cells;
         stats.seconds += c.seconds;
-        for (int b : c.touched) touched[b] = 1;
         if (progress) progress(double(t + 1) / tiles.size());
     }
-    finishFrame(out);
+    stats.bricks_touched = finishFrame(out);
     stats.rays = std::uint64_t(p.width) * p.height;
     stats.bricks = std::uint64_t(layout.count());
-    stats.bricks_touched = std::uint64_t(std::count(touched.begin(), touched.end(), 1));
     return stats;
 }
 

@@ -146,11 +146,24 @@ public:
     virtual void beginFrame(const FvRenderParams& params, const std::vector<FvLutEntry>& lut,
                             const std::vector<float4>& palette, const FrameSkipping& skipping) = 0;
     // Renders one tile from the bricks of `pool` that page_table (brick -> slot, -1: not resident)
-    // names. A ray that meets a brick that is not resident is a RuntimeError: the caller makes
-    // every brick the tile needs resident first (tileBricks).
-    virtual TileCounts renderTile(const Tile& tile, int pool, const std::vector<int>& page_table) = 0;
-    // The frame's image, once its tiles are rendered.
-    virtual void finishFrame(Image& out) = 0;
+    // names, without waiting for it: tiles are rendered in the order they are enqueued, each from
+    // the pool as it is when the tile's turn comes (a later produceFractalBricks or copyBrick waits
+    // for it), and their counts are taken in the same order (takeTile). record_touched: the tile's
+    // own touched bricks in TileCounts::touched (it then waits; for tests). All tiles of a frame
+    // read pools of one layout. The caller makes every brick the tile needs resident first
+    // (tileBricks); a ray that meets one that is not is reported by finishFrame.
+    virtual void enqueueTile(const Tile& tile, int pool, const std::vector<int>& page_table,
+                             bool record_touched = false) = 0;
+    // The counts of the oldest tile enqueued and not yet taken, once it is rendered.
+    virtual TileCounts takeTile() = 0;
+    // enqueueTile with its touched bricks recorded, then takeTile.
+    TileCounts renderTile(const Tile& tile, int pool, const std::vector<int>& page_table) {
+        enqueueTile(tile, pool, page_table, true);
+        return takeTile();
+    }
+    // The frame's image, once its tiles are rendered and taken; returns the number of distinct
+    // bricks its rays sampled. RuntimeError when a ray met a brick that was not resident.
+    virtual std::uint64_t finishFrame(Image& out) = 0;
 
     // A whole frame of the lattice in pool 0, in tiles: beginFrame, renderTile for each, finishFrame.
     FrameStats render(const FvRenderParams& params, const std::vector<FvLutEntry>& lut,

@@ -291,35 +291,72 @@ shared::FvVolumeView skippingView(shared::FvVolumeView v, const MacroGrid& grid,
 
 BrickCellMinMax::BrickCellMinMax(const BrickLayout& layout, int cell_shift)
     : dims_(layout.dims), brick_shift_(layout.shift), bricks_(layout.bricks), cell_shift_(cell_shift) {
-    const auto cells = macroCells(dims_, cell_shift);
-    minmax_.resize(2 * std::size_t(cells[0]) * cells[1] * cells[2]);
-    for (std::size_t i = 0; i < minmax_.size(); i += 2) {
-        minmax_[i] = std::numeric_limits<float>::infinity();  // a brick not yet added bounds nothing
-        minmax_[i + 1] = -std::numeric_limits<float>::infinity();
+    for (int shift = cell_shift; shift <= std::max(cell_shift, brick_shift_); ++shift) {
+        const auto cells = macroCells(dims_, shift);
+        std::vector<float> level(2 * std::size_t(cells[0]) * cells[1] * cells[2]);
+        for (std::size_t i = 0; i < level.size(); i += 2) {
+            level[i] = std::numeric_limits<float>::infinity();  // a brick not yet added bounds nothing
+            level[i + 1] = -std::numeric_limits<float>::infinity();
+        }
+        levels_.push_back(std::move(level));
     }
 }
 
 void BrickCellMinMax::add(int brick, const float* cell_minmax) {
-    const auto cells = macroCells(dims_, cell_shift_);
-    const int per = shared::fv_brick_cells_along(brick_shift_, cell_shift_);
     const int bx = brick % bricks_[0], by = (brick / bricks_[0]) % bricks_[1], bz = brick / (bricks_[0] * bricks_[1]);
-    for (int cz = 0; cz < per; ++cz)
-        for (int cy = 0; cy < per; ++cy)
-            for (int cx = 0; cx < per; ++cx) {
-                const int gx = bx * per + cx, gy = by * per + cy, gz = bz * per + cz;
-                if (gx >= cells[0] || gy >= cells[1] || gz >= cells[2]) continue;
-                const std::size_t from = 2 * (cx + std::size_t(per) * (cy + std::size_t(per) * cz));
-                const std::size_t to = 2 * (gx + std::size_t(cells[0]) * (gy + std::size_t(cells[1]) * gz));
-                minmax_[to] = cell_minmax[from];
-                minmax_[to + 1] = cell_minmax[from + 1];
-            }
+    // the brick's own cells, level by level: the finest as given, then each the union of its 2^3
+    // children (a child past the lattice holds +inf / -inf and changes nothing)
+    std::vector<float> mine;
+    int per = shared::fv_brick_cells_along(brick_shift_, cell_shift_);
+    mine.assign(cell_minmax, cell_minmax + 2 * std::size_t(per) * per * per);
+    for (std::size_t l = 0; l < levels_.size(); ++l) {
+        const int shift = cell_shift_ + static_cast<int>(l);
+        const auto cells = macroCells(dims_, shift);
+        for (int cz = 0; cz < per; ++cz)
+            for (int cy = 0; cy < per; ++cy)
+                for (int cx = 0; cx < per; ++cx) {
+                    const int gx = bx * per + cx, gy = by * per + cy, gz = bz * per + cz;
+                    if (gx >= cells[0] || gy >= cells[1] || gz >= cells[2]) continue;
+                    const std::size_t from = 2 * (cx + std::size_t(per) * (cy + std::size_t(per) * cz));
+                    const std::size_t to = 2 * (gx + std::size_t(cells[0]) * (gy + std::size_t(cells[1]) * gz));
+                    levels_[l][to] = mine[from];
+                    levels_[l][to + 1] = mine[from + 1];
+                }
+        if (per == 1) break;
+        const int half = per / 2;
+        std::vector<float> up(2 * std::size_t(half) * half * half);
+        for (int z = 0; z < half; ++z)
+            for (int y = 0; y < half; ++y)
+                for (int x = 0; x < half; ++x) {
+                    float lo = std::numeric_limits<float>::infinity(), hi = -std::numeric_limits<float>::infinity();
+                    for (int d = 0; d < 8; ++d) {
+                        const int fx = 2 * x + (d & 1), fy = 2 * y + ((d >> 1) & 1), fz = 2 * z + (d >> 2);
+                        const std::size_t i = 2 * (fx + std::size_t(per) * (fy + std::size_t(per) * fz));
+                        lo = std::min(lo, mine[i]);
+                        hi = std::max(hi, mine[i + 1]);
+                    }
+                    const std::size_t o = 2 * (x + std::size_t(half) * (y + std::size_t(half) * z));
+                    up[o] = lo;
+                    up[o + 1] = hi;
+                }
+        mine = std::move(up);
+        per = half;
+    }
 }
 
 std::vector<float> BrickCellMinMax::at(int shift) const {
     if (shift < cell_shift_) throw RuntimeError("BrickCellMinMax::at: a level finer than the one gathered");
-    std::vector<float> level = minmax_;
-    for (int s = cell_shift_; s < shift; ++s) level = coarsenMinMax(level, dims_, s);
+    const int top = cell_shift_ + static_cast<int>(levels_.size()) - 1;
+    if (shift <= top) return levels_[shift - cell_shift_];
+    std::vector<float> level = levels_.back();
+    for (int s = top; s < shift; ++s) level = coarsenMinMax(level, dims_, s);
     return level;
+}
+
+std::vector<float> BrickCellMinMax::take(int shift) {
+    const int top = cell_shift_ + static_cast<int>(levels_.size()) - 1;
+    if (shift >= cell_shift_ && shift <= top) return std::move(levels_[shift - cell_shift_]);
+    return at(shift);
 }
 
 std::vector<float> coarsenMinMax(const std::vector<float>& minmax, const std::array<int, 3>& dims, int shift) {

@@ -135,19 +135,25 @@ struct BrickLayout;  // host/render/brick_pool.h
 // children of M per axis, kernels/shared/macro_grid.h).
 class BrickCellMinMax {
 public:
+    // Keeps the levels cell_shift .. the brick shift, each filled brick by brick as bricks arrive
+    // (a brick's coarser cells are unions of its own finer ones).
     BrickCellMinMax(const BrickLayout& layout, int cell_shift);
     int cellShift() const { return cell_shift_; }
     // One brick's cells as produceFractalBricks reports them ((B >> cell_shift)^3, x fastest).
     void add(int brick, const float* cell_minmax);
-    // The grid at `shift` >= cellShift(): MacroGrid::minmax's layout.
+    // The grid at `shift` >= cellShift(): MacroGrid::minmax's layout (levels past the brick
+    // shift coarsened on demand).
     std::vector<float> at(int shift) const;
+    // at(shift), moving a kept level out instead of copying it (it is then gone): take the
+    // coarser level first.
+    std::vector<float> take(int shift);
 
 private:
     std::array<int, 3> dims_;
     int brick_shift_;
     std::array<int, 3> bricks_;
     int cell_shift_;
-    std::vector<float> minmax_;
+    std::vector<std::vector<float>> levels_;  // [shift - cell_shift], up to the brick shift
 };
 
 // The grid's min/max one level coarser (shift + 1) from a level at `shift`.

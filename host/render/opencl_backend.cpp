@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
+#include <deque>
 #include <optional>
 
 #include "host/cl/cl_error.h"
@@ -57,10 +58,21 @@ struct DeviceFrame {
     FvRenderParams params{};  // skip_empty off when the frame does not skip (frameOccupancy)
     cl::Kernel kernel;
     cl::Buffer params_buf, lut, palette, occupancy, sub_masks, rgba, depth, counts, status;
-    // the page table the last tile read, and the touched flags, sized for its pool's bricks
-    cl::Buffer page_table, touched;
+    // the page table the last tile read, and the touched flags, sized for its pool's bricks: the
+    // frame's (cleared once) and a tile's own (cleared per tile, when it records them)
+    cl::Buffer page_table, frame_touched, tile_touched;
     int table_bricks = -1;
     std::vector<int> uploaded_table;
+    std::vector<std::uint8_t> touched_union;  // of the tiles that recorded their own
+    // tiles enqueued and not yet taken, oldest first; heap-held, the reads write into them
+    struct PendingTile {
+        Tile tile;
+        std::vector<cl_uint> counts;
+        std::vector<cl_uchar> touched;
+        bool record = false;
+        cl::Event kernel, read;
+    };
+    std::deque<std::unique_ptr<PendingTile>> pending;
 };
 
 struct OpenClBackend::State {
@@ -196,7 +208,8 @@ OpenClBackend::OpenClBackend(const std::string& device_selector, const std::stri
     cl_util::requireDeviceCanRunKernels(s_->info);
     try {
         s_->context = cl::Context(s_->info.device);
-        s_->queue = cl::CommandQueue(s_->context, s_->info.device);
+        // profiling: a tile's kernel time without waiting for it (tiles are enqueued back to back)
+        s_->queue = cl::CommandQueue(s_->context, s_->info.device, CL_QUEUE_PROFILING_ENABLE);
     } catch (const cl::Error& e) {
         cl_util::rethrow(e, "creating a context and queue on " + s_->info.name);
     }
@@ -493,87 +506,124 @@ void OpenClBackend::beginFrame(const FvRenderParams& p, const std::vector<FvLutE
         f.depth = cl::Buffer(ctx, CL_MEM_WRITE_ONLY, pixels * sizeof(float));
         f.counts = cl::Buffer(ctx, CL_MEM_WRITE_ONLY, 3 * pixels * sizeof(cl_uint));
         f.status = cl::Buffer(ctx, CL_MEM_READ_WRITE, sizeof(cl_uint));
+        const cl_uint zero = 0;
+        s_->queue.enqueueFillBuffer(f.status, zero, 0, sizeof zero);
     } catch (const cl::Error& e) {
         cl_util::rethrow(e, "setting up the frame's buffers");
     }
     f.active = true;
 }
 
-TileCounts OpenClBackend::renderTile(const Tile& tile, int pool_id, const std::vector<int>& page_table) {
+void OpenClBackend::enqueueTile(const Tile& tile, int pool_id, const std::vector<int>& page_table,
+                                bool record_touched) {
     DeviceFrame& f = s_->frame;
-    if (!f.active) throw RuntimeError("renderTile: no frame has begun");
+    if (!f.active) throw RuntimeError("enqueueTile: no frame has begun");
     DevicePool& src = s_->pool(pool_id);
     const int count = src.layout.count();
     if (static_cast<int>(page_table.size()) != count)
-        throw RuntimeError("renderTile: a page table of " + std::to_string(page_table.size()) + " entries for " +
+        throw RuntimeError("enqueueTile: a page table of " + std::to_string(page_table.size()) + " entries for " +
                            std::to_string(count) + " bricks");
-    TileCounts out;
-    std::vector<cl_uint> counts(3 * std::size_t(tile.width) * tile.height);
-    std::vector<cl_uchar> touched(count);
-    cl_uint status = 0;
+    auto t = std::make_unique<DeviceFrame::PendingTile>();
+    t->tile = tile;
+    t->record = record_touched;
+    t->counts.resize(3 * std::size_t(tile.width) * tile.height);
     auto& q = s_->queue;
+    const cl_uchar zero_byte = 0;
     try {
         if (f.table_bricks != count) {
+            if (f.table_bricks >= 0) throw RuntimeError("enqueueTile: pools of different layouts in one frame");
             f.page_table = cl::Buffer(s_->context, CL_MEM_READ_ONLY, std::size_t(count) * sizeof(cl_int));
-            f.touched = cl::Buffer(s_->context, CL_MEM_READ_WRITE, std::size_t(count));
+            f.frame_touched = cl::Buffer(s_->context, CL_MEM_READ_WRITE, std::size_t(count));
+            f.tile_touched = cl::Buffer(s_->context, CL_MEM_READ_WRITE, std::size_t(count));
+            q.enqueueFillBuffer(f.frame_touched, zero_byte, 0, std::size_t(count));
+            f.touched_union.assign(std::size_t(count), 0);
             f.table_bricks = count;
             f.uploaded_table.clear();
         }
         if (f.uploaded_table != page_table) {
-            q.enqueueWriteBuffer(f.page_table, CL_FALSE, 0, std::size_t(count) * sizeof(cl_int), page_table.data());
+            // blocking: the next change must not overwrite what the queue has yet to read
+            q.enqueueWriteBuffer(f.page_table, CL_TRUE, 0, std::size_t(count) * sizeof(cl_int), page_table.data());
             f.uploaded_table = page_table;
         }
-        const cl_uchar zero_byte = 0;
-        const cl_uint zero = 0;
-        q.enqueueFillBuffer(f.touched, zero_byte, 0, std::size_t(count));
-        q.enqueueFillBuffer(f.status, zero, 0, sizeof zero);
-        q.finish();
-        const auto t0 = Clock::now();
-        // one work-item per block of pixels (a packet of rays)
-        cl_util::launch(q, f.kernel,
-                        cl::NDRange((tile.width + FV_PACKET_W - 1) / FV_PACKET_W,
-                                    (tile.height + FV_PACKET_H - 1) / FV_PACKET_H),
-                        cl::NDRange(1, 1), f.params_buf, f.lut, f.palette, src.values, src.gradients, src.periods,
-                        src.slot_periodic, f.page_table, src.layout.shift, f.touched, f.status, f.occupancy,
-                        f.sub_masks, f.rgba, f.depth, f.counts, tile.x, tile.y, tile.width, tile.height);
-        q.finish();
-        out.seconds = secondsSince(t0);
+        if (record_touched) q.enqueueFillBuffer(f.tile_touched, zero_byte, 0, std::size_t(count));
+    } catch (const cl::Error& e) {
+        cl_util::rethrow(e, "uploading a tile's page table");
+    }
+    // one work-item per block of pixels (a packet of rays)
+    try {
+        cl_util::setKernelArgs(f.kernel, f.params_buf, f.lut, f.palette, src.values, src.gradients, src.periods,
+                               src.slot_periodic, f.page_table, src.layout.shift,
+                               record_touched ? f.tile_touched : f.frame_touched, f.status, f.occupancy, f.sub_masks,
+                               f.rgba, f.depth, f.counts, tile.x, tile.y, tile.width, tile.height);
+        q.enqueueNDRangeKernel(f.kernel, cl::NullRange,
+                               cl::NDRange((tile.width + FV_PACKET_W - 1) / FV_PACKET_W,
+                                           (tile.height + FV_PACKET_H - 1) / FV_PACKET_H),
+                               cl::NDRange(1, 1), nullptr, &t->kernel);
         const std::size_t pixel_bytes = 3 * sizeof(cl_uint);
         q.enqueueReadBufferRect(f.counts, CL_FALSE, {tile.x * pixel_bytes, std::size_t(tile.y), 0}, {0, 0, 0},
                                 {tile.width * pixel_bytes, std::size_t(tile.height), 1},
                                 std::size_t(f.params.width) * pixel_bytes, 0, tile.width * pixel_bytes, 0,
-                                counts.data());
-        q.enqueueReadBuffer(f.touched, CL_FALSE, 0, touched.size(), touched.data());
-        q.enqueueReadBuffer(f.status, CL_TRUE, 0, sizeof status, &status);
+                                t->counts.data(), nullptr, &t->read);
+        if (record_touched) {
+            t->touched.resize(std::size_t(count));
+            q.enqueueReadBuffer(f.tile_touched, CL_TRUE, 0, t->touched.size(), t->touched.data());
+        }
     } catch (const cl::Error& e) {
         cl_util::rethrow(e, "kernel fv_render");
+    }
+    f.pending.push_back(std::move(t));
+}
+
+TileCounts OpenClBackend::takeTile() {
+    DeviceFrame& f = s_->frame;
+    if (f.pending.empty()) throw RuntimeError("takeTile: no tile is pending");
+    std::unique_ptr<DeviceFrame::PendingTile> t = std::move(f.pending.front());
+    f.pending.pop_front();
+    TileCounts out;
+    try {
+        t->read.wait();
+        out.seconds = double(t->kernel.getProfilingInfo<CL_PROFILING_COMMAND_END>() -
+                             t->kernel.getProfilingInfo<CL_PROFILING_COMMAND_START>()) * 1e-9;
+    } catch (const cl::Error& e) {
+        cl_util::rethrow(e, "kernel fv_render");
+    }
+    for (std::size_t i = 0; i < t->counts.size(); i += 3) {
+        out.samples += t->counts[i + 0];
+        out.skipped += t->counts[i + 1];
+        out.cells += t->counts[i + 2];
+    }
+    if (t->record)
+        for (int b = 0; b < static_cast<int>(t->touched.size()); ++b)
+            if (t->touched[b]) {
+                out.touched.push_back(b);
+                f.touched_union[b] = 1;
+            }
+    return out;
+}
+
+std::uint64_t OpenClBackend::finishFrame(Image& out) {
+    DeviceFrame& f = s_->frame;
+    if (!f.active) throw RuntimeError("finishFrame: no frame has begun");
+    if (!f.pending.empty()) throw RuntimeError("finishFrame: tiles are pending (takeTile)");
+    const std::size_t pixels = std::size_t(f.params.width) * f.params.height;
+    std::vector<float4> rgba(pixels);
+    std::vector<float> depth(pixels);
+    std::vector<std::uint8_t> touched(f.touched_union.size());
+    cl_uint status = 0;
+    try {
+        s_->queue.enqueueReadBuffer(f.rgba, CL_FALSE, 0, pixels * sizeof(float4), rgba.data());
+        s_->queue.enqueueReadBuffer(f.depth, CL_FALSE, 0, pixels * sizeof(float), depth.data());
+        if (!touched.empty()) s_->queue.enqueueReadBuffer(f.frame_touched, CL_FALSE, 0, touched.size(), touched.data());
+        s_->queue.enqueueReadBuffer(f.status, CL_TRUE, 0, sizeof status, &status);
+    } catch (const cl::Error& e) {
+        cl_util::rethrow(e, "reading the frame back");
     }
     if (status & FV_STATUS_BRICK_MISSING)
         throw RuntimeError("render: the ray caster met a brick that is not resident (page table -1)");
     if (status & FV_STATUS_WRONG_MARCH)
         throw RuntimeError("render: the ray caster was built for another march than the frame's (FV_MARCH)");
-    for (std::size_t i = 0; i < counts.size(); i += 3) {
-        out.samples += counts[i + 0];
-        out.skipped += counts[i + 1];
-        out.cells += counts[i + 2];
-    }
-    for (int b = 0; b < count; ++b)
-        if (touched[b]) out.touched.push_back(b);
-    return out;
-}
-
-void OpenClBackend::finishFrame(Image& out) {
-    DeviceFrame& f = s_->frame;
-    if (!f.active) throw RuntimeError("finishFrame: no frame has begun");
-    const std::size_t pixels = std::size_t(f.params.width) * f.params.height;
-    std::vector<float4> rgba(pixels);
-    std::vector<float> depth(pixels);
-    try {
-        s_->queue.enqueueReadBuffer(f.rgba, CL_FALSE, 0, pixels * sizeof(float4), rgba.data());
-        s_->queue.enqueueReadBuffer(f.depth, CL_TRUE, 0, pixels * sizeof(float), depth.data());
-    } catch (const cl::Error& e) {
-        cl_util::rethrow(e, "reading the frame back");
-    }
+    std::uint64_t bricks_touched = 0;
+    for (std::size_t b = 0; b < touched.size(); ++b) bricks_touched += (touched[b] | f.touched_union[b]) ? 1 : 0;
     out.width = f.params.width;
     out.height = f.params.height;
     out.rgba.resize(pixels * 4);
@@ -585,6 +635,7 @@ void OpenClBackend::finishFrame(Image& out) {
     }
     out.depth = std::move(depth);
     f = DeviceFrame{};
+    return bricks_touched;
 }
 
 std::vector<unsigned> OpenClBackend::probeLayout() {

@@ -36,8 +36,9 @@ public:
     MacroGrid& latticeMacroGrid(int shift) override;
     void beginFrame(const FvRenderParams& params, const std::vector<FvLutEntry>& lut,
                     const std::vector<float4>& palette, const FrameSkipping& skipping) override;
-    TileCounts renderTile(const Tile& tile, int pool, const std::vector<int>& page_table) override;
-    void finishFrame(Image& out) override;
+    void enqueueTile(const Tile& tile, int pool, const std::vector<int>& page_table, bool record_touched) override;
+    TileCounts takeTile() override;
+    std::uint64_t finishFrame(Image& out) override;
 
     // Sizes and offsets of the shared structs as the device compiler lays them out.
     std::vector<unsigned> probeLayout();

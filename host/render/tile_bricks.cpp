@@ -85,9 +85,10 @@ bool outside(const Plane& plane, const Vec& lo, const Vec& hi) {
 }  // namespace
 
 std::vector<std::uint8_t> bricksThatMaySample(const BrickLayout& layout, const FrameSkipping& skipping,
-                                              int macro_shift) {
+                                              const shared::FvRenderParams& params) {
     std::vector<std::uint8_t> may(std::size_t(layout.count()), 1);
-    if (skipping.occupancy.empty()) return may;
+    if (skipping.occupancy.empty() || params.mode == FV_MODE_ISOSURFACE) return may;
+    const int macro_shift = params.macro_shift;
     const auto cells = macroCells(layout.dims, macro_shift);
     const int B = layout.size();
     for (int bz = 0; bz < layout.bricks[2]; ++bz)
