@@ -416,7 +416,7 @@ TEST(ClusterRender, TileFrustumNeverMissesATouchedBrick) {
             const FrameSkipping& skipping =
                 p.skip_empty ? ref.latticeMacroGrid(p.macro_shift).skipping.get(ref.latticeMacroGrid(p.macro_shift), lut, p)
                              : none;
-            const auto may = bricksThatMaySample(layout, skipping, p.macro_shift);
+            const auto may = bricksThatMaySample(layout, skipping, p);
             const std::vector<std::uint8_t> all(std::size_t(layout.count()), 1);
             ref.beginFrame(p, lut, pal, skipping);
             const auto tiles8 = cutIntoTiles(p.width, p.height, 8);

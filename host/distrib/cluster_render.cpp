@@ -90,6 +90,8 @@ public:
     std::vector<Node>& nodes() { return nodes_; }
     Traffic& traffic() { return traffic_; }
     BrickCellMinMax& cells() { return *cells_; }
+    // Bricks produced again later have the min/max already gathered.
+    void stopGathering() { gathering_ = false; }
     std::uint64_t iterations() const { return iterations_; }
 
     // Produces bricks into node n's cache (evicting its least recently used unpinned ones);
@@ -114,7 +116,7 @@ public:
                     backend_->produceFractalBricks(*fractal_, node.pool, placements, cell_shift_);
                 const std::size_t per = made.cell_minmax.size() / placements.size();
                 for (std::size_t k = 0; k < placements.size(); ++k) {
-                    cells_->add(placements[k].brick, made.cell_minmax.data() + k * per);
+                    if (gathering_) cells_->add(placements[k].brick, made.cell_minmax.data() + k * per);
                     trace_.brick_iterations[placements[k].brick] = made.brick_iterations[k];
                 }
             }
@@ -191,6 +193,7 @@ private:
     int cell_shift_;
     std::uint64_t brick_bytes_;
     FrameTrace& trace_;
+    bool gathering_ = true;
     std::uint64_t iterations_ = 0;
     std::vector<Node> nodes_;
 };
@@ -402,6 +405,7 @@ ClusterReport renderOnNodes(RenderBackend& backend, const ClusterConfig& config,
 
     // the frame's skipping tables, from the gathered min/max, and the bricks each tile needs
     const auto t_frame = Clock::now();
+    run.stopGathering();
     MacroGrid grid;
     FrameSkipping none;
     const FrameSkipping* skipping = &none;
