@@ -50,6 +50,14 @@ std::uint64_t cacheBytesOption(const char* flag, const std::string& text) {
     return bytes == 0 ? 1 : bytes;  // smaller than any brick: refused as such
 }
 
+double workScaleOption(const char* flag, const std::string& text) {
+    char* end = nullptr;
+    const double f = std::strtod(text.c_str(), &end);
+    if (text.empty() || end != text.c_str() + text.size() || !(f > 0) || f > 1e9)
+        throw InputError(std::string(flag) + " '" + text.substr(0, 40) + "': expected a positive factor, at most 1e9");
+    return f;
+}
+
 distrib::ClusterConfig clusterConfig(const ClusterOptionText& o) {
     distrib::ClusterConfig c;
     if (o.nodes) c.nodes = wholeNumber("--nodes", *o.nodes, 1, topology::kMaxNodes);
@@ -58,6 +66,7 @@ distrib::ClusterConfig clusterConfig(const ClusterOptionText& o) {
     c.network = networkOption("--network", o.network);
     if (o.tile) c.tile = wholeNumber("--tile", *o.tile, 1, 16384);
     if (o.cache_mb) c.cache_bytes = cacheBytesOption("--cache-mb", *o.cache_mb);
+    if (o.work_scale) c.costs = distrib::scaleWorkCosts(c.costs, workScaleOption("--work-scale", *o.work_scale));
     if (auto why = topology::unavailableReason(c.topology, c.nodes))
         throw InputError("--topology " + o.topology + " with --nodes " + std::to_string(c.nodes) + ": " + *why);
     return c;

@@ -17,6 +17,8 @@ int wholeNumber(const char* flag, const std::string& text, int lo, int hi);
 topology::Kind topologyOption(const char* flag, const std::string& text);
 distrib::Schedule scheduleOption(const char* flag, const std::string& text);
 distrib::NetworkModel networkOption(const char* flag, const std::string& text);
+// A positive factor of the work costs (--work-scale).
+double workScaleOption(const char* flag, const std::string& text);
 // MiB (a positive decimal number) -> bytes.
 std::uint64_t cacheBytesOption(const char* flag, const std::string& text);
 
@@ -26,6 +28,7 @@ struct ClusterOptionText {
     std::string topology = "amp";
     std::string schedule = "dynamic";
     std::string network = "cluster";
+    std::optional<std::string> work_scale;
 };
 
 // All of them, and the topology checked to exist for that many nodes.

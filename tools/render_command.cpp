@@ -40,12 +40,14 @@ struct RenderOptions {
     std::string topology = "amp";
     std::string schedule = "dynamic";
     std::string network = "cluster";
+    std::optional<std::string> work_scale;
     bool calibrate = false;
 };
 
 // The nodes' options, parsed as `fracvol simulate` parses them (tools/cluster_options.h).
 distrib::ClusterConfig clusterConfig(const RenderOptions& o) {
-    return cli::clusterConfig(ClusterOptionText{o.nodes, o.tile, o.cache_mb, o.topology, o.schedule, o.network});
+    return cli::clusterConfig(ClusterOptionText{o.nodes, o.tile, o.cache_mb, o.topology, o.schedule, o.network,
+                                                o.work_scale});
 }
 
 // "--width 640" -> "render.width=640", through the scene's own range check; only plain
@@ -157,6 +159,8 @@ std::function<int()> addRenderCommand(CLI::App& app) {
     sub->add_option("--network", o->network, "Link model of the simulated time: cluster (100 Gb/s) or transputer "
                                              "(T800 links, 1.7 MB/s)")
         ->capture_default_str();
+    sub->add_option("--work-scale", o->work_scale, "Simulated nodes compute this many times slower than one core "
+                                                   "of this machine (default 1; about 1000 for Transputers)");
     sub->add_flag("--calibrate", o->calibrate, "Print the work costs fitted to this render's tile times (the "
                                                "simulated time's model) on stdout");
     return [o] { return run(*o); };

@@ -28,7 +28,7 @@ struct SimulateOptions {
     std::string nodes = "8,16,32,63";
     std::string topologies = "amp,hypercube,mesh,ring";
     std::string schedules = "static,dynamic";
-    std::optional<std::string> tile, cache_mb, width, height, device;
+    std::optional<std::string> tile, cache_mb, width, height, device, work_scale;
     std::string network = "cluster";
     std::vector<std::string> sets;
     std::string backend = "opencl";
@@ -143,6 +143,7 @@ int run(const SimulateOptions& o) {
     if (o.tile) base.tile = wholeNumber("--tile", *o.tile, 1, 16384);
     if (o.cache_mb) base.cache_bytes = cacheBytesOption("--cache-mb", *o.cache_mb);
     base.network = networkOption("--network", o.network);
+    if (o.work_scale) base.costs = distrib::scaleWorkCosts(base.costs, workScaleOption("--work-scale", *o.work_scale));
     if (o.device && o.backend != "opencl")
         throw InputError("--device '" + o.device->substr(0, 40) + "': only --backend opencl has devices to choose from");
     if (o.device && o.device->find_first_not_of(" \t\n\r\f\v") == std::string::npos)
@@ -231,6 +232,8 @@ std::function<int()> addSimulateCommand(CLI::App& app) {
     sub->add_option("--cache-mb", o->cache_mb, "Brick cache per node in MiB (default: the whole volume)");
     sub->add_option("--network", o->network, "Link model: cluster (100 Gb/s) or transputer (T800 links, 1.7 MB/s)")
         ->capture_default_str();
+    sub->add_option("--work-scale", o->work_scale, "Nodes compute this many times slower than one core of this "
+                                                   "machine (default 1; about 1000 for Transputers)");
     sub->add_option("--width", o->width, "Image width in pixels (overrides render.width)");
     sub->add_option("--height", o->height, "Image height in pixels (overrides render.height)");
     sub->add_option("--set", o->sets, "Override a scene key: --set lattice.dims=[96,96,96] (repeatable)")

@@ -26,10 +26,10 @@ LinkClock::LinkClock(const topology::Graph& graph, NetworkModel model)
             std::to_string(model_.link_bytes_per_s) + " B/s and " + std::to_string(model_.hop_latency_s) + " s");
     }
     for (auto [a, b] : graph.edges()) {
-        outgoing_[static_cast<std::size_t>(a)].emplace_back(b, static_cast<int>(free_at_.size()));
-        outgoing_[static_cast<std::size_t>(b)].emplace_back(a, static_cast<int>(free_at_.size()) + 1);
-        free_at_.push_back(0.0);
-        free_at_.push_back(0.0);
+        outgoing_[static_cast<std::size_t>(a)].emplace_back(b, static_cast<int>(busy_.size()));
+        outgoing_[static_cast<std::size_t>(b)].emplace_back(a, static_cast<int>(busy_.size()) + 1);
+        busy_.emplace_back();
+        busy_.emplace_back();
     }
 }
 
@@ -50,12 +50,38 @@ double LinkClock::transfer(const std::vector<int>& route, std::uint64_t bytes, d
     const double occupied = static_cast<double>(bytes) / model_.link_bytes_per_s;
     double at = start;
     for (int link : links) {
-        auto& free_at = free_at_[static_cast<std::size_t>(link)];
-        const double begin = model_.contention ? std::max(at, free_at) : at;
-        free_at = std::max(free_at, begin + occupied);
+        const double begin = model_.contention ? book(busy_[static_cast<std::size_t>(link)], at, occupied) : at;
         busy_s_ += occupied;
         at = begin + model_.hop_latency_s + occupied;
     }
+    return at;
+}
+
+double LinkClock::book(std::map<double, double>& busy, double at, double length) {
+    // the earliest gap at or after `at` that holds the message
+    auto next = busy.upper_bound(at);
+    if (next != busy.begin()) {
+        const auto before = std::prev(next);
+        at = std::max(at, before->second);
+    }
+    while (next != busy.end() && next->first < at + length) {
+        at = std::max(at, next->second);
+        ++next;
+    }
+    // book [at, at + length), merged with the intervals it touches
+    double begin = at, end = at + length;
+    auto it = busy.lower_bound(begin);
+    if (it != busy.begin() && std::prev(it)->second >= begin) {
+        --it;
+        begin = it->first;
+        end = std::max(end, it->second);
+        it = busy.erase(it);
+    }
+    while (it != busy.end() && it->first <= end) {
+        end = std::max(end, it->second);
+        it = busy.erase(it);
+    }
+    busy.emplace(begin, end);
     return at;
 }
 

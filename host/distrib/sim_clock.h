@@ -1,6 +1,7 @@
 #pragma once
 
 #include <cstdint>
+#include <map>
 #include <optional>
 #include <string>
 #include <string_view>
@@ -36,12 +37,14 @@ public:
 
     const NetworkModel& model() const { return model_; }
 
-    // Store-and-forward along route (node ids, first to last): at each hop the message waits until
-    // that directed link is free (with contention), occupies it for bytes / bandwidth and arrives
-    // latency + bytes / bandwidth after it started on the link. Returns the arrival time at the
-    // last node; a one-node route returns start. A link serves messages in call order, so callers
-    // send in order of start time. Throws std::invalid_argument for an empty route
-    // or consecutive nodes without a link.
+    // Store-and-forward along route (node ids, first to last): at each hop the message waits for
+    // the earliest time that directed link is free for as long as it needs (with contention),
+    // occupies it for bytes / bandwidth and arrives latency + bytes / bandwidth after it started
+    // on the link. Returns the arrival time at the last node; a one-node route returns start.
+    // Links keep the intervals they are booked for, so messages may be sent out of time order
+    // (a simulation books a tile's result before another node's earlier request): a later call
+    // with an earlier start takes a gap before bookings made already, and never moves them.
+    // Throws std::invalid_argument for an empty route or consecutive nodes without a link.
     double transfer(const std::vector<int>& route, std::uint64_t bytes, double start);
 
     // Sum over directed links of the time they were occupied.
@@ -49,11 +52,13 @@ public:
 
 private:
     int directedLink(int from, int to) const;
+    // Books `length` seconds of a link at the earliest free time >= at; returns that time.
+    static double book(std::map<double, double>& busy, double at, double length);
 
     NetworkModel model_;
     // Per node, (neighbour, directed link index).
     std::vector<std::vector<std::pair<int, int>>> outgoing_;
-    std::vector<double> free_at_;  // per directed link
+    std::vector<std::map<double, double>> busy_;  // per directed link: booked [start, end), disjoint
     double busy_s_ = 0.0;
 };
 

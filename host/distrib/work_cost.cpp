@@ -7,14 +7,31 @@
 namespace fracvol::distrib {
 
 WorkCosts defaultWorkCosts() {
+    // `render --calibrate` fits wall time on the whole device (2 cores); a node is one core, so
+    // each figure is twice the fit's
     WorkCosts c;
-    c.per_tile = 40e-6;
-    c.per_ray = 5e-9;
-    c.per_sample = 2.5e-9;
-    c.per_skipped = 0.3e-9;
-    c.per_cell = 3e-9;
-    c.per_iteration = 0.8e-9;
-    c.origin = "calibrated on the project's machine, bench/README.md";
+    c.per_tile = 50e-6;
+    c.per_ray = 0;
+    c.per_sample = 16e-9;
+    c.per_skipped = 0.8e-9;
+    c.per_cell = 7.6e-9;
+    c.per_iteration = 20e-9;
+    c.origin = "one core of the project's 2-core AMD EPYC (Zen 5), bench/README.md";
+    return c;
+}
+
+WorkCosts scaleWorkCosts(WorkCosts c, double factor) {
+    c.per_tile *= factor;
+    c.per_ray *= factor;
+    c.per_sample *= factor;
+    c.per_skipped *= factor;
+    c.per_cell *= factor;
+    c.per_iteration *= factor;
+    if (factor != 1.0) {
+        char buf[48];
+        std::snprintf(buf, sizeof buf, " x %.4g", factor);
+        c.origin += buf;
+    }
     return c;
 }
 

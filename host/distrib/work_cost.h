@@ -33,6 +33,11 @@ WorkCosts defaultWorkCosts();
 
 double workSeconds(const WorkCosts& costs, const WorkCounts& counts, int tiles);
 
+// Every cost times `factor`: nodes that compute `factor` times slower than a core of this machine
+// (about 1000 for a T800 Transputer of the paper's time against a Zen 5 core: tens of MFLOPS
+// against tens of GFLOPS, the order of magnitude only).
+WorkCosts scaleWorkCosts(WorkCosts costs, double factor);
+
 // Least-squares fit of per_tile, per_ray, per_sample, per_skipped and per_cell to measured tile
 // times (seconds[i] for counts[i], one tile each), with coefficients kept >= 0; per_iteration
 // from the production totals (iterations / seconds). Fewer tiles than coefficients fit what they can.
