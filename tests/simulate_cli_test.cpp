@@ -42,7 +42,8 @@ const std::string kSmall = "--set lattice.dims=[48,48,48] --width 64 --height 64
 const std::string kScene = kSmall + " --tile 16";
 const std::string kGrid = kScene + " --nodes 2,4 --topology amp,ring --schedule static,dynamic";
 const std::vector<std::string> kColumns = {"nodes",      "topology", "schedule", "makespan_s", "efficiency", "imbalance",
-                                           "comm_share", "messages", "bytes",    "hop_bytes",  "hits",       "misses"};
+                                           "comm_share", "messages", "bytes",    "hop_bytes",  "hits",       "misses",
+                                           "tiles_start_s", "tile_efficiency", "tile_imbalance"};
 
 class SimulateCliTest : public ::testing::Test {
 protected:

@@ -93,8 +93,9 @@ std::string headerLine(const SimulateOptions& o, const Scene& scene, const Rende
 }
 
 void printTable(const std::vector<Run>& runs) {
-    std::printf("%5s %-12s %-11s %12s %10s %9s %7s %9s %12s %12s %9s %9s\n", "nodes", "topology", "schedule",
-                "makespan s", "efficiency", "imbalance", "comm%", "messages", "bytes", "hop-bytes", "hits", "misses");
+    std::printf("%5s %-12s %-11s %12s %10s %9s %7s %9s %12s %12s %9s %9s %9s %9s %9s\n", "nodes", "topology",
+                "schedule", "makespan s", "efficiency", "imbalance", "comm%", "messages", "bytes", "hop-bytes", "hits",
+                "misses", "start s", "tile eff", "tile imb");
     for (const Run& run : runs) {
         const std::string topo(topology::kindName(run.config.topology));
         const std::string sched(distrib::scheduleName(run.config.schedule));
@@ -104,28 +105,31 @@ void printTable(const std::vector<Run>& runs) {
             continue;
         }
         const auto& r = run.report;
-        std::printf("%5d %-12s %-11s %12.6g %10.4g %9.4f %7.2f %9llu %12.6g %12.6g %9llu %9llu\n", run.config.nodes,
+        std::printf("%5d %-12s %-11s %12.6g %10.4g %9.4f %7.2f %9llu %12.6g %12.6g %9llu %9llu %9.4g %9.4f %9.4f\n",
+                    run.config.nodes,
                     topo.c_str(), sched.c_str(), r.makespan_s, r.efficiency, r.imbalance, 100.0 * r.comm_share,
                     static_cast<unsigned long long>(r.messages), double(r.bytes), double(r.hop_bytes),
                     static_cast<unsigned long long>(total(r, &distrib::NodeReport::hits)),
-                    static_cast<unsigned long long>(total(r, &distrib::NodeReport::misses)));
+                    static_cast<unsigned long long>(total(r, &distrib::NodeReport::misses)), r.tiles_start_s,
+                    r.tile_efficiency, r.tile_imbalance);
     }
 }
 
 // Exact integers; doubles with 12 significant digits (what `render --stats-json` gives agrees to them).
 void printCsv(const std::vector<Run>& runs) {
     std::printf("nodes,topology,schedule,makespan_s,efficiency,imbalance,comm_share,messages,bytes,hop_bytes,hits,"
-                "misses\n");
+                "misses,tiles_start_s,tile_efficiency,tile_imbalance\n");
     for (const Run& run : runs) {
         if (run.unavailable) continue;
         const auto& r = run.report;
-        std::printf("%d,%s,%s,%.12g,%.12g,%.12g,%.12g,%llu,%llu,%llu,%llu,%llu\n", run.config.nodes,
+        std::printf("%d,%s,%s,%.12g,%.12g,%.12g,%.12g,%llu,%llu,%llu,%llu,%llu,%.12g,%.12g,%.12g\n", run.config.nodes,
                     std::string(topology::kindName(run.config.topology)).c_str(),
                     std::string(distrib::scheduleName(run.config.schedule)).c_str(), r.makespan_s, r.efficiency,
                     r.imbalance, r.comm_share, static_cast<unsigned long long>(r.messages),
                     static_cast<unsigned long long>(r.bytes), static_cast<unsigned long long>(r.hop_bytes),
                     static_cast<unsigned long long>(total(r, &distrib::NodeReport::hits)),
-                    static_cast<unsigned long long>(total(r, &distrib::NodeReport::misses)));
+                    static_cast<unsigned long long>(total(r, &distrib::NodeReport::misses)), r.tiles_start_s,
+                    r.tile_efficiency, r.tile_imbalance);
     }
 }
 

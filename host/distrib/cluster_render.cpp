@@ -209,11 +209,35 @@ void produceBlocks(NodeRun& run, int bricks, const PhaseProgress& progress) {
         for (int first = range.first; first < range.end; first += 256) {
             std::vector<int> block;
             for (int b = first; b < std::min(range.end, first + 256); ++b) block.push_back(b);
-            nodes[n].clock += run.produce(n, block, false);
+            const double seconds = run.produce(n, block, false);
+            nodes[n].clock += seconds;
+            nodes[n].report.start_produce_s += seconds;
             if (progress) progress(double(std::min(range.end, first + 256)) / bricks);
         }
         nodes[n].report.real_s += secondsSince(t0);
     }
+}
+
+// The end of the start: each node sends its bricks' cell min/max to node 0 once it has produced
+// its block; node 0 builds the skipping tables and sends them to every node. Every node's clock
+// is then the time its tables arrived, the earliest it can know a tile's bricks.
+double startBarrier(NodeRun& run, const FrameTrace& trace, int bricks) {
+    auto& nodes = run.nodes();
+    const int N = static_cast<int>(nodes.size());
+    double gathered = nodes[0].clock;
+    for (int n = 1; n < N; ++n) {
+        const std::uint64_t owned = std::uint64_t(ownedBricks(n, bricks, N).size());
+        gathered = std::max(gathered, run.send({MessageKind::kCellMinMax, n, 0, owned * trace.cell_minmax_bytes},
+                                               nodes[n].clock));
+    }
+    double start = gathered;
+    for (int n = 0; n < N; ++n) {
+        const double at = run.send({MessageKind::kSkipTables, 0, n, trace.skip_table_bytes}, gathered);
+        nodes[n].report.wait_s += at - nodes[n].clock;
+        nodes[n].clock = at;
+        start = std::max(start, at);
+    }
+    return start;
 }
 
 // The tiles in simulated time: each node, when its clock is the earliest, asks node 0 (which runs
@@ -315,6 +339,16 @@ void summarise(NodeRun& run, ClusterReport& r) {
         r.comm_share = wait_sum / (N * r.makespan_s);
     }
     r.imbalance = work_sum > 0 ? work_max / (work_sum / N) : 1.0;
+    double tile_sum = 0, tile_max = 0, start_sum = 0, start_max = 0;
+    for (const NodeReport& n : r.nodes) {
+        tile_sum += n.render_s;
+        tile_max = std::max(tile_max, n.render_s);
+        start_sum += n.start_produce_s;
+        start_max = std::max(start_max, n.start_produce_s);
+    }
+    if (r.makespan_s > r.tiles_start_s) r.tile_efficiency = tile_sum / (N * (r.makespan_s - r.tiles_start_s));
+    r.tile_imbalance = tile_sum > 0 ? tile_max / (tile_sum / N) : 1.0;
+    r.start_imbalance = start_sum > 0 ? start_max / (start_sum / N) : 1.0;
     r.iterations = run.iterations();
     r.messages = run.traffic().totalMessages();
     r.bytes = run.traffic().totalBytes();
@@ -427,6 +461,10 @@ ClusterReport renderOnNodes(RenderBackend& backend, const ClusterConfig& config,
     for (std::size_t t = 0; t < tiles.size(); ++t) trace.tile_bricks[t] = tileBricks(params, layout, tiles[t], may_sample);
     countNeeds(r, trace);
     checkTilesFit(r, tiles, trace);
+    const int per_brick = shared::fv_brick_cells_along(layout.shift, cell_shift);
+    trace.cell_minmax_bytes = 2 * sizeof(float) * std::uint64_t(per_brick) * per_brick * per_brick;
+    trace.skip_table_bytes = skipping->occupancy.size() + skipping->sub_masks.size() * sizeof(std::uint32_t);
+    r.tiles_start_s = startBarrier(run, trace, r.bricks);
 
     backend.beginFrame(params, lut, palette, *skipping);
     runTiles(run, config, tiles, params.width, params.height, trace, r, frame_progress);
@@ -462,6 +500,7 @@ ClusterReport simulateOnNodes(const ClusterConfig& config, const FrameTrace& rec
     checkTilesFit(r, tiles, trace);
     NodeRun run(nullptr, config, nullptr, r.bricks, r.brick_bytes, r.slots, 0, trace, nullptr);
     produceBlocks(run, r.bricks, {});
+    r.tiles_start_s = startBarrier(run, trace, r.bricks);
     runTiles(run, config, tiles, trace.width, trace.height, trace, r, {});
     summarise(run, r);
     return r;

@@ -44,6 +44,8 @@ struct FrameTrace {
     std::vector<WorkCounts> tiles;               // cutIntoTiles order
     std::vector<std::vector<int>> tile_bricks;   // the same order
     std::vector<std::uint64_t> brick_iterations; // per brick index
+    std::uint64_t cell_minmax_bytes = 0;  // per brick, sent to node 0 after the start
+    std::uint64_t skip_table_bytes = 0;   // the frame's skipping tables, sent to every node
 };
 
 // Per node: what it did, in deterministic counts, simulated seconds and real seconds.
@@ -61,6 +63,7 @@ struct NodeReport {
     NodeTraffic traffic;
     double render_s = 0;    // simulated: its tiles' work
     double produce_s = 0;   // simulated: producing bricks
+    double start_produce_s = 0;  // of which its block at start
     double wait_s = 0;      // simulated: waiting for tiles and bricks
     double finish_s = 0;    // simulated clock when it had nothing left to do
     double real_s = 0;      // host wall time spent on its behalf (kernels, copies, bookkeeping)
@@ -82,6 +85,12 @@ struct ClusterReport {
     double efficiency = 0;     // sum of work / (nodes x makespan)
     double imbalance = 0;      // max / mean of the nodes' work
     double comm_share = 0;     // sum of wait / (nodes x makespan)
+    // the phases: the start (every node producing its block, then the min/max gathered and the
+    // skipping tables sent back) ends for all at tiles_start_s; then the tiles
+    double tiles_start_s = 0;
+    double tile_efficiency = 0;  // sum of tile work / (nodes x (makespan - tiles_start))
+    double tile_imbalance = 0;   // max / mean of the nodes' tile work
+    double start_imbalance = 0;  // max / mean of the nodes' production at start
     // traffic
     std::uint64_t messages = 0, bytes = 0, hop_bytes = 0;
     std::array<KindTraffic, kMessageKindCount> kinds{};

@@ -17,6 +17,10 @@ std::string_view messageKindName(MessageKind kind) {
             return "tile-assignment";
         case MessageKind::kTileResult:
             return "tile-result";
+        case MessageKind::kCellMinMax:
+            return "cell-minmax";
+        case MessageKind::kSkipTables:
+            return "skip-tables";
     }
     return "unknown";
 }

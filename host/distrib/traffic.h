@@ -12,8 +12,18 @@
 
 namespace fracvol::distrib {
 
-enum class MessageKind { kBrickRequest, kBrickReply, kTileRequest, kTileAssignment, kTileResult };
-inline constexpr std::size_t kMessageKindCount = 5;
+// The last two: after producing its block a node sends its bricks' cell min/max to node 0, which
+// sends every node the frame's skipping tables (no tile can know its bricks before).
+enum class MessageKind {
+    kBrickRequest,
+    kBrickReply,
+    kTileRequest,
+    kTileAssignment,
+    kTileResult,
+    kCellMinMax,
+    kSkipTables
+};
+inline constexpr std::size_t kMessageKindCount = 7;
 
 // "brick-request", "brick-reply", "tile-request", "tile-assignment", "tile-result".
 std::string_view messageKindName(MessageKind kind);

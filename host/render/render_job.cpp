@@ -125,10 +125,12 @@ std::string nodeTable(const RenderResult& r) {
     }
     std::snprintf(line, sizeof line,
                   "simulated (%s network, %s schedule, %s): makespan %.4g s, efficiency %.3f, imbalance %.3f, "
-                  "communication %.1f%%; %llu messages, %.4g bytes, %.4g hop-bytes\n",
+                  "communication %.1f%%; start %.4g s (imbalance %.3f), tiles: efficiency %.3f, imbalance %.3f; "
+                  "%llu messages, %.4g bytes, %.4g hop-bytes\n",
                   c.config.network.name.c_str(), std::string(distrib::scheduleName(c.config.schedule)).c_str(),
                   std::string(topology::kindName(c.config.topology)).c_str(), c.makespan_s, c.efficiency,
-                  c.imbalance, 100.0 * c.comm_share, static_cast<unsigned long long>(c.messages), double(c.bytes),
+                  c.imbalance, 100.0 * c.comm_share, c.tiles_start_s, c.start_imbalance, c.tile_efficiency,
+                  c.tile_imbalance, static_cast<unsigned long long>(c.messages), double(c.bytes),
                   double(c.hop_bytes));
     out += line;
     std::snprintf(line, sizeof line,
@@ -183,8 +185,14 @@ std::string statsJson(const RenderResult& r) {
                        {"per_sample_s", c.config.costs.per_sample},   {"per_skipped_s", c.config.costs.per_skipped},
                        {"per_cell_s", c.config.costs.per_cell},       {"per_iteration_s", c.config.costs.per_iteration},
                        {"origin", c.config.costs.origin}};
-    j["simulated"] = {{"makespan_s", c.makespan_s}, {"efficiency", c.efficiency}, {"imbalance", c.imbalance},
-                      {"communication_share", c.comm_share}};
+    j["simulated"] = {{"makespan_s", c.makespan_s},
+                      {"efficiency", c.efficiency},
+                      {"imbalance", c.imbalance},
+                      {"communication_share", c.comm_share},
+                      {"tiles_start_s", c.tiles_start_s},
+                      {"tile_efficiency", c.tile_efficiency},
+                      {"tile_imbalance", c.tile_imbalance},
+                      {"start_imbalance", c.start_imbalance}};
     j["messages"] = c.messages;
     j["message_bytes"] = c.bytes;
     j["hop_bytes"] = c.hop_bytes;
