@@ -6,12 +6,13 @@ drifts between phases lasting minutes, so only runs seconds apart compare fairly
 
 Prints, per binary, the median (and minimum) of the figures each run's --stats-json gives, the
 whole process's wall time and its peak resident memory (GNU time's %M), and B/A of each median.
-Extra arguments after -- go to both renders (e.g. --tile 512). A figure missing from one binary's
+Extra arguments after -- go to both renders; for arguments to one of them only, give a wrapper
+script as its binary (`exec fracvol "$@" --tile 512`). A figure missing from one binary's
 stats (the keys changed between versions) is shown as '-'."""
 import json, os, statistics, subprocess, sys, tempfile, time
 
-KEYS = ["frame_seconds", "kernel_seconds", "produce_seconds", "lattice_seconds", "gradient_seconds",
-        "brick_seconds", "seconds_total"]
+KEYS = ["frame_seconds", "kernel_seconds", "skip_setup_seconds", "produce_seconds", "lattice_seconds",
+        "gradient_seconds", "brick_seconds", "setup_seconds", "seconds_total"]
 
 
 def run(binary, scene, extra, work):

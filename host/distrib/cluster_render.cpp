@@ -65,7 +65,7 @@ public:
     // backend null: a replay of `trace`, which then says what producing each brick took; else a
     // render, which records it there.
     NodeRun(RenderBackend* backend, const ClusterConfig& config, const FvFractalParams* fractal, int bricks,
-            std::uint64_t brick_bytes, int slots, int cell_shift, FrameTrace& trace,
+            std::uint64_t brick_bytes, int slots, int cell_shift, int frame_macro_shift, FrameTrace& trace,
             const BrickLayout* layout)
         : backend_(backend),
           config_(config),
@@ -77,7 +77,11 @@ public:
           cell_shift_(cell_shift),
           brick_bytes_(brick_bytes),
           trace_(trace) {
-        if (backend_) cells_.emplace(*layout, cell_shift);
+        if (backend_) {
+            // the levels the frame's skipping tables read: the fine cells and their sub-cells
+            const int macro = fractal ? frame_macro_shift : cell_shift;
+            cells_.emplace(*layout, cell_shift, std::vector<int>{cell_shift, macro});
+        }
         for (int n = 0; n < config.nodes; ++n) {
             Node node{backend_ ? backend_->createPool(*layout, slots) : 0, LruSlots(bricks, slots), 0, false, {}};
             node.report.id = n;
@@ -431,7 +435,9 @@ ClusterReport renderOnNodes(RenderBackend& backend, const ClusterConfig& config,
     trace.brick_iterations.assign(std::size_t(r.bricks), 0);
     // the finest cells skipping reads (the sub-cells), within a brick
     const int cell_shift = std::min(shared::fv_sub_shift(params.macro_shift), layout.shift);
-    NodeRun run(&backend, config, &fractal, r.bricks, r.brick_bytes, r.slots, cell_shift, trace, &layout);
+    NodeRun run(&backend, config, &fractal, r.bricks, r.brick_bytes, r.slots, cell_shift, params.macro_shift, trace,
+                &layout);
+    backend.prepareKernels(params);
 
     const auto t_produce = Clock::now();
     produceBlocks(run, r.bricks, produce_progress);
@@ -452,6 +458,9 @@ ClusterReport renderOnNodes(RenderBackend& backend, const ClusterConfig& config,
             grid.sub_minmax = run.cells().take(shared::fv_sub_shift(params.macro_shift));
         }
         skipping = &grid.skipping.get(grid, lut, params);
+        // the tables are all the frame reads; the min/max they came from is 1 byte a voxel
+        std::vector<float>().swap(grid.minmax);
+        std::vector<float>().swap(grid.sub_minmax);
     }
     const std::vector<std::uint8_t> may_sample = bricksThatMaySample(layout, *skipping, params);
     const std::vector<Tile> tiles = cutIntoTiles(params.width, params.height, config.tile);
@@ -498,7 +507,7 @@ ClusterReport simulateOnNodes(const ClusterConfig& config, const FrameTrace& rec
     r.tiles = static_cast<int>(tiles.size());
     countNeeds(r, trace);
     checkTilesFit(r, tiles, trace);
-    NodeRun run(nullptr, config, nullptr, r.bricks, r.brick_bytes, r.slots, 0, trace, nullptr);
+    NodeRun run(nullptr, config, nullptr, r.bricks, r.brick_bytes, r.slots, 0, 0, trace, nullptr);
     produceBlocks(run, r.bricks, {});
     r.tiles_start_s = startBarrier(run, trace, r.bricks);
     runTiles(run, config, tiles, trace.width, trace.height, trace, r, {});

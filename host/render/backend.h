@@ -140,6 +140,10 @@ public:
     // The min/max grid of the flat lattice (pool 0's bricks), for render().
     virtual MacroGrid& latticeMacroGrid(int shift) = 0;
 
+    // Builds the kernel programs the fractal's bricks and a frame of these params need, so that
+    // their build time is set-up, not production or frame time (nothing for the twin).
+    virtual void prepareKernels(const FvRenderParams& params) {}
+
     // --- a frame in tiles ---
     // Uploads what every tile of the frame reads (params, LUT, palette, skipping tables) and makes
     // the frame's image buffers.

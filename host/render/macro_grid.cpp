@@ -289,9 +289,17 @@ shared::FvVolumeView skippingView(shared::FvVolumeView v, const MacroGrid& grid,
     return v;
 }
 
-BrickCellMinMax::BrickCellMinMax(const BrickLayout& layout, int cell_shift)
+BrickCellMinMax::BrickCellMinMax(const BrickLayout& layout, int cell_shift, const std::vector<int>& keep)
     : dims_(layout.dims), brick_shift_(layout.shift), bricks_(layout.bricks), cell_shift_(cell_shift) {
-    for (int shift = cell_shift; shift <= std::max(cell_shift, brick_shift_); ++shift) {
+    const int top = std::max(cell_shift, brick_shift_);
+    for (int shift = cell_shift; shift <= top; ++shift) {
+        const bool kept = keep.empty() || std::any_of(keep.begin(), keep.end(), [&](int k) {
+            return k == shift || (k > top && shift == top);
+        });
+        if (!kept) {
+            levels_.emplace_back();  // computed per brick on the way up, not kept
+            continue;
+        }
         const auto cells = macroCells(dims_, shift);
         std::vector<float> level(2 * std::size_t(cells[0]) * cells[1] * cells[2]);
         for (std::size_t i = 0; i < level.size(); i += 2) {
@@ -312,7 +320,7 @@ void BrickCellMinMax::add(int brick, const float* cell_minmax) {
     for (std::size_t l = 0; l < levels_.size(); ++l) {
         const int shift = cell_shift_ + static_cast<int>(l);
         const auto cells = macroCells(dims_, shift);
-        for (int cz = 0; cz < per; ++cz)
+        for (int cz = 0; cz < per && !levels_[l].empty(); ++cz)
             for (int cy = 0; cy < per; ++cy)
                 for (int cx = 0; cx < per; ++cx) {
                     const int gx = bx * per + cx, gy = by * per + cy, gz = bz * per + cz;
@@ -347,6 +355,8 @@ void BrickCellMinMax::add(int brick, const float* cell_minmax) {
 std::vector<float> BrickCellMinMax::at(int shift) const {
     if (shift < cell_shift_) throw RuntimeError("BrickCellMinMax::at: a level finer than the one gathered");
     const int top = cell_shift_ + static_cast<int>(levels_.size()) - 1;
+    if ((shift <= top && levels_[shift - cell_shift_].empty()) || (shift > top && levels_.back().empty()))
+        throw RuntimeError("BrickCellMinMax::at: level " + std::to_string(shift) + " was not kept");
     if (shift <= top) return levels_[shift - cell_shift_];
     std::vector<float> level = levels_.back();
     for (int s = top; s < shift; ++s) level = coarsenMinMax(level, dims_, s);

@@ -135,9 +135,11 @@ struct BrickLayout;  // host/render/brick_pool.h
 // children of M per axis, kernels/shared/macro_grid.h).
 class BrickCellMinMax {
 public:
-    // Keeps the levels cell_shift .. the brick shift, each filled brick by brick as bricks arrive
-    // (a brick's coarser cells are unions of its own finer ones).
-    BrickCellMinMax(const BrickLayout& layout, int cell_shift);
+    // Keeps the levels of `keep` (each >= cell_shift), filled brick by brick as bricks arrive (a
+    // brick's coarser cells are unions of its own finer ones); a level past the brick shift is
+    // kept as the brick shift's and coarsened when asked for. Empty `keep`: every level up to
+    // the brick shift.
+    BrickCellMinMax(const BrickLayout& layout, int cell_shift, const std::vector<int>& keep = {});
     int cellShift() const { return cell_shift_; }
     // One brick's cells as produceFractalBricks reports them ((B >> cell_shift)^3, x fastest).
     void add(int brick, const float* cell_minmax);

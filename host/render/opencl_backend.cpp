@@ -478,6 +478,11 @@ RenderBackend::Memory OpenClBackend::memory() const {
     return {s_->info.global_mem_bytes, s_->info.max_alloc_bytes, "device " + s_->info.name};
 }
 
+void OpenClBackend::prepareKernels(const FvRenderParams& p) {
+    s_->volumeProgram();
+    s_->raycastProgram(shared::fv_march_of(&p));
+}
+
 void OpenClBackend::beginFrame(const FvRenderParams& p, const std::vector<FvLutEntry>& lut,
                                const std::vector<float4>& palette, const FrameSkipping& skipping) {
     DeviceFrame& f = s_->frame;

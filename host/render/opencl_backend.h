@@ -34,6 +34,7 @@ public:
                                         const std::vector<BrickPlacement>& placements, int cell_shift) override;
     void copyBrick(int from_pool, int from_slot, int to_pool, int to_slot) override;
     MacroGrid& latticeMacroGrid(int shift) override;
+    void prepareKernels(const FvRenderParams& params) override;
     void beginFrame(const FvRenderParams& params, const std::vector<FvLutEntry>& lut,
                     const std::vector<float4>& palette, const FrameSkipping& skipping) override;
     void enqueueTile(const Tile& tile, int pool, const std::vector<int>& page_table, bool record_touched) override;
