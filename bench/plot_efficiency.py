@@ -32,8 +32,10 @@ def read_runs(stream):
                  "expected `fracvol simulate --csv` output")
     series = defaultdict(list)
     for row in reader:
+        # the tiles' own efficiency (the schedule's part; the start is a fixed split), when present
+        tile = float(row["tile_efficiency"]) if row.get("tile_efficiency") else float("nan")
         series[(row["topology"], row["schedule"])].append(
-            (int(row["nodes"]), float(row["efficiency"]), int(row["hop_bytes"])))
+            (int(row["nodes"]), float(row["efficiency"]), int(row["hop_bytes"]), tile))
     if not series:
         sys.exit("plot_efficiency: no rows to plot")
     return {k: sorted(v) for k, v in series.items()}
@@ -53,22 +55,25 @@ def main():
 
     topologies = sorted({t for t, _ in series})
     colours = {t: plt.get_cmap("tab10")(i % 10) for i, t in enumerate(topologies)}
-    fig, (eff, hops) = plt.subplots(1, 2, figsize=(10, 4), dpi=90)
+    fig, (eff, tile_eff, hops) = plt.subplots(1, 3, figsize=(14, 4), dpi=90)
     for (topo, sched), points in sorted(series.items()):
         n = [p[0] for p in points]
         style = dict(color=colours[topo], linestyle=STYLES.get(sched, "-."), marker=MARKERS.get(sched, "x"),
                      markersize=4, label=f"{topo} {sched}")
         eff.plot(n, [p[1] for p in points], **style)
+        tile_eff.plot(n, [p[3] for p in points], **style)
         hops.plot(n, [p[2] for p in points], **style)
     ticks = sorted({p[0] for pts in series.values() for p in pts})
-    for ax in (eff, hops):
+    for ax in (eff, tile_eff, hops):
         ax.set_xlabel("nodes N")
         ax.set_xscale("log", base=2)
         ax.set_xticks(ticks)
         ax.set_xticklabels([str(t) for t in ticks])
         ax.grid(True, alpha=0.3)
-    eff.set_ylabel("efficiency (simulated)")
+    eff.set_ylabel("efficiency, whole run (simulated)")
     eff.set_ylim(0, 1.05)
+    tile_eff.set_ylabel("efficiency of the tiles (simulated)")
+    tile_eff.set_ylim(0, 1.05)
     hops.set_ylabel("hop-bytes (all messages)")
     hops.set_yscale("log")
     eff.legend(fontsize=7, ncol=2)
