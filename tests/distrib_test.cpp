@@ -331,15 +331,16 @@ TEST(TileScheduler, DynamicPrefersAdjacentTilesHandTraced) {
         {0, 3},   // right of 2
         {0, 7},   // 3 has no right; down
         {1, 9},   // right of 8
-        {0, 11},  // 7 has no right; down, into node 1's block
-        {0, 15},  // down of 11
-        {0, 14},  // 15: no right, no down; left
+        {0, 6},   // 7: no right; down 11 is node 1's block; left
+        {0, 5},   // 6: right 7 taken, down 10 not its block; left
+        {0, 4},   // left of 5
         {1, 10},  // right of 9
-        {1, 6},   // 10: right 11, down 14, left 9 taken; up
-        {1, 5},   // 6: right 7, down 10 taken; left
-        {1, 4},   // 5: right 6, down 9 taken; left
-        {1, 12},  // 4: no free neighbour; first free of its block 8..15
-        {0, 13},  // left of 14
+        {1, 11},  // right of 10
+        {1, 15},  // 11: no right; down
+        {1, 14},  // 15: no right, no down; left
+        {1, 13},  // left of 14
+        {0, 12},  // 4: its block is done, no free neighbour; steals from node 1, the only block with
+                  // a free tile: the middle of what is left (12..15 from 12: 14, taken, so 12)
         {0, -1},  // all taken
         {1, -1},
     };
@@ -350,17 +351,19 @@ TEST(TileScheduler, DynamicPrefersAdjacentTilesHandTraced) {
     EXPECT_EQ(scheduler.remaining(), 0);
 }
 
-// Truth: once a node's block and neighbours are taken, it scans row-major from after its last
-// tile (wrapping), not from the image start. 4x2 tiles, 4 nodes, blocks {0,1} {2,3} {4,5} {6,7}:
+// Truth: a node whose block is done takes a free neighbour of its last tile anywhere, and without
+// one steals from the block with the most free tiles (ties: the lowest id). 4x2 tiles, 4 nodes,
+// blocks {0,1} {2,3} {4,5} {6,7}:
 //   0 1 2 3
 //   4 5 6 7
-TEST(TileScheduler, DynamicScansOnFromLastTileHandTraced) {
+TEST(TileScheduler, DynamicStealsFromTheFullestBlockHandTraced) {
     TileScheduler scheduler(Schedule::kDynamic, 4, 2, 4);
     const std::vector<std::pair<int, int>> requests{
-        {0, 0},  {1, 2},  {2, 4}, {3, 6}, {3, 7},  // right of 6
-        {3, 3},                                    // 7: no right, no down, left 6 taken; up
-        {3, 5},  // 3: no free neighbour, block done; after 3: 4 taken, 5 free (1 would be "from start")
-        {3, 1},  // 5: right 6, left 4 taken; up
+        {0, 0},  {1, 2},  {2, 4}, {3, 6}, {3, 7},  // right of 6, in its block
+        {3, 3},  // 7: block done; no right, no down, left 6 taken; up 3 (node 1's)
+        {3, 1},  // 3: no free neighbour; blocks with a free tile: node 0 (1) and node 2 (5), one each:
+                 // node 0, the lower id
+        {3, 5},  // 1: right 2 taken; down 5
         {0, -1}, {3, -1},
     };
     for (std::size_t i = 0; i < requests.size(); ++i) {

@@ -56,6 +56,7 @@ TileScheduler::TileScheduler(Schedule schedule, int tiles_x, int tiles_y, int no
     }
     if (schedule == Schedule::kDynamic) {
         next_free_.resize(static_cast<std::size_t>(tileCount()) + 1);
+        for (int n = 0; n < nodes; ++n) block_free_.push_back(ownedBricks(n, tileCount(), nodes).size());
         for (int t = 0; t <= tileCount(); ++t) next_free_[static_cast<std::size_t>(t)] = t;
     }
 }
@@ -120,10 +121,14 @@ int TileScheduler::nextDynamic(int node) {
     int& last = cursor_[static_cast<std::size_t>(node)];
     auto choose = [&](int tile) {
         take(tile);
+        block_free_[static_cast<std::size_t>(ownerOf(tile, tileCount(), nodes_))]--;
         last = tile;
         return tile;
     };
-    if (last >= 0) {
+    const auto block = ownedBricks(node, tileCount(), nodes_);
+    // a free neighbour of the last tile, within `range` (the node's block first, then anywhere)
+    auto neighbour = [&](int first, int end) {
+        if (last < 0) return -1;
         const int tx = last % tiles_x_;
         const int ty = last / tiles_x_;
         constexpr std::array<std::array<int, 2>, 4> kSteps{{{1, 0}, {0, 1}, {-1, 0}, {0, -1}}};
@@ -131,14 +136,24 @@ int TileScheduler::nextDynamic(int node) {
             const int x = tx + dx;
             const int y = ty + dy;
             if (x < 0 || x >= tiles_x_ || y < 0 || y >= tiles_y_) continue;
-            if (isFree(x + tiles_x_ * y)) return choose(x + tiles_x_ * y);
+            const int t = x + tiles_x_ * y;
+            if (t >= first && t < end && isFree(t)) return t;
         }
-    }
-    const auto block = ownedBricks(node, tileCount(), nodes_);
+        return -1;
+    };
+    if (const int t = neighbour(block.first, block.end); t >= 0) return choose(t);
     if (const int own = freeFrom(block.first); own < block.end) return choose(own);
-    int after = freeFrom(last >= 0 ? last + 1 : block.first);
-    if (after == tileCount()) after = freeFrom(0);
-    return choose(after);  // remaining_ > 0, so the wrapped scan found one
+    if (const int t = neighbour(0, tileCount()); t >= 0) return choose(t);
+    // steal from the block with the most free tiles (ties: the lowest id), from the middle of what
+    // is left of it, so that the owner and the thief work apart
+    int victim = 0;
+    for (int n = 1; n < nodes_; ++n)
+        if (block_free_[static_cast<std::size_t>(n)] > block_free_[static_cast<std::size_t>(victim)]) victim = n;
+    const auto range = ownedBricks(victim, tileCount(), nodes_);
+    const int first_free = freeFrom(range.first);
+    int t = freeFrom(first_free + (range.end - first_free) / 2);
+    if (t >= range.end) t = first_free;
+    return choose(t);  // the victim's block has a free tile, since remaining_ > 0
 }
 
 }  // namespace fracvol::distrib

@@ -19,11 +19,13 @@ std::string_view scheduleName(Schedule schedule);
 // Hands out tiles, index = tx + tiles_x * ty, each exactly once.
 //
 // Dynamic order for a request from `node` (first rule that yields a free tile wins):
-//   1. the 4-neighbours of its last tile, in the order right, down, left, up (so consecutive
-//      tiles share bricks and the node's cache stays warm);
-//   2. the first free tile of the block static would give it (its first request starts here);
-//   3. the first free tile in row-major order after its last tile, wrapping; a node without a
-//      last tile scans from the start of its static block.
+//   1. the 4-neighbours of its last tile within the block static would give it, in the order
+//      right, down, left, up (so consecutive tiles share bricks and the node's cache stays warm);
+//   2. the first free tile of that block (its first request starts here);
+//   3. the 4-neighbours of its last tile anywhere, in the same order;
+//   4. stealing: from the block with the most free tiles (ties: the lowest node id), the first
+//      free tile at or after the middle of what is left of it (from its first free tile), else
+//      its first free tile, so that owner and thief work apart.
 // Free tiles are found through a "next free at or after" forest with path halving, so each call
 // costs amortised near O(1), never a scan of all tiles.
 class TileScheduler {
@@ -62,6 +64,7 @@ private:
     // Dynamic only: next_free_[t] == t for a free tile, else a tile closer to the next free one;
     // the extra last entry is a sentinel that is never taken.
     std::vector<int> next_free_;
+    std::vector<int> block_free_;  // dynamic: free tiles left in each node's static block
 };
 
 }  // namespace fracvol::distrib
