@@ -321,6 +321,39 @@ TEST_F(CliTest, CacheSmallerThanTheVolumeRendersTheSameImage) {
     EXPECT_EQ(std::uint64_t(big.at("per_node").at(0).at("evictions")), 0u) << big.dump();
     EXPECT_EQ(readFile(path("small.exr")), readFile(path("big.exr"))) << "the image depends on the cache";
 }
+// With several nodes the summary gains a table per node and the simulated figures, and the real
+// time is accounted for: the nodes' seconds are parts of the bricks and frame phases, and with
+// set-up and output they add up to the wall time (the run waits for nothing else).
+TEST_F(CliTest, NodesPrintTheirTableAndTheirTimesAddUp) {
+    const std::string stats = path("nodes.json");
+    const auto r = run(std::string("render ") + kSmall + " --nodes 4 --topology ring --tile 8 -o " + path("n.png") +
+                       " --stats-json " + stats);
+    ASSERT_EQ(r.code, 0) << r.output;
+    for (const char* text : {"node  tiles", "simulated (cluster network, dynamic schedule, ring)", "efficiency",
+                             "real: the nodes", "work costs: "})
+        EXPECT_NE(r.output.find(text), std::string::npos) << text << " in " << r.output;
+    const auto j = nlohmann::json::parse(readFile(stats));
+    ASSERT_EQ(j.at("per_node").size(), 4u) << j.dump();
+    int tiles = 0;
+    double real = 0;
+    for (const auto& n : j.at("per_node")) {
+        tiles += int(n.at("tiles"));
+        real += double(n.at("real_s"));
+    }
+    EXPECT_EQ(tiles, int(j.at("tiles")));
+    EXPECT_EQ(int(j.at("tiles")), 9) << "24x24 in tiles of 8";
+    const double phases = double(j.at("produce_seconds")) + double(j.at("frame_seconds"));
+    EXPECT_LE(real, phases + 1e-6) << j.dump();
+    EXPECT_GT(real, 0.0);
+    const double total = double(j.at("setup_seconds")) + phases + double(j.at("output_seconds"));
+    EXPECT_NEAR(total, double(j.at("seconds_total")), 1e-6) << j.dump();
+    const auto& sim = j.at("simulated");
+    EXPECT_GT(double(sim.at("efficiency")), 0.0);
+    EXPECT_LE(double(sim.at("efficiency")), 1.0 + 1e-9);
+    EXPECT_GE(double(sim.at("makespan_s")), double(sim.at("tiles_start_s")));
+    EXPECT_GT(std::uint64_t(j.at("messages")), 0u);
+}
+
 // Caches the device cannot hold are refused before any work, naming the option.
 TEST_F(CliTest, CacheLargerThanDeviceMemory) {
     expectSmallDevice();
