@@ -7,8 +7,9 @@
 #include <optional>
 
 #include "host/common/error.h"
-#include "host/distrib/lru_slots.h"
 #include "host/distrib/owner.h"
+#include "host/distrib/transport.h"
+#include "host/distrib/vsm.h"
 #include "host/render/brick_pool.h"
 #include "host/render/tile_bricks.h"
 #include "kernels/shared/brick_source.h"
@@ -21,8 +22,6 @@ namespace {
 using Clock = std::chrono::steady_clock;
 double secondsSince(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
 
-// Bricks produced per call: enough to fill the device, little scratch memory.
-constexpr int kProduceBatch = 32;
 // The nodes' pools together take at most this share of the backend's memory by default.
 constexpr double kDefaultMemoryShare = 0.5;
 
@@ -44,14 +43,6 @@ int cacheSlots(const ClusterConfig& c, const BrickLayout& layout, const RenderBa
     return static_cast<int>(std::min<std::uint64_t>(c.cache_bytes / brickBytes(layout), std::uint64_t(layout.count())));
 }
 
-struct Node {
-    int pool = 0;
-    LruSlots cache;
-    double clock = 0;
-    bool done = false;
-    NodeReport report;
-};
-
 // The node whose clock is earliest among those with work left (ties: the lowest id), or -1.
 int nextNode(const std::vector<Node>& nodes) {
     int best = -1;
@@ -60,152 +51,101 @@ int nextNode(const std::vector<Node>& nodes) {
     return best;
 }
 
-class NodeRun {
+// A render's bricks: made by the backend's fractal kernels in the nodes' pools (one pool per
+// node, released with this) and copied between them; while the start lasts their cell min/max
+// is gathered for the skipping tables; what producing each took is recorded in the trace.
+class DeviceBricks final : public BrickMover {
 public:
-    // backend null: a replay of `trace`, which then says what producing each brick took; else a
-    // render, which records it there.
-    NodeRun(RenderBackend* backend, const ClusterConfig& config, const FvFractalParams* fractal, int bricks,
-            std::uint64_t brick_bytes, int slots, int cell_shift, int frame_macro_shift, FrameTrace& trace,
-            const BrickLayout* layout)
+    DeviceBricks(RenderBackend& backend, const FvFractalParams& fractal, const BrickLayout& layout, int nodes,
+                 int slots, int cell_shift, int macro_shift, FrameTrace& trace)
         : backend_(backend),
-          config_(config),
           fractal_(fractal),
-          bricks_(bricks),
-          graph_(topology::generate(config.topology, config.nodes)),
-          traffic_(graph_),
-          links_(graph_, config.network),
           cell_shift_(cell_shift),
-          brick_bytes_(brick_bytes),
-          trace_(trace) {
-        if (backend_) {
-            // the levels the frame's skipping tables read: the fine cells and their sub-cells
-            const int macro = fractal ? frame_macro_shift : cell_shift;
-            cells_.emplace(*layout, cell_shift, std::vector<int>{cell_shift, macro});
-        }
-        for (int n = 0; n < config.nodes; ++n) {
-            Node node{backend_ ? backend_->createPool(*layout, slots) : 0, LruSlots(bricks, slots), 0, false, {}};
-            node.report.id = n;
-            node.report.bricks_owned = std::uint64_t(ownedBricks(n, bricks, config.nodes).size());
-            nodes_.push_back(std::move(node));
-        }
+          trace_(trace),
+          // the levels the frame's skipping tables read: the fine cells and their sub-cells
+          cells_(layout, cell_shift, std::vector<int>{cell_shift, macro_shift}) {
+        for (int n = 0; n < nodes; ++n) pools_.push_back(backend.createPool(layout, slots));
     }
-    RenderBackend* backend() { return backend_; }
+    ~DeviceBricks() override {
+        for (int pool : pools_) backend_.releasePool(pool);
+    }
+    DeviceBricks(const DeviceBricks&) = delete;
+    DeviceBricks& operator=(const DeviceBricks&) = delete;
 
-    std::vector<Node>& nodes() { return nodes_; }
-    Traffic& traffic() { return traffic_; }
-    BrickCellMinMax& cells() { return *cells_; }
-    // Bricks produced again later have the min/max already gathered.
+    const std::vector<int>& pools() const { return pools_; }
+    BrickCellMinMax& cells() { return cells_; }
+    // Bricks produced again later have their min/max gathered already.
     void stopGathering() { gathering_ = false; }
-    std::uint64_t iterations() const { return iterations_; }
 
-    // Produces bricks into node n's cache (evicting its least recently used unpinned ones);
-    // `pin`: they are the current tile's. Returns the simulated seconds it took, which count as
-    // the node's work when `as_work` (its own clock waits for them), and otherwise only as the
-    // requester's wait (an owner serving a request from central storage).
-    double produce(int n, const std::vector<int>& bricks, bool pin, bool as_work = true) {
-        Node& node = nodes_[n];
-        double seconds = 0;
-        const int batch = std::min(kProduceBatch, node.cache.slots());
-        for (std::size_t first = 0; first < bricks.size(); first += batch) {
-            std::vector<BrickPlacement> placements;
-            for (std::size_t i = first; i < std::min(bricks.size(), first + batch); ++i) {
-                const LruSlots::Placement p = node.cache.insert(bricks[i]);
-                if (p.evicted >= 0) node.report.evictions++;
-                if (pin) node.cache.pin(bricks[i]);
-                placements.push_back({bricks[i], p.slot});
-            }
-            WorkCounts w;
-            if (backend_) {
-                const ProducedBricks made =
-                    backend_->produceFractalBricks(*fractal_, node.pool, placements, cell_shift_);
-                const std::size_t per = made.cell_minmax.size() / placements.size();
-                for (std::size_t k = 0; k < placements.size(); ++k) {
-                    if (gathering_) cells_->add(placements[k].brick, made.cell_minmax.data() + k * per);
-                    trace_.brick_iterations[placements[k].brick] = made.brick_iterations[k];
-                }
-            }
-            for (const BrickPlacement& p : placements) w.iterations += trace_.brick_iterations[p.brick];
-            iterations_ += w.iterations;
-            node.report.produced += placements.size();
-            seconds += workSeconds(config_.costs, w, 0);
+    std::vector<std::uint64_t> produce(int node, const std::vector<SlotPlacement>& placements) override {
+        std::vector<BrickPlacement> on_device;
+        for (const SlotPlacement& p : placements) on_device.push_back({p.brick, p.slot});
+        const ProducedBricks made = backend_.produceFractalBricks(fractal_, pools_[node], on_device, cell_shift_);
+        const std::size_t per = made.cell_minmax.size() / placements.size();
+        for (std::size_t k = 0; k < placements.size(); ++k) {
+            if (gathering_) cells_.add(placements[k].brick, made.cell_minmax.data() + k * per);
+            trace_.brick_iterations[placements[k].brick] = made.brick_iterations[k];
         }
-        if (as_work) node.report.produce_s += seconds;
-        return seconds;
+        return made.brick_iterations;
     }
-
-    // Makes every brick of a tile resident in node n's cache, pinned, from `t`: the node sends
-    // its requests for the bricks it lacks to their owners at once, and produces those of its own
-    // block it no longer holds meanwhile. Returns when the last has arrived.
-    double fetch(int n, const std::vector<int>& bricks, double t) {
-        Node& node = nodes_[n];
-        std::vector<int> missing;
-        for (int b : bricks) {
-            node.report.bricks_requested++;
-            if (node.cache.slotOf(b) >= 0) {
-                node.report.hits++;
-                node.cache.touch(b);
-                node.cache.pin(b);
-            } else {
-                node.report.misses++;
-                missing.push_back(b);
-            }
-        }
-        std::vector<int> own;  // bricks of its own block it no longer holds: central storage again
-        double arrived = t;
-        for (int b : missing) {
-            const int o = ownerOf(b, bricks_, config_.nodes);
-            if (o == n) {
-                own.push_back(b);
-                continue;
-            }
-            double at = send({MessageKind::kBrickRequest, n, o, 0}, t);
-            Node& owner = nodes_[o];
-            int slot = owner.cache.slotOf(b);
-            if (slot < 0) {
-                at += produce(o, {b}, false, false);  // the owner asks central storage for it
-                slot = owner.cache.slotOf(b);
-            } else {
-                owner.cache.touch(b);
-            }
-            owner.report.served++;
-            const LruSlots::Placement p = node.cache.insert(b);
-            if (p.evicted >= 0) node.report.evictions++;
-            node.cache.pin(b);
-            if (backend_) backend_->copyBrick(owner.pool, slot, node.pool, p.slot);
-            arrived = std::max(arrived, send({MessageKind::kBrickReply, o, n, brick_bytes_}, at));
-        }
-        const double own_done = own.empty() ? t : t + produce(n, own, true);
-        return std::max(arrived, own_done);
-    }
-
-    // Counts a message and returns when it arrives.
-    double send(const Message& m, double t) {
-        if (m.from == m.to) return t;
-        traffic_.send(m);
-        return links_.transfer(traffic_.route(m.from, m.to), m.bytes(), t);
+    void copy(int from_node, int from_slot, int to_node, int to_slot) override {
+        backend_.copyBrick(pools_[from_node], from_slot, pools_[to_node], to_slot);
     }
 
 private:
-    RenderBackend* backend_;
-    const ClusterConfig& config_;
-    const FvFractalParams* fractal_;
-    int bricks_;
-    topology::Graph graph_;
-    Traffic traffic_;
-    LinkClock links_;
-    std::optional<BrickCellMinMax> cells_;  // a render's: the min/max of the bricks produced
+    RenderBackend& backend_;
+    const FvFractalParams& fractal_;
     int cell_shift_;
-    std::uint64_t brick_bytes_;
     FrameTrace& trace_;
+    BrickCellMinMax cells_;
     bool gathering_ = true;
-    std::uint64_t iterations_ = 0;
-    std::vector<Node> nodes_;
+    std::vector<int> pools_;
+};
+
+// A replay's bricks: nothing to make or move; what producing each took comes from the trace.
+class ReplayBricks final : public BrickMover {
+public:
+    explicit ReplayBricks(const FrameTrace& trace) : trace_(trace) {}
+    std::vector<std::uint64_t> produce(int, const std::vector<SlotPlacement>& placements) override {
+        std::vector<std::uint64_t> its;
+        for (const SlotPlacement& p : placements) its.push_back(trace_.brick_iterations[p.brick]);
+        return its;
+    }
+    void copy(int, int, int, int) override {}
+
+private:
+    const FrameTrace& trace_;
+};
+
+// The nodes of one run, the network between them and their virtual shared memory; `backend`
+// renders their tiles (null: a replay).
+struct NodeRun {
+    NodeRun(const ClusterConfig& config, int bricks, std::uint64_t brick_bytes, int slots, BrickMover& mover,
+            const std::vector<int>& pools, RenderBackend* tile_backend)
+        : graph(topology::generate(config.topology, config.nodes)),
+          transport(graph, config.network),
+          vsm(nodes, bricks, brick_bytes, transport, mover, config.costs),
+          backend(tile_backend) {
+        for (int n = 0; n < config.nodes; ++n) {
+            Node node{pools.empty() ? 0 : pools[n], LruSlots(bricks, slots), 0, false, {}};
+            node.report.id = n;
+            node.report.bricks_owned = std::uint64_t(ownedBricks(n, bricks, config.nodes).size());
+            nodes.push_back(std::move(node));
+        }
+    }
+    double send(const Message& m, double t) { return transport.send(m, t); }
+
+    topology::Graph graph;
+    SimulatedTransport transport;
+    std::vector<Node> nodes;  // before vsm, which keeps a reference
+    VirtualSharedMemory vsm;
+    RenderBackend* backend;
 };
 
 // At start every node produces its block of bricks (the paper's initial distribution); in a
 // render that also yields the min/max the skipping tables need.
 void produceBlocks(NodeRun& run, int bricks, const PhaseProgress& progress) {
-    auto& nodes = run.nodes();
+    auto& nodes = run.nodes;
     const int N = static_cast<int>(nodes.size());
     for (int n = 0; n < N; ++n) {
         const auto t0 = Clock::now();
@@ -213,7 +153,7 @@ void produceBlocks(NodeRun& run, int bricks, const PhaseProgress& progress) {
         for (int first = range.first; first < range.end; first += 256) {
             std::vector<int> block;
             for (int b = first; b < std::min(range.end, first + 256); ++b) block.push_back(b);
-            const double seconds = run.produce(n, block, false);
+            const double seconds = run.vsm.produce(n, block, false);
             nodes[n].clock += seconds;
             nodes[n].report.start_produce_s += seconds;
             if (progress) progress(double(std::min(range.end, first + 256)) / bricks);
@@ -226,7 +166,7 @@ void produceBlocks(NodeRun& run, int bricks, const PhaseProgress& progress) {
 // its block; node 0 builds the skipping tables and sends them to every node. Every node's clock
 // is then the time its tables arrived, the earliest it can know a tile's bricks.
 double startBarrier(NodeRun& run, const FrameTrace& trace, int bricks) {
-    auto& nodes = run.nodes();
+    auto& nodes = run.nodes;
     const int N = static_cast<int>(nodes.size());
     double gathered = nodes[0].clock;
     for (int n = 1; n < N; ++n) {
@@ -250,8 +190,8 @@ double startBarrier(NodeRun& run, const FrameTrace& trace, int bricks) {
 // depends on them), so its tiles are enqueued back to back and counted afterwards.
 void runTiles(NodeRun& run, const ClusterConfig& config, const std::vector<Tile>& tiles, int width, int height,
               FrameTrace& trace, ClusterReport& r, const PhaseProgress& progress) {
-    auto& nodes = run.nodes();
-    RenderBackend* backend = run.backend();
+    auto& nodes = run.nodes;
+    RenderBackend* backend = run.backend;
     const int tiles_x = (width + config.tile - 1) / config.tile;
     const int tiles_y = (height + config.tile - 1) / config.tile;
     TileScheduler scheduler(config.schedule, tiles_x, tiles_y, config.nodes);
@@ -303,7 +243,7 @@ void runTiles(NodeRun& run, const ClusterConfig& config, const std::vector<Tile>
             continue;
         }
         const double produced_before = node.report.produce_s;
-        const double fetched = run.fetch(n, trace.tile_bricks[index], t);
+        const double fetched = run.vsm.fetch(n, trace.tile_bricks[index], t);
         // waiting: for the tile, and for bricks beyond the node's own producing
         node.report.wait_s += (fetched - node.clock) - (node.report.produce_s - produced_before);
         node.clock = fetched;
@@ -328,9 +268,10 @@ void runTiles(NodeRun& run, const ClusterConfig& config, const std::vector<Tile>
 // The run's figures from the nodes' reports and the traffic.
 void summarise(NodeRun& run, ClusterReport& r) {
     double work_sum = 0, work_max = 0, wait_sum = 0;
-    const int N = static_cast<int>(run.nodes().size());
-    for (Node& node : run.nodes()) {
-        node.report.traffic = run.traffic().nodes()[node.report.id];
+    const int N = static_cast<int>(run.nodes.size());
+    const Traffic& traffic = run.transport.traffic();
+    for (Node& node : run.nodes) {
+        node.report.traffic = traffic.nodes()[node.report.id];
         r.makespan_s = std::max(r.makespan_s, node.report.finish_s);
         const double work = node.report.render_s + node.report.produce_s;
         work_sum += work;
@@ -353,12 +294,12 @@ void summarise(NodeRun& run, ClusterReport& r) {
     if (r.makespan_s > r.tiles_start_s) r.tile_efficiency = tile_sum / (N * (r.makespan_s - r.tiles_start_s));
     r.tile_imbalance = tile_sum > 0 ? tile_max / (tile_sum / N) : 1.0;
     r.start_imbalance = start_sum > 0 ? start_max / (start_sum / N) : 1.0;
-    r.iterations = run.iterations();
-    r.messages = run.traffic().totalMessages();
-    r.bytes = run.traffic().totalBytes();
-    r.hop_bytes = run.traffic().totalHopBytes();
-    r.kinds = run.traffic().kinds();
-    r.links = run.traffic().links();
+    r.iterations = run.vsm.iterations();
+    r.messages = traffic.totalMessages();
+    r.bytes = traffic.totalBytes();
+    r.hop_bytes = traffic.totalHopBytes();
+    r.kinds = traffic.kinds();
+    r.links = traffic.links();
 }
 
 // InputError when a tile needs more bricks than a cache holds.
@@ -435,8 +376,8 @@ ClusterReport renderOnNodes(RenderBackend& backend, const ClusterConfig& config,
     trace.brick_iterations.assign(std::size_t(r.bricks), 0);
     // the finest cells skipping reads (the sub-cells), within a brick
     const int cell_shift = std::min(shared::fv_sub_shift(params.macro_shift), layout.shift);
-    NodeRun run(&backend, config, &fractal, r.bricks, r.brick_bytes, r.slots, cell_shift, params.macro_shift, trace,
-                &layout);
+    DeviceBricks bricks(backend, fractal, layout, config.nodes, r.slots, cell_shift, params.macro_shift, trace);
+    NodeRun run(config, r.bricks, r.brick_bytes, r.slots, bricks, bricks.pools(), &backend);
     backend.prepareKernels(params);
 
     const auto t_produce = Clock::now();
@@ -445,17 +386,17 @@ ClusterReport renderOnNodes(RenderBackend& backend, const ClusterConfig& config,
 
     // the frame's skipping tables, from the gathered min/max, and the bricks each tile needs
     const auto t_frame = Clock::now();
-    run.stopGathering();
+    bricks.stopGathering();
     MacroGrid grid;
     FrameSkipping none;
     const FrameSkipping* skipping = &none;
     if (params.skip_empty) {
         grid.shift = params.macro_shift;
         grid.cells = macroCells(layout.dims, params.macro_shift);
-        grid.minmax = run.cells().take(params.macro_shift);  // the coarser first (take)
+        grid.minmax = bricks.cells().take(params.macro_shift);  // the coarser first (take)
         if (shared::fv_sub_bits(params.macro_shift) > 0) {
             grid.sub_cells = macroCells(layout.dims, shared::fv_sub_shift(params.macro_shift));
-            grid.sub_minmax = run.cells().take(shared::fv_sub_shift(params.macro_shift));
+            grid.sub_minmax = bricks.cells().take(shared::fv_sub_shift(params.macro_shift));
         }
         skipping = &grid.skipping.get(grid, lut, params);
         // the tables are all the frame reads; the min/max they came from is 1 byte a voxel
@@ -507,7 +448,8 @@ ClusterReport simulateOnNodes(const ClusterConfig& config, const FrameTrace& rec
     r.tiles = static_cast<int>(tiles.size());
     countNeeds(r, trace);
     checkTilesFit(r, tiles, trace);
-    NodeRun run(nullptr, config, nullptr, r.bricks, r.brick_bytes, r.slots, 0, 0, trace, nullptr);
+    ReplayBricks bricks(trace);
+    NodeRun run(config, r.bricks, r.brick_bytes, r.slots, bricks, {}, nullptr);
     produceBlocks(run, r.bricks, {});
     r.tiles_start_s = startBarrier(run, trace, r.bricks);
     runTiles(run, config, tiles, trace.width, trace.height, trace, r, {});

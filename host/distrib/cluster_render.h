@@ -14,6 +14,7 @@
 #include <string>
 #include <vector>
 
+#include "host/distrib/node.h"
 #include "host/distrib/scheduler.h"
 #include "host/distrib/sim_clock.h"
 #include "host/distrib/traffic.h"
@@ -46,27 +47,6 @@ struct FrameTrace {
     std::vector<std::uint64_t> brick_iterations; // per brick index
     std::uint64_t cell_minmax_bytes = 0;  // per brick, sent to node 0 after the start
     std::uint64_t skip_table_bytes = 0;   // the frame's skipping tables, sent to every node
-};
-
-// Per node: what it did, in deterministic counts, simulated seconds and real seconds.
-struct NodeReport {
-    int id = 0;
-    int tiles = 0;
-    WorkCounts work;                     // of its tiles
-    std::uint64_t bricks_owned = 0;      // its block of the ids
-    std::uint64_t bricks_requested = 0;  // brick lookups for its tiles
-    std::uint64_t hits = 0;              // found in its own cache
-    std::uint64_t misses = 0;            // fetched from the owner (or produced, when it is the owner)
-    std::uint64_t evictions = 0;
-    std::uint64_t produced = 0;          // bricks it produced (its block at start, and again on demand)
-    std::uint64_t served = 0;            // bricks it sent to other nodes
-    NodeTraffic traffic;
-    double render_s = 0;    // simulated: its tiles' work
-    double produce_s = 0;   // simulated: producing bricks
-    double start_produce_s = 0;  // of which its block at start
-    double wait_s = 0;      // simulated: waiting for tiles and bricks
-    double finish_s = 0;    // simulated clock when it had nothing left to do
-    double real_s = 0;      // host wall time spent on its behalf (kernels, copies, bookkeeping)
 };
 
 struct ClusterReport {

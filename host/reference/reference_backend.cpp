@@ -181,6 +181,11 @@ int ReferenceBackend::createPool(const BrickLayout& layout, int slots) {
     return static_cast<int>(pools_.size()) - 1;
 }
 
+void ReferenceBackend::releasePool(int id) {
+    if (id == 0) throw RuntimeError("releasePool: pool 0 is the lattice's");
+    pool(id) = HostBrickPool{};
+}
+
 ProducedBricks ReferenceBackend::produceFractalBricks(const FvFractalParams& p, int pool_id,
                                                       const std::vector<BrickPlacement>& placements, int cell_shift) {
     HostBrickPool& target = pool(pool_id);

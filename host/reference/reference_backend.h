@@ -26,6 +26,7 @@ public:
     int brickSize() const override { return brick_size_; }
     Memory memory() const override;
     int createPool(const BrickLayout& layout, int slots) override;
+    void releasePool(int pool) override;
     ProducedBricks produceFractalBricks(const FvFractalParams& params, int pool,
                                         const std::vector<BrickPlacement>& placements, int cell_shift) override;
     void copyBrick(int from_pool, int from_slot, int to_pool, int to_slot) override;

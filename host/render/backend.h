@@ -135,6 +135,8 @@ public:
     // (cell_shift <= the brick shift).
     virtual ProducedBricks produceFractalBricks(const FvFractalParams& params, int pool,
                                                 const std::vector<BrickPlacement>& placements, int cell_shift) = 0;
+    // Frees a pool createPool made; its id is not reused.
+    virtual void releasePool(int pool) = 0;
     // A brick's slot copied to a slot of another pool (a brick migrating between nodes).
     virtual void copyBrick(int from_pool, int from_slot, int to_pool, int to_slot) = 0;
     // The min/max grid of the flat lattice (pool 0's bricks), for render().

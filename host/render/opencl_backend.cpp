@@ -371,6 +371,11 @@ int OpenClBackend::createPool(const BrickLayout& layout, int slots) {
     return static_cast<int>(s_->pools.size()) - 1;
 }
 
+void OpenClBackend::releasePool(int id) {
+    if (id == 0) throw RuntimeError("releasePool: pool 0 is the lattice's");
+    s_->pool(id) = DevicePool{};
+}
+
 ProducedBricks OpenClBackend::produceFractalBricks(const FvFractalParams& p, int pool_id,
                                                    const std::vector<BrickPlacement>& placements, int cell_shift) {
     DevicePool& target = s_->pool(pool_id);

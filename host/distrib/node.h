@@ -1,0 +1,42 @@
+#pragma once
+// A virtual node: an id in the topology, a brick cache (slots of a pool on the device, kept
+// least recently used), a simulated clock and its counters. Its tile renderer is the backend's,
+// shared with the other nodes; its pool is its own.
+#include <cstdint>
+
+#include "host/distrib/lru_slots.h"
+#include "host/distrib/traffic.h"
+#include "host/distrib/work_cost.h"
+
+namespace fracvol::distrib {
+
+// What a node did, in deterministic counts, simulated seconds and real seconds.
+struct NodeReport {
+    int id = 0;
+    int tiles = 0;
+    WorkCounts work;                     // of its tiles
+    std::uint64_t bricks_owned = 0;      // its block of the ids
+    std::uint64_t bricks_requested = 0;  // brick lookups for its tiles
+    std::uint64_t hits = 0;              // found in its own cache
+    std::uint64_t misses = 0;            // fetched from the owner (or produced, when it is the owner)
+    std::uint64_t evictions = 0;
+    std::uint64_t produced = 0;          // bricks it produced (its block at start, and again on demand)
+    std::uint64_t served = 0;            // bricks it sent to other nodes
+    NodeTraffic traffic;
+    double render_s = 0;         // simulated: its tiles' work
+    double produce_s = 0;        // simulated: producing bricks
+    double start_produce_s = 0;  // of which its block at start
+    double wait_s = 0;           // simulated: waiting for tiles and bricks
+    double finish_s = 0;         // simulated clock when it had nothing left to do
+    double real_s = 0;           // host wall time spent on its behalf (kernels, copies, bookkeeping)
+};
+
+struct Node {
+    int pool = 0;  // the backend's pool that holds its cache's slots
+    LruSlots cache;
+    double clock = 0;
+    bool done = false;
+    NodeReport report;
+};
+
+}  // namespace fracvol::distrib
