@@ -21,6 +21,8 @@ add_library(fracvol_render STATIC
   render/macro_grid.cpp
   render/tile_bricks.cpp
   render/opencl_backend.cpp
+  render/opencl_bricks.cpp
+  render/opencl_frame.cpp
   reference/reference_backend.cpp)
 target_include_directories(fracvol_render PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(fracvol_render PUBLIC fracvol_cl fracvol_kernels fracvol_image fracvol_scene

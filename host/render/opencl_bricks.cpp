@@ -1,0 +1,137 @@
+// Pools of brick slots on the device, bricks produced by id into them, copies between them.
+#include "host/render/opencl_state.h"
+
+namespace fracvol {
+
+using namespace opencl_detail;
+
+namespace {
+// A batch of bricks produced at once: enough work-items to fill the device, little scratch memory
+// (an apron block of bricks of 32 is 210 KiB).
+constexpr int kProduceBatch = 32;
+}  // namespace
+
+int OpenClBackend::createPool(const BrickLayout& layout, int slots) {
+    checkSlotIndexing(layout, slots);
+    DevicePool pool;
+    pool.layout = layout;
+    pool.slots = slots;
+    const std::size_t n = std::size_t(slots) * layout.slotVoxels();
+    try {
+        pool.values = cl::Buffer(s_->context, CL_MEM_READ_WRITE, n * sizeof(float));
+        pool.gradients = cl::Buffer(s_->context, CL_MEM_READ_WRITE, n * sizeof(std::uint32_t));
+        pool.periods = cl::Buffer(s_->context, CL_MEM_READ_WRITE, n + FV_BYTE_GATHER_PAD);
+        pool.slot_periodic = cl::Buffer(s_->context, CL_MEM_READ_WRITE, std::size_t(slots) + FV_BYTE_GATHER_PAD);
+        const cl_uchar zero = 0;
+        s_->queue.enqueueFillBuffer(pool.slot_periodic, zero, 0, std::size_t(slots) + FV_BYTE_GATHER_PAD);
+        s_->queue.enqueueFillBuffer(pool.periods, zero, n, FV_BYTE_GATHER_PAD);
+    } catch (const cl::Error& e) {
+        cl_util::rethrow(e, "allocating a brick pool (" + std::to_string(slots) + " slots, " +
+                                formatGiB(poolBytes(layout, slots)) + ")");
+    }
+    s_->pools.push_back(std::move(pool));
+    return static_cast<int>(s_->pools.size()) - 1;
+}
+
+void OpenClBackend::releasePool(int id) {
+    if (id == 0) throw RuntimeError("releasePool: pool 0 is the lattice's");
+    s_->pool(id) = DevicePool{};
+}
+
+ProducedBricks OpenClBackend::produceFractalBricks(const FvFractalParams& p, int pool_id,
+                                                   const std::vector<BrickPlacement>& placements, int cell_shift) {
+    DevicePool& target = s_->pool(pool_id);
+    const BrickLayout& layout = target.layout;
+    if (cell_shift < 1 || cell_shift > layout.shift)
+        throw RuntimeError("produceFractalBricks: cell shift " + std::to_string(cell_shift) + " outside [1, " +
+                           std::to_string(layout.shift) + "]");
+    ProducedBricks out;
+    const int per = shared::fv_brick_cells_along(layout.shift, cell_shift);
+    const std::size_t cells = std::size_t(per) * per * per;
+    out.cell_minmax.resize(2 * cells * placements.size());
+    if (placements.empty()) return out;
+    const int apron = shared::fv_apron_voxels(layout.shift);
+    const int packets = (apron + kFractalLanes - 1) / kFractalLanes;
+    const int e = shared::fv_slot_edge(layout.shift);
+    auto& q = s_->queue;
+    try {
+        const std::size_t scratch = std::size_t(kProduceBatch) * apron;
+        if (s_->apron_capacity < scratch) {
+            s_->apron_values = cl::Buffer(s_->context, CL_MEM_READ_WRITE, scratch * sizeof(float));
+            s_->apron_periods = cl::Buffer(s_->context, CL_MEM_READ_WRITE, scratch);
+            s_->apron_capacity = scratch;
+        }
+        cl::Buffer params(s_->context, CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR, sizeof p, const_cast<FvFractalParams*>(&p));
+        cl::Buffer bricks(s_->context, CL_MEM_READ_ONLY, kProduceBatch * sizeof(cl_int));
+        cl::Buffer slots(s_->context, CL_MEM_READ_ONLY, kProduceBatch * sizeof(cl_int));
+        cl::Buffer iterations(s_->context, CL_MEM_WRITE_ONLY, std::size_t(kProduceBatch) * packets * sizeof(cl_uint));
+        cl::Buffer minmax(s_->context, CL_MEM_WRITE_ONLY, std::size_t(kProduceBatch) * 2 * cells * sizeof(float));
+        cl::Kernel apron_kernel(s_->volumeProgram(), "fv_fractal_apron");
+        cl::Kernel clear_kernel(s_->volumeProgram(), "fv_clear_slot_flags");
+        cl::Kernel fill_kernel(s_->volumeProgram(), "fv_bricks_from_apron");
+        cl::Kernel minmax_kernel(s_->volumeProgram(), "fv_slot_cells_minmax");
+        std::vector<cl_uint> its(std::size_t(kProduceBatch) * packets);
+        q.finish();
+        const auto t0 = Clock::now();
+        for (std::size_t first = 0; first < placements.size(); first += kProduceBatch) {
+            const int count = static_cast<int>(std::min<std::size_t>(kProduceBatch, placements.size() - first));
+            std::vector<cl_int> b(count), sl(count);
+            for (int k = 0; k < count; ++k) {
+                const BrickPlacement& pl = placements[first + k];
+                if (pl.brick < 0 || pl.brick >= layout.count() || pl.slot < 0 || pl.slot >= target.slots)
+                    throw RuntimeError("produceFractalBricks: brick " + std::to_string(pl.brick) + " in slot " +
+                                       std::to_string(pl.slot) + " is outside the pool");
+                b[k] = pl.brick;
+                sl[k] = pl.slot;
+            }
+            q.enqueueWriteBuffer(bricks, CL_FALSE, 0, count * sizeof(cl_int), b.data());
+            q.enqueueWriteBuffer(slots, CL_FALSE, 0, count * sizeof(cl_int), sl.data());
+            cl_util::launch(q, apron_kernel, cl::NDRange(packets, count), cl::NDRange(1, 1), params, bricks, count,
+                            layout.shift, s_->apron_values, s_->apron_periods, iterations);
+            cl_util::launch(q, clear_kernel, cl::NDRange(count), cl::NullRange, slots, count, target.slot_periodic);
+            cl_util::launch(q, fill_kernel, cl::NDRange(std::size_t(e) * e, count), cl::NullRange,
+                            s_->apron_values, s_->apron_periods, layout.dims[0], layout.dims[1], layout.dims[2],
+                            layout.shift, bricks, slots, count, target.values, target.gradients, target.periods,
+                            target.slot_periodic);
+            cl_util::launch(q, minmax_kernel, cl::NDRange(cells, count), cl::NullRange, target.values,
+                            layout.dims[0], layout.dims[1], layout.dims[2], layout.shift, bricks, slots, count,
+                            cell_shift, minmax);
+            q.enqueueReadBuffer(minmax, CL_FALSE, 0, 2 * cells * count * sizeof(float),
+                                out.cell_minmax.data() + 2 * cells * first);
+            q.enqueueReadBuffer(iterations, CL_TRUE, 0, std::size_t(count) * packets * sizeof(cl_uint), its.data());
+            for (int k = 0; k < count; ++k) {
+                std::uint64_t brick = 0;
+                for (int i = 0; i < packets; ++i) brick += its[std::size_t(k) * packets + i];
+                out.brick_iterations.push_back(brick);
+                out.iterations += brick;
+            }
+        }
+        out.seconds = secondsSince(t0);
+    } catch (const cl::Error& e) {
+        cl_util::rethrow(e, "producing fractal bricks");
+    }
+    return out;
+}
+
+void OpenClBackend::copyBrick(int from_pool, int from_slot, int to_pool, int to_slot) {
+    DevicePool& a = s_->pool(from_pool);
+    DevicePool& b = s_->pool(to_pool);
+    if (a.layout.shift != b.layout.shift || a.layout.dims != b.layout.dims)
+        throw RuntimeError("copyBrick: the pools hold bricks of different layouts");
+    if (from_slot < 0 || from_slot >= a.slots || to_slot < 0 || to_slot >= b.slots)
+        throw RuntimeError("copyBrick: slot outside its pool");
+    const std::size_t v = a.layout.slotVoxels();
+    try {
+        auto& q = s_->queue;
+        q.enqueueCopyBuffer(a.values, b.values, from_slot * v * sizeof(float), to_slot * v * sizeof(float),
+                            v * sizeof(float));
+        q.enqueueCopyBuffer(a.gradients, b.gradients, from_slot * v * sizeof(std::uint32_t),
+                            to_slot * v * sizeof(std::uint32_t), v * sizeof(std::uint32_t));
+        q.enqueueCopyBuffer(a.periods, b.periods, from_slot * v, to_slot * v, v);
+        q.enqueueCopyBuffer(a.slot_periodic, b.slot_periodic, from_slot, to_slot, 1);
+    } catch (const cl::Error& e) {
+        cl_util::rethrow(e, "copying a brick between pools");
+    }
+}
+
+}  // namespace fracvol
