@@ -304,6 +304,17 @@ void expectSameRun(const ClusterReport& sim, const ClusterReport& ren, const std
     }
 }
 
+// A configuration of `nodes` nodes wired as `kind`, handing tiles out by `schedule`, each with a
+// cache of `cache_bytes` (0: the default).
+ClusterConfig nodesConfig(int nodes, Kind kind, Schedule schedule, std::uint64_t cache_bytes = 0) {
+    ClusterConfig c;
+    c.nodes = nodes;
+    c.topology = kind;
+    c.schedule = schedule;
+    c.cache_bytes = cache_bytes;
+    return c;
+}
+
 // 3. Truth: a trace holds every figure the simulation reads (per tile counts and bricks, per brick
 // iterations) and none depends on the nodes, so simulateOnNodes(config, trace of an N=1 render)
 // counts and times exactly what renderOnNodes(config) does: equal integers and equal doubles
@@ -315,17 +326,10 @@ TEST(ClusterRender, ReplayOfTheSingleNodeTraceMatchesTheRender) {
     one.tile = 16;
     Image img;
     const ClusterReport rec = renderWith(*backend, one, f, img);
-    std::vector<ClusterConfig> configs(3);
-    configs[0].nodes = 8;
-    configs[0].topology = Kind::kAmp;
-    configs[0].schedule = Schedule::kDynamic;
-    configs[1].nodes = 16;
-    configs[1].topology = Kind::kMesh;
-    configs[1].schedule = Schedule::kStatic;
-    configs[2].nodes = 7;
-    configs[2].topology = Kind::kRing;
-    configs[2].schedule = Schedule::kInterleaved;
-    configs[2].cache_bytes = std::uint64_t(rec.max_tile_bricks + 3) * rec.brick_bytes;  // small: it evicts
+    const std::vector<ClusterConfig> configs{
+        nodesConfig(8, Kind::kAmp, Schedule::kDynamic), nodesConfig(16, Kind::kMesh, Schedule::kStatic),
+        // small: it evicts
+        nodesConfig(7, Kind::kRing, Schedule::kInterleaved, std::uint64_t(rec.max_tile_bricks + 3) * rec.brick_bytes)};
     for (ClusterConfig c : configs) {
         c.tile = one.tile;
         const ClusterReport ren = renderWith(*backend, c, f, img);
@@ -531,17 +535,9 @@ TEST(ClusterRender, TrafficAccountingAddsUp) {
     one.tile = 16;
     Image img;
     const ClusterReport rec = renderWith(*backend, one, f, img);
-    std::vector<ClusterConfig> configs(3);
-    configs[0].nodes = 6;
-    configs[0].topology = Kind::kMesh;
-    configs[0].schedule = Schedule::kStatic;
-    configs[1].nodes = 5;
-    configs[1].topology = Kind::kAmp;
-    configs[1].schedule = Schedule::kDynamic;
-    configs[2].nodes = 7;
-    configs[2].topology = Kind::kRing;
-    configs[2].schedule = Schedule::kStatic;
-    configs[2].cache_bytes = std::uint64_t(rec.max_tile_bricks + 2) * rec.brick_bytes;
+    const std::vector<ClusterConfig> configs{
+        nodesConfig(6, Kind::kMesh, Schedule::kStatic), nodesConfig(5, Kind::kAmp, Schedule::kDynamic),
+        nodesConfig(7, Kind::kRing, Schedule::kStatic, std::uint64_t(rec.max_tile_bricks + 2) * rec.brick_bytes)};
     for (ClusterConfig c : configs) {
         c.tile = one.tile;
         const ClusterReport r = renderWith(*backend, c, f, img);

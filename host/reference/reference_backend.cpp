@@ -190,13 +190,7 @@ ProducedBricks ReferenceBackend::produceFractalBricks(const FvFractalParams& p, 
                                                       const std::vector<BrickPlacement>& placements, int cell_shift) {
     HostBrickPool& target = pool(pool_id);
     const BrickLayout& layout = target.layout;
-    if (cell_shift < 1 || cell_shift > layout.shift)
-        throw RuntimeError("produceFractalBricks: cell shift " + std::to_string(cell_shift) + " outside [1, " +
-                           std::to_string(layout.shift) + "]");
-    for (const BrickPlacement& pl : placements)
-        if (pl.brick < 0 || pl.brick >= layout.count() || pl.slot < 0 || pl.slot >= target.slots)
-            throw RuntimeError("produceFractalBricks: brick " + std::to_string(pl.brick) + " in slot " +
-                               std::to_string(pl.slot) + " is outside the pool");
+    checkProduction(layout, target.slots, placements, cell_shift);
     const auto t0 = Clock::now();
     ProducedBricks out;
     const int per = shared::fv_brick_cells_along(layout.shift, cell_shift);

@@ -108,6 +108,17 @@ shared::FvVolumeView brickedView(const HostBrickPool& pool, std::uint8_t* touche
     return v;
 }
 
+void checkProduction(const BrickLayout& layout, int slots, const std::vector<BrickPlacement>& placements,
+                     int cell_shift) {
+    if (cell_shift < 1 || cell_shift > layout.shift)
+        throw RuntimeError("produceFractalBricks: cell shift " + std::to_string(cell_shift) + " outside [1, " +
+                           std::to_string(layout.shift) + "]");
+    for (const BrickPlacement& pl : placements)
+        if (pl.brick < 0 || pl.brick >= layout.count() || pl.slot < 0 || pl.slot >= slots)
+            throw RuntimeError("produceFractalBricks: brick " + std::to_string(pl.brick) + " in slot " +
+                               std::to_string(pl.slot) + " is outside the pool");
+}
+
 std::string formatGiB(std::uint64_t bytes) {
     char buf[32];
     std::snprintf(buf, sizeof buf, "%.2f GiB", bytes / double(1ull << 30));

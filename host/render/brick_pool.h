@@ -62,6 +62,12 @@ HostBrickPool buildBrickPool(const HostLattice& lattice, int brick_size, int poo
 shared::FvVolumeView brickedView(const HostBrickPool& pool, std::uint8_t* touched = nullptr,
                                  unsigned* status = nullptr);
 
+// RuntimeError for a production request a pool of `slots` slots of `layout` cannot take: a brick
+// or slot out of range, or cells of 1 << cell_shift voxels not within [2, the brick size]
+// (RenderBackend::produceFractalBricks, both backends).
+void checkProduction(const BrickLayout& layout, int slots, const std::vector<BrickPlacement>& placements,
+                     int cell_shift);
+
 // "1.25 GiB", for messages about memory.
 std::string formatGiB(std::uint64_t bytes);
 

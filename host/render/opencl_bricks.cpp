@@ -42,9 +42,7 @@ ProducedBricks OpenClBackend::produceFractalBricks(const FvFractalParams& p, int
                                                    const std::vector<BrickPlacement>& placements, int cell_shift) {
     DevicePool& target = s_->pool(pool_id);
     const BrickLayout& layout = target.layout;
-    if (cell_shift < 1 || cell_shift > layout.shift)
-        throw RuntimeError("produceFractalBricks: cell shift " + std::to_string(cell_shift) + " outside [1, " +
-                           std::to_string(layout.shift) + "]");
+    checkProduction(layout, target.slots, placements, cell_shift);
     ProducedBricks out;
     const int per = shared::fv_brick_cells_along(layout.shift, cell_shift);
     const std::size_t cells = std::size_t(per) * per * per;
@@ -78,9 +76,6 @@ ProducedBricks OpenClBackend::produceFractalBricks(const FvFractalParams& p, int
             std::vector<cl_int> b(count), sl(count);
             for (int k = 0; k < count; ++k) {
                 const BrickPlacement& pl = placements[first + k];
-                if (pl.brick < 0 || pl.brick >= layout.count() || pl.slot < 0 || pl.slot >= target.slots)
-                    throw RuntimeError("produceFractalBricks: brick " + std::to_string(pl.brick) + " in slot " +
-                                       std::to_string(pl.slot) + " is outside the pool");
                 b[k] = pl.brick;
                 sl[k] = pl.slot;
             }

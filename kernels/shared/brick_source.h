@@ -102,23 +102,7 @@ FV_INLINE int fv_slot_cell_minmax(FV_GLOBAL const float* pool_values, int slot, 
     const int x0 = gx * m - ox, y0 = gy * m - oy, z0 = gz * m - oz;
     const int x1 = min(gx * m + m, nx - 1) - ox, y1 = min(gy * m + m, ny - 1) - oy, z1 = min(gz * m + m, nz - 1) - oz;
     const int e = fv_slot_edge(shift);
-    FV_GLOBAL const float* v = pool_values + slot * e * e * e;
-    float lo = FV_INFINITY, hi = -FV_INFINITY;
-    int nan_seen = 0;
-    for (int z = z0; z <= z1; ++z)
-        for (int y = y0; y <= y1; ++y)
-            for (int x = x0; x <= x1; ++x) {
-                const float s = v[x + e * (y + e * z)];
-                if (isnan(s)) nan_seen = 1;
-                lo = fmin(lo, s);
-                hi = fmax(hi, s);
-            }
-    if (nan_seen) {
-        lo = -FV_INFINITY;
-        hi = FV_INFINITY;
-    }
-    *out_min = lo;
-    *out_max = hi;
+    fv_box_minmax(pool_values + slot * e * e * e, e, e, x0, y0, z0, x1, y1, z1, out_min, out_max);
     return 1;
 }
 

@@ -22,18 +22,15 @@ FV_NAMESPACE_BEGIN
 // Macro cells along an axis of n >= 2 voxels.
 FV_INLINE int fv_macro_cells(int n, int shift) { return ((n - 2) >> shift) + 1; }
 
-// min and max over the voxels of macro cell (cx, cy, cz); a NaN voxel makes
-// the cell [-inf, +inf], i.e. never empty.
-FV_INLINE void fv_macro_minmax(FV_GLOBAL const float* values, int nx, int ny, int nz, int shift, int cx, int cy,
-                               int cz, float* out_min, float* out_max) {
-    const int m = 1 << shift;
-    const int x0 = cx * m, y0 = cy * m, z0 = cz * m;
-    const int x1 = min(x0 + m, nx - 1), y1 = min(y0 + m, ny - 1), z1 = min(z0 + m, nz - 1);
+// min and max over the box [x0, x1] x [y0, y1] x [z0, z1] of an array with rows of sx and
+// slices of sx * sy values; a NaN makes it [-inf, +inf], i.e. never empty.
+FV_INLINE void fv_box_minmax(FV_GLOBAL const float* values, int sx, int sy, int x0, int y0, int z0, int x1, int y1,
+                             int z1, float* out_min, float* out_max) {
     float lo = FV_INFINITY, hi = -FV_INFINITY;
     int nan_seen = 0;
     for (int z = z0; z <= z1; ++z)
         for (int y = y0; y <= y1; ++y) {
-            FV_GLOBAL const float* row = values + nx * (y + ny * z);
+            FV_GLOBAL const float* row = values + sx * (y + sy * z);
             for (int x = x0; x <= x1; ++x) {
                 float v = row[x];
                 if (isnan(v)) nan_seen = 1;
@@ -47,6 +44,15 @@ FV_INLINE void fv_macro_minmax(FV_GLOBAL const float* values, int nx, int ny, in
     }
     *out_min = lo;
     *out_max = hi;
+}
+
+// min and max over the voxels of macro cell (cx, cy, cz) of the flat lattice.
+FV_INLINE void fv_macro_minmax(FV_GLOBAL const float* values, int nx, int ny, int nz, int shift, int cx, int cy,
+                               int cz, float* out_min, float* out_max) {
+    const int m = 1 << shift;
+    const int x0 = cx * m, y0 = cy * m, z0 = cz * m;
+    fv_box_minmax(values, nx, ny, x0, y0, z0, min(x0 + m, nx - 1), min(y0 + m, ny - 1), min(z0 + m, nz - 1), out_min,
+                  out_max);
 }
 
 // The macro cell of one axis of a voxel-space position: the same clamping as
