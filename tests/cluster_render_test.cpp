@@ -635,6 +635,42 @@ TEST(ClusterRender, TrafficAccountingAddsUp) {
 // 7. Truth: configurations that cannot run are refused before any work with an InputError that
 // names the option to change: --nodes 0, --topology hypercube with --nodes 12 (not a power of
 // two), --tile 0, --cache-mb smaller than one brick.
+// Truth: at start every brick is produced exactly once. With the static schedule each node makes
+// its own block and delivers nothing; with the dynamic one a node that has finished its block
+// makes bricks of others and delivers each to its owner (one brick-delivery message of a brick's
+// bytes each), which balances the start at least as well, and the image is the same either way.
+TEST(ClusterRender, DynamicStartProducesEachBrickOnceAndDeliversToItsOwner) {
+    const Frame f = frameOf(clusterScene());
+    auto backend = clusterBackend();
+    ClusterConfig one;
+    one.tile = 16;
+    Image single;
+    const ClusterReport rec = renderWith(*backend, one, f, single);
+    double imbalance[2] = {0, 0};
+    for (const Schedule schedule : {Schedule::kStatic, Schedule::kDynamic}) {
+        ClusterConfig c = nodesConfig(8, Kind::kAmp, schedule);
+        c.tile = one.tile;
+        const ClusterReport r = distrib::simulateOnNodes(c, rec.trace);
+        std::uint64_t made = 0;
+        for (const auto& n : r.nodes) made += n.start_produced;
+        EXPECT_EQ(made, std::uint64_t(r.bricks)) << distrib::scheduleName(schedule);
+        const auto& delivery = r.kinds[std::size_t(distrib::MessageKind::kBrickDelivery)];
+        if (schedule == Schedule::kStatic) {
+            EXPECT_EQ(delivery.messages, 0u);
+        } else {
+            EXPECT_GT(delivery.messages, 0u) << "8 nodes of unequal blocks: someone steals";
+            EXPECT_LE(delivery.messages, std::uint64_t(r.bricks));
+            EXPECT_EQ(delivery.bytes, delivery.messages * (distrib::kMessageHeaderBytes + r.brick_bytes));
+        }
+        imbalance[schedule == Schedule::kDynamic] = r.start_imbalance;
+        Image img;
+        renderWith(*backend, c, f, img);
+        EXPECT_EQ(0, std::memcmp(img.rgba.data(), single.rgba.data(), single.rgba.size() * sizeof(float)))
+            << distrib::scheduleName(schedule);
+    }
+    EXPECT_LE(imbalance[1], imbalance[0]) << "dynamic start " << imbalance[1] << ", static " << imbalance[0];
+}
+
 TEST(ClusterRender, BadConfigurationsNameTheOption) {
     const Frame f = frameOf(clusterScene());
     ReferenceBackend ref;

@@ -142,36 +142,78 @@ struct NodeRun {
     RenderBackend* backend;
 };
 
-// At start every node produces its block of bricks (the paper's initial distribution); in a
-// render that also yields the min/max the skipping tables need.
-void produceBlocks(NodeRun& run, int bricks, const PhaseProgress& progress) {
+// At start every brick is produced once, into the cache of the node that makes it (the paper's
+// initial distribution; a render also gathers the min/max the skipping tables need). With the
+// static schedule each node produces its own block. With the dynamic one the start is
+// demand-driven too: the node whose clock is earliest takes the next bricks of its own block (half
+// of what is left of it, at most 32), and once that is done takes half of what is left of the
+// block with the most left (ties: the lowest id), from its end, producing them and delivering a
+// copy to their owner. Ownership stays by blocks; only who computes a brick changes.
+void produceAtStart(NodeRun& run, int bricks, Schedule schedule, const PhaseProgress& progress) {
     auto& nodes = run.nodes;
     const int N = static_cast<int>(nodes.size());
+    std::vector<int> lo(N), hi(N);
     for (int n = 0; n < N; ++n) {
-        const auto t0 = Clock::now();
         const BrickRange range = ownedBricks(n, bricks, N);
-        for (int first = range.first; first < range.end; first += 256) {
-            std::vector<int> block;
-            for (int b = first; b < std::min(range.end, first + 256); ++b) block.push_back(b);
-            const double seconds = run.vsm.produce(n, block, false);
-            nodes[n].clock += seconds;
-            nodes[n].report.start_produce_s += seconds;
-            if (progress) progress(double(std::min(range.end, first + 256)) / bricks);
-        }
+        lo[n] = range.first;
+        hi[n] = range.end;
+    }
+    const auto produce = [&](int n, int first, int count, int owner) {
+        const auto t0 = Clock::now();
+        std::vector<int> block;
+        for (int b = first; b < first + count; ++b) block.push_back(b);
+        const double seconds = run.vsm.produce(n, block, false);
+        nodes[n].clock += seconds;
+        nodes[n].report.start_produce_s += seconds;
+        nodes[n].report.start_produced += std::uint64_t(count);
+        if (owner != n)
+            for (int b : block) run.vsm.deliver(n, owner, b, nodes[n].clock);
         nodes[n].report.real_s += secondsSince(t0);
+    };
+    int done = 0;
+    if (schedule != Schedule::kDynamic || N == 1) {
+        for (int n = 0; n < N; ++n)
+            for (int first = lo[n]; first < hi[n]; first += 256) {
+                const int count = std::min(hi[n], first + 256) - first;
+                produce(n, first, count, n);
+                if (progress) progress(double(done += count) / bricks);
+            }
+        return;
+    }
+    while (done < bricks) {
+        int n = 0;  // the earliest clock, ties: the lowest id
+        for (int m = 1; m < N; ++m)
+            if (nodes[m].clock < nodes[n].clock) n = m;
+        // at most a cache of bricks at a time, so that all of them are still there to deliver
+        const int most = std::min(32, nodes[n].cache.slots());
+        if (lo[n] < hi[n]) {
+            const int count = std::clamp((hi[n] - lo[n]) / 2, 1, most);
+            produce(n, lo[n], count, n);
+            lo[n] += count;
+            done += count;
+        } else {
+            int victim = 0;
+            for (int m = 1; m < N; ++m)
+                if (hi[m] - lo[m] > hi[victim] - lo[victim]) victim = m;
+            const int count = std::clamp((hi[victim] - lo[victim]) / 2, 1, most);
+            hi[victim] -= count;
+            produce(n, hi[victim], count, victim);
+            done += count;
+        }
+        if (progress) progress(double(done) / bricks);
     }
 }
 
-// The end of the start: each node sends its bricks' cell min/max to node 0 once it has produced
-// its block; node 0 builds the skipping tables and sends them to every node. Every node's clock
-// is then the time its tables arrived, the earliest it can know a tile's bricks.
-double startBarrier(NodeRun& run, const FrameTrace& trace, int bricks) {
+// The end of the start: each node sends the cell min/max of the bricks it produced to node 0;
+// node 0 builds the skipping tables and sends them to every node. Every node's clock is then the
+// time its tables arrived, the earliest it can know a tile's bricks.
+double startBarrier(NodeRun& run, const FrameTrace& trace) {
     auto& nodes = run.nodes;
     const int N = static_cast<int>(nodes.size());
     double gathered = nodes[0].clock;
     for (int n = 1; n < N; ++n) {
-        const std::uint64_t owned = std::uint64_t(ownedBricks(n, bricks, N).size());
-        gathered = std::max(gathered, run.send({MessageKind::kCellMinMax, n, 0, owned * trace.cell_minmax_bytes},
+        const std::uint64_t made = nodes[n].report.start_produced;
+        gathered = std::max(gathered, run.send({MessageKind::kCellMinMax, n, 0, made * trace.cell_minmax_bytes},
                                                nodes[n].clock));
     }
     double start = gathered;
@@ -381,7 +423,7 @@ ClusterReport renderOnNodes(RenderBackend& backend, const ClusterConfig& config,
     backend.prepareKernels(params);
 
     const auto t_produce = Clock::now();
-    produceBlocks(run, r.bricks, produce_progress);
+    produceAtStart(run, r.bricks, config.schedule, produce_progress);
     r.produce_real_s = secondsSince(t_produce);
 
     // the frame's skipping tables, from the gathered min/max, and the bricks each tile needs
@@ -414,7 +456,7 @@ ClusterReport renderOnNodes(RenderBackend& backend, const ClusterConfig& config,
     const int per_brick = shared::fv_brick_cells_along(layout.shift, cell_shift);
     trace.cell_minmax_bytes = 2 * sizeof(float) * std::uint64_t(per_brick) * per_brick * per_brick;
     trace.skip_table_bytes = skipping->occupancy.size() + skipping->sub_masks.size() * sizeof(std::uint32_t);
-    r.tiles_start_s = startBarrier(run, trace, r.bricks);
+    r.tiles_start_s = startBarrier(run, trace);
 
     backend.beginFrame(params, lut, palette, *skipping);
     runTiles(run, config, tiles, params.width, params.height, trace, r, frame_progress);
@@ -450,8 +492,8 @@ ClusterReport simulateOnNodes(const ClusterConfig& config, const FrameTrace& rec
     checkTilesFit(r, tiles, trace);
     ReplayBricks bricks(trace);
     NodeRun run(config, r.bricks, r.brick_bytes, r.slots, bricks, {}, nullptr);
-    produceBlocks(run, r.bricks, {});
-    r.tiles_start_s = startBarrier(run, trace, r.bricks);
+    produceAtStart(run, r.bricks, config.schedule, {});
+    r.tiles_start_s = startBarrier(run, trace);
     runTiles(run, config, tiles, trace.width, trace.height, trace, r, {});
     summarise(run, r);
     return r;

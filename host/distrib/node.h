@@ -20,7 +20,8 @@ struct NodeReport {
     std::uint64_t hits = 0;              // found in its own cache
     std::uint64_t misses = 0;            // fetched from the owner (or produced, when it is the owner)
     std::uint64_t evictions = 0;
-    std::uint64_t produced = 0;          // bricks it produced (its block at start, and again on demand)
+    std::uint64_t produced = 0;          // bricks it produced (at start, and again on demand)
+    std::uint64_t start_produced = 0;    // of which at start (its block, or others' in a dynamic start)
     std::uint64_t served = 0;            // bricks it sent to other nodes
     NodeTraffic traffic;
     double render_s = 0;         // simulated: its tiles' work

@@ -21,6 +21,8 @@ std::string_view messageKindName(MessageKind kind) {
             return "cell-minmax";
         case MessageKind::kSkipTables:
             return "skip-tables";
+        case MessageKind::kBrickDelivery:
+            return "brick-delivery";
     }
     return "unknown";
 }

@@ -12,8 +12,9 @@
 
 namespace fracvol::distrib {
 
-// The last two: after producing its block a node sends its bricks' cell min/max to node 0, which
-// sends every node the frame's skipping tables (no tile can know its bricks before).
+// The last three belong to the start: after producing its bricks a node sends their cell min/max to
+// node 0, which sends every node the frame's skipping tables (no tile can know its bricks before);
+// a brick produced by another node than its owner (a dynamic start) is delivered to the owner.
 enum class MessageKind {
     kBrickRequest,
     kBrickReply,
@@ -21,9 +22,10 @@ enum class MessageKind {
     kTileAssignment,
     kTileResult,
     kCellMinMax,
-    kSkipTables
+    kSkipTables,
+    kBrickDelivery
 };
-inline constexpr std::size_t kMessageKindCount = 7;
+inline constexpr std::size_t kMessageKindCount = 8;
 
 // "brick-request", "brick-reply", "tile-request", "tile-assignment", "tile-result".
 std::string_view messageKindName(MessageKind kind);

@@ -37,6 +37,18 @@ double VirtualSharedMemory::produce(int n, const std::vector<int>& bricks, bool 
     return seconds;
 }
 
+double VirtualSharedMemory::deliver(int from, int to, int b, double t) {
+    Node& owner = nodes_[to];
+    int slot = owner.cache.slotOf(b);
+    if (slot < 0) {
+        const LruSlots::Placement p = owner.cache.insert(b);
+        if (p.evicted >= 0) owner.report.evictions++;
+        slot = p.slot;
+    }
+    mover_.copy(from, nodes_[from].cache.slotOf(b), to, slot);
+    return transport_.send({MessageKind::kBrickDelivery, from, to, brick_bytes_}, t);
+}
+
 double VirtualSharedMemory::fetch(int n, const std::vector<int>& bricks, double t) {
     Node& node = nodes_[n];
     std::vector<int> missing;

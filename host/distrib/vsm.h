@@ -47,6 +47,10 @@ public:
     // block it no longer holds meanwhile. Returns when the last has arrived.
     double fetch(int n, const std::vector<int>& bricks, double t);
 
+    // Node `from` produced brick b in its cache for the owner `to`: the owner takes a copy into its
+    // own cache (a message at time t). Returns when it has arrived.
+    double deliver(int from, int to, int b, double t);
+
     std::uint64_t iterations() const { return iterations_; }
 
 private:
