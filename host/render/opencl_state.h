@@ -29,10 +29,8 @@ using Clock = std::chrono::steady_clock;
 inline double secondsSince(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
 
 constexpr int kFractalLanes = 16;  // FV_LANES of kernels/fractal.cl
-// FV_LATTICE_PAIRS of kernels/fractal.cl: pairs of packets per work-item;
-// 4 pairs (a work-item per 128 voxels) took 46 ms against 42 for 1 pair. On
-// AVX2, 8 lanes and one packet at a time were measured too, and were slower
-// (bench/README.md).
+// FV_LATTICE_PAIRS of kernels/fractal.cl: pairs of packets per work-item; more
+// pairs, and on AVX2 8 lanes or one packet at a time, were slower (bench/README.md).
 constexpr int kFractalPairs = 1;
 constexpr int kFractalVoxelsPerItem = 2 * kFractalPairs * kFractalLanes;
 // kernels/volume.cl, whose fractal kernels take them (the other kernels there ignore them)
@@ -40,7 +38,7 @@ const std::string kVolumeOptions =
     "-DFV_LANES=" + std::to_string(kFractalLanes) + " -DFV_LATTICE_PAIRS=" + std::to_string(kFractalPairs);
 // One work-item per group: the kernel is already vectorised by hand (float16
 // lanes), and larger groups make PoCL wrap it in work-item loops that ran
-// slower in bench/fractal_bench (812 vs 578 M iterations/s at 4x16).
+// slower in bench/fractal_bench (bench/README.md).
 constexpr int kFractalGroup[2] = {1, 1};
 
 inline int roundUp(int n, int m) { return (n + m - 1) / m * m; }
