@@ -21,6 +21,7 @@
 #include "host/render/render_job.h"
 #include "host/scene/scene_json.h"
 #include "tools/cluster_options.h"
+#include "tools/scene_options.h"
 
 namespace fracvol::cli {
 namespace {
@@ -50,35 +51,6 @@ distrib::ClusterConfig clusterConfig(const RenderOptions& o) {
                                                 o.work_scale});
 }
 
-// "--width 640" -> "render.width=640", through the scene's own range check; only plain
-// decimal digits are a number of pixels.
-std::string pixelCountSet(const char* flag, const char* key, const std::string& text) {
-    const bool decimal = !text.empty() &&
-                         std::all_of(text.begin() + (text[0] == '-' && text.size() > 1), text.end(),
-                                     [](unsigned char c) { return c >= '0' && c <= '9'; });
-    if (!decimal) {
-        throw InputError(std::string(flag) + " '" + text.substr(0, 40) + (text.size() > 40 ? "...'" : "'") +
-                         ": expected a whole number of pixels in decimal digits, 1..16384");
-    }
-    if (text.size() > 9)  // beyond int before the scene's range check sees it
-        throw InputError(std::string(flag) + " " + text.substr(0, 40) + (text.size() > 40 ? "..." : "") +
-                         ": expected an integer in 1..16384");
-    return std::string(key) + "=" + text;
-}
-
-// --device names an OpenCL device; blank would silently mean device 0, and the
-// reference backend has no devices to choose from.
-std::string deviceSelector(const RenderOptions& o) {
-    if (!o.device) return {};
-    if (o.backend != "opencl")
-        throw InputError("--device '" + *o.device + "': only --backend opencl has devices to choose from (the " +
-                         o.backend + " backend runs on the host)");
-    if (std::all_of(o.device->begin(), o.device->end(), [](unsigned char c) { return std::isspace(c); }))
-        throw InputError("--device '" + *o.device +
-                         "': expected a device index or part of its name (list them with `fracvol devices`)");
-    return *o.device;
-}
-
 // Two outputs at one path would overwrite each other (the image with JSON).
 void checkDistinctOutputs(const std::string& output, const std::string& stats_json) {
     if (!stats_json.empty() && sameOutputFile(output, stats_json))
@@ -90,13 +62,7 @@ int run(const RenderOptions& o) {
     const auto since = [](std::chrono::steady_clock::time_point t) {
         return std::chrono::duration<double>(std::chrono::steady_clock::now() - t).count();
     };
-    Scene scene = defaultScene();
-    if (!o.scene_file.empty()) scene = loadSceneFile(o.scene_file, scene);
-    std::vector<std::string> sets = o.sets;
-    // through the scene's own validation, so --width and render.width are refused alike
-    if (o.width) sets.push_back(pixelCountSet("--width", "render.width", *o.width));
-    if (o.height) sets.push_back(pixelCountSet("--height", "render.height", *o.height));
-    if (!sets.empty()) scene = applySceneOverrides(scene, sets);
+    const Scene scene = sceneFromOptions(o.scene_file, o.sets, o.width, o.height);
 
     // everything that can be refused is refused before the long work starts: the outputs here,
     // the frame and lattice sizes by renderScene before it makes anything
@@ -104,7 +70,7 @@ int run(const RenderOptions& o) {
     checkDistinctOutputs(o.output, o.stats_json);
     checkOutputWritable(o.output);
     if (!o.stats_json.empty()) checkCanCreateBeside(o.stats_json, "--stats-json");
-    auto backend = makeBackend(o.backend, deviceSelector(o));
+    auto backend = makeBackend(o.backend, deviceSelector(o.backend, o.device));
 
     const bool progress = !o.quiet && stderrIsTerminal();
     RenderResult result = renderScene(scene, *backend, progress, cluster);

@@ -17,6 +17,7 @@
 #include "host/render/render_job.h"
 #include "host/scene/scene_json.h"
 #include "tools/cluster_options.h"
+#include "tools/scene_options.h"
 #include "topology/generators.h"
 
 namespace fracvol::cli {
@@ -148,18 +149,8 @@ int run(const SimulateOptions& o) {
     if (o.cache_mb) base.cache_bytes = cacheBytesOption("--cache-mb", *o.cache_mb);
     base.network = networkOption("--network", o.network);
     if (o.work_scale) base.costs = distrib::scaleWorkCosts(base.costs, workScaleOption("--work-scale", *o.work_scale));
-    if (o.device && o.backend != "opencl")
-        throw InputError("--device '" + o.device->substr(0, 40) + "': only --backend opencl has devices to choose from");
-    if (o.device && o.device->find_first_not_of(" \t\n\r\f\v") == std::string::npos)
-        throw InputError("--device '" + *o.device +
-                         "': expected a device index or part of its name (list them with `fracvol devices`)");
-
-    Scene scene = defaultScene();
-    if (!o.scene_file.empty()) scene = loadSceneFile(o.scene_file, scene);
-    std::vector<std::string> sets = o.sets;
-    if (o.width) sets.push_back("render.width=" + std::to_string(wholeNumber("--width", *o.width, 1, 16384)));
-    if (o.height) sets.push_back("render.height=" + std::to_string(wholeNumber("--height", *o.height, 1, 16384)));
-    if (!sets.empty()) scene = applySceneOverrides(scene, sets);
+    const std::string device = deviceSelector(o.backend, o.device);
+    const Scene scene = sceneFromOptions(o.scene_file, o.sets, o.width, o.height);
 
     std::vector<Run> runs;
     for (int n : nodes)
@@ -176,7 +167,7 @@ int run(const SimulateOptions& o) {
 
     // the recording render: one node, the tile size of the runs, no image written; its trace holds
     // every count the runs need (per tile its work and bricks, per brick its iterations)
-    auto backend = makeBackend(o.backend, o.device.value_or(""));
+    auto backend = makeBackend(o.backend, device);
     const bool progress = !o.quiet && stderrIsTerminal();
     distrib::ClusterConfig recording = base;
     recording.nodes = 1;

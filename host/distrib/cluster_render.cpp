@@ -133,7 +133,6 @@ struct NodeRun {
             nodes.push_back(std::move(node));
         }
     }
-    double send(const Message& m, double t) { return transport.send(m, t); }
 
     topology::Graph graph;
     SimulatedTransport transport;
@@ -213,12 +212,12 @@ double startBarrier(NodeRun& run, const FrameTrace& trace) {
     double gathered = nodes[0].clock;
     for (int n = 1; n < N; ++n) {
         const std::uint64_t made = nodes[n].report.start_produced;
-        gathered = std::max(gathered, run.send({MessageKind::kCellMinMax, n, 0, made * trace.cell_minmax_bytes},
+        gathered = std::max(gathered, run.transport.send({MessageKind::kCellMinMax, n, 0, made * trace.cell_minmax_bytes},
                                                nodes[n].clock));
     }
     double start = gathered;
     for (int n = 0; n < N; ++n) {
-        const double at = run.send({MessageKind::kSkipTables, 0, n, trace.skip_table_bytes}, gathered);
+        const double at = run.transport.send({MessageKind::kSkipTables, 0, n, trace.skip_table_bytes}, gathered);
         nodes[n].report.wait_s += at - nodes[n].clock;
         nodes[n].clock = at;
         start = std::max(start, at);
@@ -242,7 +241,7 @@ void runTiles(NodeRun& run, const ClusterConfig& config, const std::vector<Tile>
     const bool pipelined = backend && config.nodes == 1;
     std::vector<int> deferred;  // pipelined: tiles enqueued, counts not yet taken
     // a tile's work once its counts are known: the node's clock, its counters, the pixels sent
-    const auto account = [&](Node& node, int index, const WorkCounts& w) {
+    const auto account = [&](Node& node, const WorkCounts& w) {
         const double work = workSeconds(config.costs, w, 1);
         node.report.render_s += work;
         node.report.tiles++;
@@ -253,9 +252,8 @@ void runTiles(NodeRun& run, const ClusterConfig& config, const std::vector<Tile>
         node.clock += work;
         // rgba and depth of each pixel
         const int n = node.report.id;
-        results_arrive = std::max(results_arrive, run.send({MessageKind::kTileResult, n, 0, w.rays * 20}, node.clock));
+        results_arrive = std::max(results_arrive, run.transport.send({MessageKind::kTileResult, n, 0, w.rays * 20}, node.clock));
         if (progress) progress(double(++tiles_done) / tiles.size());
-        (void)index;
     };
     const auto take = [&](int index) {
         const Tile& tile = tiles[index];
@@ -274,9 +272,9 @@ void runTiles(NodeRun& run, const ClusterConfig& config, const std::vector<Tile>
     for (int n = nextNode(nodes); n >= 0; n = nextNode(nodes)) {
         Node& node = nodes[n];
         const auto t0 = Clock::now();
-        double t = run.send({MessageKind::kTileRequest, n, 0, 0}, node.clock);
+        double t = run.transport.send({MessageKind::kTileRequest, n, 0, 0}, node.clock);
         const int index = scheduler.next(n);
-        t = run.send({MessageKind::kTileAssignment, 0, n, 0}, t);
+        t = run.transport.send({MessageKind::kTileAssignment, 0, n, 0}, t);
         if (index < 0) {
             node.report.wait_s += t - node.clock;
             node.clock = t;
@@ -294,13 +292,13 @@ void runTiles(NodeRun& run, const ClusterConfig& config, const std::vector<Tile>
         if (pipelined) {
             deferred.push_back(index);
         } else {
-            account(node, index, backend ? take(index) : trace.tiles[index]);
+            account(node, backend ? take(index) : trace.tiles[index]);
         }
         node.report.real_s += secondsSince(t0);
     }
     for (int index : deferred) {
         const auto t0 = Clock::now();
-        account(nodes[0], index, take(index));
+        account(nodes[0], take(index));
         nodes[0].report.real_s += secondsSince(t0);
     }
     for (Node& node : nodes) node.report.finish_s = node.clock;
@@ -375,16 +373,24 @@ std::uint64_t brickBytes(const BrickLayout& layout) {
     return std::uint64_t(layout.slotVoxels()) * kPoolBytesPerVoxel + 1;
 }
 
-void checkClusterConfig(const ClusterConfig& c, const BrickLayout& layout, const RenderBackend::Memory& memory) {
+namespace {
+// The checks that need no device: a render's and a replay's.
+// `brick`: what a brick is, for the message ("bricks of 32"), when known.
+void checkNodesTileAndCache(const ClusterConfig& c, std::uint64_t brick_bytes, const std::string& brick = {}) {
     if (c.nodes < 1) throw InputError("--nodes " + std::to_string(c.nodes) + ": expected at least 1");
     if (const auto why = topology::unavailableReason(c.topology, c.nodes))
         throw InputError("--topology " + std::string(topology::kindName(c.topology)) + " with --nodes " +
                          std::to_string(c.nodes) + ": " + *why);
     if (c.tile < 1) throw InputError("--tile " + std::to_string(c.tile) + ": expected at least 1 pixel");
+    if (c.cache_bytes != 0 && c.cache_bytes < brick_bytes)
+        throw InputError("--cache-mb " + mib(c.cache_bytes) + " is smaller than one brick (" + mib(brick_bytes) +
+                         (brick.empty() ? "" : " for " + brick) + ")");
+}
+}  // namespace
+
+void checkClusterConfig(const ClusterConfig& c, const BrickLayout& layout, const RenderBackend::Memory& memory) {
     const std::uint64_t brick = brickBytes(layout);
-    if (c.cache_bytes != 0 && c.cache_bytes < brick)
-        throw InputError("--cache-mb " + mib(c.cache_bytes) + " is smaller than one brick (" + mib(brick) +
-                         " for bricks of " + std::to_string(layout.size()) + ")");
+    checkNodesTileAndCache(c, brick, "bricks of " + std::to_string(layout.size()));
     const int slots = cacheSlots(c, layout, memory);
     if (slots < 1)
         throw InputError("--nodes " + std::to_string(c.nodes) + ": " + memory.where + " cannot hold one brick per node");
@@ -470,14 +476,7 @@ ClusterReport simulateOnNodes(const ClusterConfig& config, const FrameTrace& rec
     if (config.tile != recorded.tile)
         throw InputError("--tile " + std::to_string(config.tile) + ": the trace was recorded with tiles of " +
                          std::to_string(recorded.tile));
-    // the checks of checkClusterConfig that do not need a device
-    if (config.nodes < 1) throw InputError("--nodes " + std::to_string(config.nodes) + ": expected at least 1");
-    if (const auto why = topology::unavailableReason(config.topology, config.nodes))
-        throw InputError("--topology " + std::string(topology::kindName(config.topology)) + " with --nodes " +
-                         std::to_string(config.nodes) + ": " + *why);
-    if (config.cache_bytes != 0 && config.cache_bytes < recorded.brick_bytes)
-        throw InputError("--cache-mb " + mib(config.cache_bytes) + " is smaller than one brick (" +
-                         mib(recorded.brick_bytes) + ")");
+    checkNodesTileAndCache(config, recorded.brick_bytes);
     FrameTrace trace = recorded;
     ClusterReport r;
     r.config = config;

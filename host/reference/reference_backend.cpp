@@ -7,9 +7,9 @@
 #include <mutex>
 #include <thread>
 
-#include <unistd.h>
 
 #include "host/common/error.h"
+#include "host/common/host_memory.h"
 #include "host/render/brick_pool.h"
 #include "host/render/frame_params.h"
 #include "host/render/macro_grid.h"
@@ -59,9 +59,8 @@ std::string ReferenceBackend::deviceName() const {
 }
 
 void ReferenceBackend::checkLatticeFits(const std::array<int, 3>& dims) const {
-    // the twin holds the lattice in host memory; leave half of it to everything else
-    const std::uint64_t host = std::uint64_t(sysconf(_SC_PHYS_PAGES)) * std::uint64_t(sysconf(_SC_PAGE_SIZE));
-    checkLatticeFitsMemory(dims, host / 2, host / 2, "the host (half of its memory)", brick_size_);
+    const Memory m = memory();
+    checkLatticeFitsMemory(dims, m.total_bytes, m.max_buffer_bytes, m.where, brick_size_);
 }
 
 void ReferenceBackend::configureBricks(int brick_size, int pool_slots) {
@@ -153,7 +152,8 @@ void ReferenceBackend::computeGradients() {
 }
 
 RenderBackend::Memory ReferenceBackend::memory() const {
-    const std::uint64_t host = std::uint64_t(sysconf(_SC_PHYS_PAGES)) * std::uint64_t(sysconf(_SC_PAGE_SIZE));
+    // the twin holds its bricks in host memory; leave half of it to everything else
+    const std::uint64_t host = hostMemoryBytes();
     return {host / 2, host / 2, "the host (half of its memory)"};
 }
 

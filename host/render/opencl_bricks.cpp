@@ -53,21 +53,8 @@ ProducedBricks OpenClBackend::produceFractalBricks(const FvFractalParams& p, int
     const int e = shared::fv_slot_edge(layout.shift);
     auto& q = s_->queue;
     try {
-        const std::size_t scratch = std::size_t(kProduceBatch) * apron;
-        if (s_->apron_capacity < scratch) {
-            s_->apron_values = cl::Buffer(s_->context, CL_MEM_READ_WRITE, scratch * sizeof(float));
-            s_->apron_periods = cl::Buffer(s_->context, CL_MEM_READ_WRITE, scratch);
-            s_->apron_capacity = scratch;
-        }
+        auto& pr = s_->producerFor(kProduceBatch, apron, packets, cells);
         cl::Buffer params(s_->context, CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR, sizeof p, const_cast<FvFractalParams*>(&p));
-        cl::Buffer bricks(s_->context, CL_MEM_READ_ONLY, kProduceBatch * sizeof(cl_int));
-        cl::Buffer slots(s_->context, CL_MEM_READ_ONLY, kProduceBatch * sizeof(cl_int));
-        cl::Buffer iterations(s_->context, CL_MEM_WRITE_ONLY, std::size_t(kProduceBatch) * packets * sizeof(cl_uint));
-        cl::Buffer minmax(s_->context, CL_MEM_WRITE_ONLY, std::size_t(kProduceBatch) * 2 * cells * sizeof(float));
-        cl::Kernel apron_kernel(s_->volumeProgram(), "fv_fractal_apron");
-        cl::Kernel clear_kernel(s_->volumeProgram(), "fv_clear_slot_flags");
-        cl::Kernel fill_kernel(s_->volumeProgram(), "fv_bricks_from_apron");
-        cl::Kernel minmax_kernel(s_->volumeProgram(), "fv_slot_cells_minmax");
         std::vector<cl_uint> its(std::size_t(kProduceBatch) * packets);
         q.finish();
         const auto t0 = Clock::now();
@@ -79,21 +66,20 @@ ProducedBricks OpenClBackend::produceFractalBricks(const FvFractalParams& p, int
                 b[k] = pl.brick;
                 sl[k] = pl.slot;
             }
-            q.enqueueWriteBuffer(bricks, CL_FALSE, 0, count * sizeof(cl_int), b.data());
-            q.enqueueWriteBuffer(slots, CL_FALSE, 0, count * sizeof(cl_int), sl.data());
-            cl_util::launch(q, apron_kernel, cl::NDRange(packets, count), cl::NDRange(1, 1), params, bricks, count,
-                            layout.shift, s_->apron_values, s_->apron_periods, iterations);
-            cl_util::launch(q, clear_kernel, cl::NDRange(count), cl::NullRange, slots, count, target.slot_periodic);
-            cl_util::launch(q, fill_kernel, cl::NDRange(std::size_t(e) * e, count), cl::NullRange,
-                            s_->apron_values, s_->apron_periods, layout.dims[0], layout.dims[1], layout.dims[2],
-                            layout.shift, bricks, slots, count, target.values, target.gradients, target.periods,
-                            target.slot_periodic);
-            cl_util::launch(q, minmax_kernel, cl::NDRange(cells, count), cl::NullRange, target.values,
-                            layout.dims[0], layout.dims[1], layout.dims[2], layout.shift, bricks, slots, count,
-                            cell_shift, minmax);
-            q.enqueueReadBuffer(minmax, CL_FALSE, 0, 2 * cells * count * sizeof(float),
+            q.enqueueWriteBuffer(pr.bricks, CL_FALSE, 0, count * sizeof(cl_int), b.data());
+            q.enqueueWriteBuffer(pr.slots, CL_FALSE, 0, count * sizeof(cl_int), sl.data());
+            cl_util::launch(q, pr.apron, cl::NDRange(packets, count), cl::NDRange(1, 1), params, pr.bricks, count,
+                            layout.shift, pr.apron_values, pr.apron_periods, pr.iterations);
+            cl_util::launch(q, pr.clear, cl::NDRange(count), cl::NullRange, pr.slots, count, target.slot_periodic);
+            cl_util::launch(q, pr.fill, cl::NDRange(std::size_t(e) * e, count), cl::NullRange, pr.apron_values,
+                            pr.apron_periods, layout.dims[0], layout.dims[1], layout.dims[2], layout.shift, pr.bricks,
+                            pr.slots, count, target.values, target.gradients, target.periods, target.slot_periodic);
+            cl_util::launch(q, pr.minmax, cl::NDRange(cells, count), cl::NullRange, target.values, layout.dims[0],
+                            layout.dims[1], layout.dims[2], layout.shift, pr.bricks, pr.slots, count, cell_shift,
+                            pr.cell_minmax);
+            q.enqueueReadBuffer(pr.cell_minmax, CL_FALSE, 0, 2 * cells * count * sizeof(float),
                                 out.cell_minmax.data() + 2 * cells * first);
-            q.enqueueReadBuffer(iterations, CL_TRUE, 0, std::size_t(count) * packets * sizeof(cl_uint), its.data());
+            q.enqueueReadBuffer(pr.iterations, CL_TRUE, 0, std::size_t(count) * packets * sizeof(cl_uint), its.data());
             for (int k = 0; k < count; ++k) {
                 std::uint64_t brick = 0;
                 for (int i = 0; i < packets; ++i) brick += its[std::size_t(k) * packets + i];

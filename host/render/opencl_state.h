@@ -94,8 +94,39 @@ struct OpenClBackend::State {
     // pools[0]: the lattice's, built from the flat lattice (every brick resident); the others
     // made by createPool
     std::vector<DevicePool> pools = std::vector<DevicePool>(1);
-    cl::Buffer apron_values, apron_periods;  // produceFractalBricks' scratch
-    std::size_t apron_capacity = 0;          // voxels
+    // produceFractalBricks' kernels and scratch: made at its first call, grown when a layout needs
+    // more, so that producing a few bricks at a time (on demand, a dynamic start) costs launches only
+    struct Producer {
+        bool made = false;
+        cl::Kernel apron, clear, fill, minmax;
+        cl::Buffer bricks, slots;                          // one batch's ids and slots
+        cl::Buffer apron_values, apron_periods, iterations, cell_minmax;
+        std::size_t apron_voxels = 0, apron_bytes = 0, iteration_words = 0, minmax_floats = 0;  // capacities
+    } producer;
+    // The producer, its scratch holding a batch of `batch` bricks of `apron` apron voxels,
+    // `packets` iteration words and `cells` cells each.
+    Producer& producerFor(int batch, std::size_t apron, std::size_t packets, std::size_t cells) {
+        Producer& p = producer;
+        if (!p.made) {
+            p.apron = cl::Kernel(volumeProgram(), "fv_fractal_apron");
+            p.clear = cl::Kernel(volumeProgram(), "fv_clear_slot_flags");
+            p.fill = cl::Kernel(volumeProgram(), "fv_bricks_from_apron");
+            p.minmax = cl::Kernel(volumeProgram(), "fv_slot_cells_minmax");
+            p.bricks = cl::Buffer(context, CL_MEM_READ_ONLY, batch * sizeof(cl_int));
+            p.slots = cl::Buffer(context, CL_MEM_READ_ONLY, batch * sizeof(cl_int));
+            p.made = true;
+        }
+        const auto grow = [&](cl::Buffer& buffer, std::size_t& capacity, std::size_t need, std::size_t bytes_each) {
+            if (capacity >= need) return;
+            buffer = cl::Buffer(context, CL_MEM_READ_WRITE, need * bytes_each);
+            capacity = need;
+        };
+        grow(p.apron_values, p.apron_voxels, batch * apron, sizeof(float));
+        grow(p.apron_periods, p.apron_bytes, batch * apron, 1);
+        grow(p.iterations, p.iteration_words, batch * packets, sizeof(cl_uint));
+        grow(p.cell_minmax, p.minmax_floats, batch * 2 * cells, sizeof(float));
+        return p;
+    }
     DeviceFrame frame;
     MacroGrid grid;  // host copy of the lattice's macro min/max; shift -1 after a lattice change
 

@@ -1,13 +1,12 @@
 #include "host/render/render_job.h"
 
-#include <unistd.h>
-
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <nlohmann/json.hpp>
 
 #include "host/common/error.h"
+#include "host/common/host_memory.h"
 #include "host/common/progress_bar.h"
 #include "host/reference/reference_backend.h"
 #include "host/render/brick_pool.h"
@@ -35,8 +34,7 @@ RenderResult renderScene(const Scene& scene, RenderBackend& backend, bool show_p
                          const distrib::ClusterConfig& config) {
     const auto t0 = std::chrono::steady_clock::now();
     backend.configureBricks(scene.lattice.brick_size);
-    const std::uint64_t host_bytes = std::uint64_t(sysconf(_SC_PHYS_PAGES)) * std::uint64_t(sysconf(_SC_PAGE_SIZE));
-    checkFrameFitsMemory(scene.render.width, scene.render.height, host_bytes);
+    checkFrameFitsMemory(scene.render.width, scene.render.height, hostMemoryBytes());
     const BrickLayout layout = brickLayout(scene.lattice.dims, scene.lattice.brick_size);
     checkPoolIndexing(scene.lattice.dims, scene.lattice.brick_size);
     distrib::checkClusterConfig(config, layout, backend.memory());
