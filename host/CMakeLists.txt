@@ -32,7 +32,11 @@ target_compile_options(fracvol_render PRIVATE ${FRACVOL_WARNINGS} ${FRACVOL_FP})
 add_subdirectory(distrib)
 
 # One render of a scene, on one node or many (host/distrib/cluster_render.h).
-add_library(fracvol_job STATIC render/render_job.cpp distrib/cluster_render.cpp)
+add_library(fracvol_job STATIC render/render_job.cpp distrib/cluster_render.cpp distrib/frame_plan.cpp)
 target_include_directories(fracvol_job PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(fracvol_job PUBLIC fracvol_render fracvol_distrib)
 target_compile_options(fracvol_job PRIVATE ${FRACVOL_WARNINGS})
+
+if(FRACVOL_HAVE_MPI)
+  add_subdirectory(mpi)
+endif()

@@ -21,29 +21,11 @@
 #include "host/render/render_job.h"
 #include "host/scene/scene_json.h"
 #include "tools/cluster_options.h"
+#include "tools/render_steps.h"
 #include "tools/scene_options.h"
 
 namespace fracvol::cli {
 namespace {
-
-struct RenderOptions {
-    std::string scene_file;
-    std::string output = "fracvol.png";
-    std::optional<std::string> width;  // text, parsed here: CLI11 takes 0x20 and clamps 10^20
-    std::optional<std::string> height;
-    std::vector<std::string> sets;
-    std::optional<std::string> device;
-    std::string backend = "opencl";
-    std::string stats_json;
-    bool quiet = false;
-    // the nodes (host/distrib/cluster_render.h)
-    std::optional<std::string> nodes, tile, cache_mb;
-    std::string topology = "amp";
-    std::string schedule = "dynamic";
-    std::string network = "cluster";
-    std::optional<std::string> work_scale;
-    bool calibrate = false;
-};
 
 // The nodes' options, parsed as `fracvol simulate` parses them (tools/cluster_options.h).
 distrib::ClusterConfig clusterConfig(const RenderOptions& o) {
@@ -57,23 +39,28 @@ void checkDistinctOutputs(const std::string& output, const std::string& stats_js
         throw InputError("--stats-json " + quotedPath(stats_json) + ": the same file as --output " + quotedPath(output));
 }
 
-int run(const RenderOptions& o) {
-    const auto t0 = std::chrono::steady_clock::now();
-    const auto since = [](std::chrono::steady_clock::time_point t) {
-        return std::chrono::duration<double>(std::chrono::steady_clock::now() - t).count();
-    };
-    const Scene scene = sceneFromOptions(o.scene_file, o.sets, o.width, o.height);
+}  // namespace
 
+RenderSetup prepareRender(const RenderOptions& o, bool check_outputs) {
+    RenderSetup setup{sceneFromOptions(o.scene_file, o.sets, o.width, o.height), clusterConfig(o)};
+    if (!check_outputs) return setup;
     // everything that can be refused is refused before the long work starts: the outputs here,
     // the frame and lattice sizes by renderScene before it makes anything
-    const distrib::ClusterConfig cluster = clusterConfig(o);
     checkDistinctOutputs(o.output, o.stats_json);
     checkOutputWritable(o.output);
     if (!o.stats_json.empty()) checkCanCreateBeside(o.stats_json, "--stats-json");
-    auto backend = makeBackend(o.backend, deviceSelector(o.backend, o.device));
+    return setup;
+}
 
-    const bool progress = !o.quiet && stderrIsTerminal();
-    RenderResult result = renderScene(scene, *backend, progress, cluster);
+std::unique_ptr<RenderBackend> makeRenderBackend(const RenderOptions& o) {
+    return makeBackend(o.backend, deviceSelector(o.backend, o.device));
+}
+
+void writeRenderOutputs(const RenderOptions& o, const Scene& scene, RenderResult& result,
+                        std::chrono::steady_clock::time_point t0) {
+    const auto since = [](std::chrono::steady_clock::time_point t) {
+        return std::chrono::duration<double>(std::chrono::steady_clock::now() - t).count();
+    };
     const auto& bg = scene.render.background;
     const auto t_write = std::chrono::steady_clock::now();
     writeImage(o.output, result.image, {float(bg[0]), float(bg[1]), float(bg[2])});
@@ -89,6 +76,23 @@ int run(const RenderOptions& o) {
         const distrib::WorkCosts fit = distrib::fitWorkCosts(c.tile_counts, c.tile_seconds, c.iterations, c.produce_real_s);
         std::printf("work costs %s\n", distrib::describeWorkCosts(fit).c_str());
     }
+}
+
+namespace {
+
+int run(const RenderOptions& o) {
+    if (o.mpi) return runRenderOnRanks(o);
+    if (o.route_over_topology || o.mpi_timeout || o.cores_per_rank)
+        throw InputError(std::string(o.route_over_topology ? "--route-over-topology"
+                                     : o.mpi_timeout       ? "--mpi-timeout"
+                                                           : "--cores-per-rank") +
+                         ": only with --mpi (under mpirun)");
+    const auto t0 = std::chrono::steady_clock::now();
+    const RenderSetup setup = prepareRender(o);
+    auto backend = makeRenderBackend(o);
+    const bool progress = !o.quiet && stderrIsTerminal();
+    RenderResult result = renderScene(setup.scene, *backend, progress, setup.cluster);
+    writeRenderOutputs(o, setup.scene, result, t0);
     return 0;
 }
 
@@ -129,6 +133,18 @@ std::function<int()> addRenderCommand(CLI::App& app) {
                                                    "of this machine (default 1; about 1000 for Transputers)");
     sub->add_flag("--calibrate", o->calibrate, "Print the work costs fitted to this render's tile times (the "
                                                "simulated time's model) on stdout");
+    // the nodes as MPI ranks (docs/mpi.md)
+    sub->add_flag("--mpi", o->mpi, "Under 'mpirun -np P': each rank is a node with its own device and cache; "
+                                   "rank 0 writes the image and the stats (docs/mpi.md)");
+    sub->add_flag("--route-over-topology", o->route_over_topology,
+                  "With --mpi: send each message hop by hop along --topology through the ranks between "
+                  "(default: MPI routes it, the hops are counted on the topology)");
+    sub->add_option("--mpi-timeout", o->mpi_timeout, "With --mpi: seconds a rank waits without any message "
+                                                     "before it names the rank that stopped answering and ends "
+                                                     "the job with exit code 1 (default 30)");
+    sub->add_option("--cores-per-rank", o->cores_per_rank, "With --mpi: CPU cores each rank's OpenCL device "
+                                                           "uses (default: this host's cores shared among its "
+                                                           "ranks; sets POCL_CPU_MAX_CU_NUM)");
     return [o] { return run(*o); };
 }
 

@@ -7,6 +7,7 @@
 #include <optional>
 
 #include "host/common/error.h"
+#include "host/distrib/frame_plan.h"
 #include "host/distrib/owner.h"
 #include "host/distrib/transport.h"
 #include "host/distrib/vsm.h"
@@ -22,25 +23,12 @@ namespace {
 using Clock = std::chrono::steady_clock;
 double secondsSince(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
 
-// The nodes' pools together take at most this share of the backend's memory by default.
 constexpr double kDefaultMemoryShare = 0.5;
 
 std::string mib(std::uint64_t bytes) {
     char buf[32];
     std::snprintf(buf, sizeof buf, "%.2f MiB", bytes / double(1 << 20));
     return buf;
-}
-
-int defaultSlots(const ClusterConfig& c, const BrickLayout& layout, const RenderBackend::Memory& memory) {
-    const std::uint64_t per_node = std::uint64_t(memory.total_bytes * kDefaultMemoryShare) / std::uint64_t(c.nodes);
-    const std::uint64_t by_memory = per_node / brickBytes(layout);
-    const std::uint64_t by_buffer = memory.max_buffer_bytes / (std::uint64_t(layout.slotVoxels()) * sizeof(float));
-    return static_cast<int>(std::min<std::uint64_t>({std::uint64_t(layout.count()), by_memory, by_buffer}));
-}
-
-int cacheSlots(const ClusterConfig& c, const BrickLayout& layout, const RenderBackend::Memory& memory) {
-    if (c.cache_bytes == 0) return defaultSlots(c, layout, memory);
-    return static_cast<int>(std::min<std::uint64_t>(c.cache_bytes / brickBytes(layout), std::uint64_t(layout.count())));
 }
 
 // The node whose clock is earliest among those with work left (ties: the lowest id), or -1.
@@ -56,14 +44,13 @@ int nextNode(const std::vector<Node>& nodes) {
 // is gathered for the skipping tables; what producing each took is recorded in the trace.
 class DeviceBricks final : public BrickMover {
 public:
-    DeviceBricks(RenderBackend& backend, const FvFractalParams& fractal, const BrickLayout& layout, int nodes,
-                 int slots, int cell_shift, int macro_shift, FrameTrace& trace)
+    DeviceBricks(RenderBackend& backend, const FvFractalParams& fractal, const FvRenderParams& params,
+                 const BrickLayout& layout, int nodes, int slots, FrameTrace& trace)
         : backend_(backend),
           fractal_(fractal),
-          cell_shift_(cell_shift),
+          cell_shift_(skippingCellShift(params, layout)),
           trace_(trace),
-          // the levels the frame's skipping tables read: the fine cells and their sub-cells
-          cells_(layout, cell_shift, std::vector<int>{cell_shift, macro_shift}) {
+          cells_(frameCellMinMax(params, layout)) {
         for (int n = 0; n < nodes; ++n) pools_.push_back(backend.createPool(layout, slots));
     }
     ~DeviceBricks() override {
@@ -342,31 +329,6 @@ void summarise(NodeRun& run, ClusterReport& r) {
     r.links = traffic.links();
 }
 
-// InputError when a tile needs more bricks than a cache holds.
-void checkTilesFit(const ClusterReport& r, const std::vector<Tile>& tiles, const FrameTrace& trace) {
-    int worst = 0;
-    for (std::size_t t = 0; t < tiles.size(); ++t)
-        if (trace.tile_bricks[t].size() > trace.tile_bricks[worst].size()) worst = static_cast<int>(t);
-    const int need = static_cast<int>(trace.tile_bricks[worst].size());
-    if (need > r.slots) {
-        const Tile& w = tiles[worst];
-        throw InputError("--cache-mb " + mib(std::uint64_t(r.slots) * r.brick_bytes) + " holds " +
-                         std::to_string(r.slots) + " bricks, but the tile at (" + std::to_string(w.x) + ", " +
-                         std::to_string(w.y) + ") needs " + std::to_string(need) + ": give --cache-mb at least " +
-                         mib(std::uint64_t(need) * r.brick_bytes));
-    }
-}
-
-void countNeeds(ClusterReport& r, const FrameTrace& trace) {
-    std::vector<std::uint8_t> needed(std::size_t(trace.bricks), 0);
-    r.max_tile_bricks = 0;
-    for (const auto& set : trace.tile_bricks) {
-        for (int b : set) needed[b] = 1;
-        r.max_tile_bricks = std::max(r.max_tile_bricks, static_cast<int>(set.size()));
-    }
-    r.bricks_needed = static_cast<int>(std::count(needed.begin(), needed.end(), 1));
-}
-
 }  // namespace
 
 std::uint64_t brickBytes(const BrickLayout& layout) {
@@ -422,9 +384,7 @@ ClusterReport renderOnNodes(RenderBackend& backend, const ClusterConfig& config,
     trace.bricks = r.bricks;
     trace.brick_bytes = r.brick_bytes;
     trace.brick_iterations.assign(std::size_t(r.bricks), 0);
-    // the finest cells skipping reads (the sub-cells), within a brick
-    const int cell_shift = std::min(shared::fv_sub_shift(params.macro_shift), layout.shift);
-    DeviceBricks bricks(backend, fractal, layout, config.nodes, r.slots, cell_shift, params.macro_shift, trace);
+    DeviceBricks bricks(backend, fractal, params, layout, config.nodes, r.slots, trace);
     NodeRun run(config, r.bricks, r.brick_bytes, r.slots, bricks, bricks.pools(), &backend);
     backend.prepareKernels(params);
 
@@ -435,36 +395,19 @@ ClusterReport renderOnNodes(RenderBackend& backend, const ClusterConfig& config,
     // the frame's skipping tables, from the gathered min/max, and the bricks each tile needs
     const auto t_frame = Clock::now();
     bricks.stopGathering();
-    MacroGrid grid;
-    FrameSkipping none;
-    const FrameSkipping* skipping = &none;
-    if (params.skip_empty) {
-        grid.shift = params.macro_shift;
-        grid.cells = macroCells(layout.dims, params.macro_shift);
-        grid.minmax = bricks.cells().take(params.macro_shift);  // the coarser first (take)
-        if (shared::fv_sub_bits(params.macro_shift) > 0) {
-            grid.sub_cells = macroCells(layout.dims, shared::fv_sub_shift(params.macro_shift));
-            grid.sub_minmax = bricks.cells().take(shared::fv_sub_shift(params.macro_shift));
-        }
-        skipping = &grid.skipping.get(grid, lut, params);
-        // the tables are all the frame reads; the min/max they came from is 1 byte a voxel
-        std::vector<float>().swap(grid.minmax);
-        std::vector<float>().swap(grid.sub_minmax);
-    }
-    const std::vector<std::uint8_t> may_sample = bricksThatMaySample(layout, *skipping, params);
-    const std::vector<Tile> tiles = cutIntoTiles(params.width, params.height, config.tile);
+    const FrameSkipping skipping = frameSkipping(params, layout, bricks.cells(), lut);
+    TilePlan plan = planTiles(params, layout, skipping, config.tile);
+    const std::vector<Tile>& tiles = plan.tiles;
     r.tiles = static_cast<int>(tiles.size());
     trace.tiles.assign(tiles.size(), {});
-    trace.tile_bricks.resize(tiles.size());
-    for (std::size_t t = 0; t < tiles.size(); ++t) trace.tile_bricks[t] = tileBricks(params, layout, tiles[t], may_sample);
-    countNeeds(r, trace);
-    checkTilesFit(r, tiles, trace);
-    const int per_brick = shared::fv_brick_cells_along(layout.shift, cell_shift);
-    trace.cell_minmax_bytes = 2 * sizeof(float) * std::uint64_t(per_brick) * per_brick * per_brick;
-    trace.skip_table_bytes = skipping->occupancy.size() + skipping->sub_masks.size() * sizeof(std::uint32_t);
+    trace.tile_bricks = std::move(plan.tile_bricks);
+    countNeeds(r, trace.tile_bricks, r.bricks);
+    checkTilesFit(r.slots, r.brick_bytes, tiles, trace.tile_bricks);
+    trace.cell_minmax_bytes = cellMinMaxBytes(params, layout);
+    trace.skip_table_bytes = skipTableBytes(skipping);
     r.tiles_start_s = startBarrier(run, trace);
 
-    backend.beginFrame(params, lut, palette, *skipping);
+    backend.beginFrame(params, lut, palette, skipping);
     runTiles(run, config, tiles, params.width, params.height, trace, r, frame_progress);
     r.bricks_touched = backend.finishFrame(out);
     r.frame_real_s = secondsSince(t_frame);
@@ -487,8 +430,8 @@ ClusterReport simulateOnNodes(const ClusterConfig& config, const FrameTrace& rec
                   : static_cast<int>(std::min<std::uint64_t>(config.cache_bytes / trace.brick_bytes, trace.bricks));
     const std::vector<Tile> tiles = cutIntoTiles(trace.width, trace.height, trace.tile);
     r.tiles = static_cast<int>(tiles.size());
-    countNeeds(r, trace);
-    checkTilesFit(r, tiles, trace);
+    countNeeds(r, trace.tile_bricks, r.bricks);
+    checkTilesFit(r.slots, r.brick_bytes, tiles, trace.tile_bricks);
     ReplayBricks bricks(trace);
     NodeRun run(config, r.bricks, r.brick_bytes, r.slots, bricks, {}, nullptr);
     produceAtStart(run, r.bricks, config.schedule, {});

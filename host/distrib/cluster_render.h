@@ -83,6 +83,13 @@ struct ClusterReport {
     std::vector<WorkCounts> tile_counts;
     std::vector<double> tile_seconds;
     FrameTrace trace;  // what this render found, for simulateOnNodes
+    // MPI ranks (host/mpi) only: what each rank measured, and the traffic the in-process
+    // simulation of the same run predicts (the figures above then count the real messages, and
+    // the simulated ones are that simulation's)
+    std::vector<RankReport> ranks;
+    std::uint64_t predicted_messages = 0, predicted_bytes = 0;
+    std::array<KindTraffic, kMessageKindCount> predicted_kinds{};
+    bool route_over_topology = false;
 };
 
 // Checks what can be checked before any work (InputError naming the option): nodes >= 1, the

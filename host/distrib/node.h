@@ -3,6 +3,7 @@
 // least recently used), a simulated clock and its counters. Its tile renderer is the backend's,
 // shared with the other nodes; its pool is its own.
 #include <cstdint>
+#include <string>
 
 #include "host/distrib/lru_slots.h"
 #include "host/distrib/traffic.h"
@@ -30,6 +31,26 @@ struct NodeReport {
     double wait_s = 0;           // simulated: waiting for tiles and bricks
     double finish_s = 0;         // simulated clock when it had nothing left to do
     double real_s = 0;           // host wall time spent on its behalf (kernels, copies, bookkeeping)
+};
+
+// What one MPI rank (host/mpi) measured, in real seconds on its own clock.
+struct RankReport {
+    int rank = 0;
+    std::string host;
+    int cores = 0;  // its device's worker threads
+    int tiles = 0;
+    std::uint64_t samples = 0;
+    std::uint64_t bricks_fetched = 0;  // received from their owners
+    std::uint64_t bricks_served = 0;   // sent to other ranks
+    std::uint64_t produced = 0;
+    std::uint64_t messages_sent = 0, bytes_sent = 0;  // its own messages, headers included
+    std::uint64_t messages_received = 0, bytes_received = 0;
+    std::uint64_t messages_forwarded = 0;  // --route-over-topology: passed on for others
+    double kernel_s = 0;   // its tiles' ray-casting kernels
+    double produce_s = 0;  // producing bricks (start and on demand)
+    double busy_s = 0;     // kernel_s + produce_s
+    double wait_s = 0;     // blocked on messages (tiles, bricks, the start, the end)
+    double real_s = 0;     // from its start to its report
 };
 
 struct Node {

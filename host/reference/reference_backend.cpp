@@ -1,6 +1,7 @@
 #include "host/reference/reference_backend.h"
 
 #include <algorithm>
+#include <cstring>
 #include <atomic>
 #include <deque>
 #include <chrono>
@@ -256,6 +257,31 @@ void ReferenceBackend::copyBrick(int from_pool, int from_slot, int to_pool, int 
     b.slot_periodic[to_slot] = a.slot_periodic[from_slot];
 }
 
+std::vector<std::uint8_t> ReferenceBackend::readBrick(int pool_id, int slot) {
+    const HostBrickPool& p = pool(pool_id);
+    if (slot < 0 || slot >= p.slots) throw RuntimeError("readBrick: slot outside its pool");
+    const std::size_t v = p.layout.slotVoxels();
+    std::vector<std::uint8_t> bytes(v * kPoolBytesPerVoxel + 1);
+    std::memcpy(bytes.data(), p.values.data() + slot * v, v * sizeof(float));
+    std::memcpy(bytes.data() + v * 4, p.gradients.data() + slot * v, v * sizeof(std::uint32_t));
+    std::memcpy(bytes.data() + v * 8, p.periods.data() + slot * v, v);
+    bytes[v * 9] = p.slot_periodic[slot];
+    return bytes;
+}
+
+void ReferenceBackend::writeBrick(int pool_id, int slot, const std::uint8_t* bytes, std::size_t size) {
+    HostBrickPool& p = pool(pool_id);
+    if (slot < 0 || slot >= p.slots) throw RuntimeError("writeBrick: slot outside its pool");
+    const std::size_t v = p.layout.slotVoxels();
+    if (size != v * kPoolBytesPerVoxel + 1)
+        throw RuntimeError("writeBrick: " + std::to_string(size) + " bytes for a brick of " +
+                           std::to_string(v * kPoolBytesPerVoxel + 1));
+    std::memcpy(p.values.data() + slot * v, bytes, v * sizeof(float));
+    std::memcpy(p.gradients.data() + slot * v, bytes + v * 4, v * sizeof(std::uint32_t));
+    std::memcpy(p.periods.data() + slot * v, bytes + v * 8, v);
+    p.slot_periodic[slot] = bytes[v * 9];
+}
+
 MacroGrid& ReferenceBackend::latticeMacroGrid(int shift) {
     if (lattice_.values.empty()) throw RuntimeError("render: no lattice has been generated or set");
     if (grid_.shift != shift) grid_ = buildMacroGrid(lattice_.values, lattice_.dims, shift);
@@ -345,12 +371,13 @@ TileCounts ReferenceBackend::takeTile() {
     return c;
 }
 
-std::uint64_t ReferenceBackend::finishFrame(Image& out) {
+std::uint64_t ReferenceBackend::finishFrame(Image& out, std::vector<std::uint8_t>* touched_flags) {
     if (!frame_.active) throw RuntimeError("finishFrame: no frame has begun");
     if (!frame_.pending.empty()) throw RuntimeError("finishFrame: tiles are pending (takeTile)");
     const unsigned status = frame_.status;
     const std::uint64_t touched = std::uint64_t(std::count(frame_.touched.begin(), frame_.touched.end(), 1));
     out = std::move(frame_.image);
+    if (touched_flags) *touched_flags = frame_.touched;
     frame_ = Frame{};
     if (status & FV_STATUS_BRICK_MISSING)
         throw RuntimeError("render: the ray caster met a brick that is not resident (page table -1)");

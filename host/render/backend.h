@@ -139,6 +139,11 @@ public:
     virtual void releasePool(int pool) = 0;
     // A brick's slot copied to a slot of another pool (a brick migrating between nodes).
     virtual void copyBrick(int from_pool, int from_slot, int to_pool, int to_slot) = 0;
+    // A brick's slot as bytes, for a message to another process, and back: its values (float), packed
+    // gradients (uint32), periods (uint8), one per slot voxel, then its periodic flag (one byte);
+    // slotVoxels() x kPoolBytesPerVoxel + 1 in all. Both wait for the tiles enqueued before them.
+    virtual std::vector<std::uint8_t> readBrick(int pool, int slot) = 0;
+    virtual void writeBrick(int pool, int slot, const std::uint8_t* bytes, std::size_t size) = 0;
     // The min/max grid of the flat lattice (pool 0's bricks), for render().
     virtual MacroGrid& latticeMacroGrid(int shift) = 0;
 
@@ -162,14 +167,18 @@ public:
                              bool record_touched = false) = 0;
     // The counts of the oldest tile enqueued and not yet taken, once it is rendered.
     virtual TileCounts takeTile() = 0;
+    // Whether takeTile would return without waiting (true with no tile pending), so that a caller
+    // with messages to answer (an MPI rank) can answer them while the device renders.
+    virtual bool tileReady() { return true; }
     // enqueueTile with its touched bricks recorded, then takeTile.
     TileCounts renderTile(const Tile& tile, int pool, const std::vector<int>& page_table) {
         enqueueTile(tile, pool, page_table, true);
         return takeTile();
     }
     // The frame's image, once its tiles are rendered and taken; returns the number of distinct
-    // bricks its rays sampled. RuntimeError when a ray met a brick that was not resident.
-    virtual std::uint64_t finishFrame(Image& out) = 0;
+    // bricks its rays sampled, and (touched not null) a flag per brick for whether one did.
+    // RuntimeError when a ray met a brick that was not resident.
+    virtual std::uint64_t finishFrame(Image& out, std::vector<std::uint8_t>* touched = nullptr) = 0;
 
     // A whole frame of the lattice in pool 0, in tiles: beginFrame, renderTile for each, finishFrame.
     FrameStats render(const FvRenderParams& params, const std::vector<FvLutEntry>& lut,

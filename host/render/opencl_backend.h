@@ -34,13 +34,16 @@ public:
     ProducedBricks produceFractalBricks(const FvFractalParams& params, int pool,
                                         const std::vector<BrickPlacement>& placements, int cell_shift) override;
     void copyBrick(int from_pool, int from_slot, int to_pool, int to_slot) override;
+    std::vector<std::uint8_t> readBrick(int pool, int slot) override;
+    void writeBrick(int pool, int slot, const std::uint8_t* bytes, std::size_t size) override;
     MacroGrid& latticeMacroGrid(int shift) override;
     void prepareKernels(const FvRenderParams& params) override;
     void beginFrame(const FvRenderParams& params, const std::vector<FvLutEntry>& lut,
                     const std::vector<float4>& palette, const FrameSkipping& skipping) override;
     void enqueueTile(const Tile& tile, int pool, const std::vector<int>& page_table, bool record_touched) override;
     TileCounts takeTile() override;
-    std::uint64_t finishFrame(Image& out) override;
+    bool tileReady() override;
+    std::uint64_t finishFrame(Image& out, std::vector<std::uint8_t>* touched = nullptr) override;
 
     // Sizes and offsets of the shared structs as the device compiler lays them out.
     std::vector<unsigned> probeLayout();

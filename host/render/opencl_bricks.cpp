@@ -115,4 +115,42 @@ void OpenClBackend::copyBrick(int from_pool, int from_slot, int to_pool, int to_
     }
 }
 
+std::vector<std::uint8_t> OpenClBackend::readBrick(int pool, int slot) {
+    DevicePool& p = s_->pool(pool);
+    if (slot < 0 || slot >= p.slots) throw RuntimeError("readBrick: slot outside its pool");
+    const std::size_t v = p.layout.slotVoxels();
+    std::vector<std::uint8_t> bytes(v * kPoolBytesPerVoxel + 1);
+    try {
+        auto& q = s_->queue;
+        q.enqueueReadBuffer(p.values, CL_FALSE, slot * v * sizeof(float), v * sizeof(float), bytes.data());
+        q.enqueueReadBuffer(p.gradients, CL_FALSE, slot * v * sizeof(std::uint32_t), v * sizeof(std::uint32_t),
+                            bytes.data() + v * sizeof(float));
+        q.enqueueReadBuffer(p.periods, CL_FALSE, slot * v, v, bytes.data() + v * 8);
+        q.enqueueReadBuffer(p.slot_periodic, CL_TRUE, slot, 1, bytes.data() + v * 9);
+    } catch (const cl::Error& e) {
+        cl_util::rethrow(e, "reading a brick from its pool");
+    }
+    return bytes;
+}
+
+void OpenClBackend::writeBrick(int pool, int slot, const std::uint8_t* bytes, std::size_t size) {
+    DevicePool& p = s_->pool(pool);
+    if (slot < 0 || slot >= p.slots) throw RuntimeError("writeBrick: slot outside its pool");
+    const std::size_t v = p.layout.slotVoxels();
+    if (size != v * kPoolBytesPerVoxel + 1)
+        throw RuntimeError("writeBrick: " + std::to_string(size) + " bytes for a brick of " +
+                           std::to_string(v * kPoolBytesPerVoxel + 1));
+    try {
+        auto& q = s_->queue;
+        // blocking: the caller's buffer may go once this returns
+        q.enqueueWriteBuffer(p.values, CL_FALSE, slot * v * sizeof(float), v * sizeof(float), bytes);
+        q.enqueueWriteBuffer(p.gradients, CL_FALSE, slot * v * sizeof(std::uint32_t), v * sizeof(std::uint32_t),
+                             bytes + v * sizeof(float));
+        q.enqueueWriteBuffer(p.periods, CL_FALSE, slot * v, v, bytes + v * 8);
+        q.enqueueWriteBuffer(p.slot_periodic, CL_TRUE, slot, 1, bytes + v * 9);
+    } catch (const cl::Error& e) {
+        cl_util::rethrow(e, "writing a brick into its pool");
+    }
+}
+
 }  // namespace fracvol

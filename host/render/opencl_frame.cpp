@@ -101,6 +101,17 @@ void OpenClBackend::enqueueTile(const Tile& tile, int pool_id, const std::vector
     f.pending.push_back(std::move(t));
 }
 
+bool OpenClBackend::tileReady() {
+    DeviceFrame& f = s_->frame;
+    if (f.pending.empty()) return true;
+    try {
+        s_->queue.flush();  // submitted, so that it completes without a wait
+        return f.pending.front()->read.getInfo<CL_EVENT_COMMAND_EXECUTION_STATUS>() <= CL_COMPLETE;
+    } catch (const cl::Error& e) {
+        cl_util::rethrow(e, "kernel fv_render (its status)");
+    }
+}
+
 TileCounts OpenClBackend::takeTile() {
     DeviceFrame& f = s_->frame;
     if (f.pending.empty()) throw RuntimeError("takeTile: no tile is pending");
@@ -128,7 +139,7 @@ TileCounts OpenClBackend::takeTile() {
     return out;
 }
 
-std::uint64_t OpenClBackend::finishFrame(Image& out) {
+std::uint64_t OpenClBackend::finishFrame(Image& out, std::vector<std::uint8_t>* touched_flags) {
     DeviceFrame& f = s_->frame;
     if (!f.active) throw RuntimeError("finishFrame: no frame has begun");
     if (!f.pending.empty()) throw RuntimeError("finishFrame: tiles are pending (takeTile)");
@@ -150,7 +161,11 @@ std::uint64_t OpenClBackend::finishFrame(Image& out) {
     if (status & FV_STATUS_WRONG_MARCH)
         throw RuntimeError("render: the ray caster was built for another march than the frame's (FV_MARCH)");
     std::uint64_t bricks_touched = 0;
-    for (std::size_t b = 0; b < touched.size(); ++b) bricks_touched += (touched[b] | f.touched_union[b]) ? 1 : 0;
+    for (std::size_t b = 0; b < touched.size(); ++b) {
+        touched[b] = (touched[b] | f.touched_union[b]) ? 1 : 0;
+        bricks_touched += touched[b];
+    }
+    if (touched_flags) *touched_flags = std::move(touched);
     out.width = f.params.width;
     out.height = f.params.height;
     out.rgba.resize(pixels * 4);

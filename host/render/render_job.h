@@ -1,6 +1,7 @@
 #pragma once
 // One render of a scene: make the lattice, render the frame, collect figures.
 #include <cstdint>
+#include <functional>
 #include <memory>
 #include <string>
 
@@ -34,11 +35,18 @@ std::unique_ptr<RenderBackend> makeBackend(const std::string& backend, const std
 // in render_job.cpp) need more than half of host_bytes.
 void checkFrameFitsMemory(int width, int height, std::uint64_t host_bytes);
 
+// What renders the frame on the nodes: distrib::renderOnNodes (virtual nodes) by default, or the
+// MPI ranks (host/mpi/rank_render.h), with renderOnNodes' arguments.
+using NodesRenderer = std::function<distrib::ClusterReport(
+    RenderBackend&, const distrib::ClusterConfig&, const FvFractalParams&, const FvRenderParams&,
+    const std::vector<FvLutEntry>&, const std::vector<float4>&, Image&, const distrib::PhaseProgress&,
+    const distrib::PhaseProgress&)>;
+
 // Configures the bricks and refuses what does not fit (checkFrameFitsMemory, checkClusterConfig)
-// before making anything, then renders on config.nodes nodes (distrib::renderOnNodes);
-// show_progress: draw progress bars on stderr.
+// before making anything, then renders on config.nodes nodes (`renderer`, renderOnNodes when
+// empty); show_progress: draw progress bars on stderr.
 RenderResult renderScene(const Scene& scene, RenderBackend& backend, bool show_progress,
-                         const distrib::ClusterConfig& config = {});
+                         const distrib::ClusterConfig& config = {}, const NodesRenderer& renderer = {});
 
 // "768x768 in 1.97 s (set-up 0.71 s of which kernel builds 0.05 s, bricks 0.50 s, frame 0.58 s, output
 // 0.13 s) on DEVICE (kernel path avx512): 589824 rays, ..."; set-up is the rest of the wall time

@@ -1,0 +1,46 @@
+#pragma once
+// MPI for one process of `mpirun -np P fracvol render --mpi`: initialised on construction and
+// finalised on destruction; errors return codes (MPI_ERRORS_RETURN) instead of aborting, so that
+// each becomes a RuntimeError naming the call and MPI's own words for the code.
+#include <string>
+
+#include <mpi.h>
+
+namespace fracvol::mpi {
+
+// RuntimeError "CALL: MPI's error string" unless rc is MPI_SUCCESS.
+void check(int rc, const char* call);
+
+class Session {
+public:
+    Session(int* argc, char*** argv);
+    ~Session();
+    Session(const Session&) = delete;
+    Session& operator=(const Session&) = delete;
+
+    int rank() const { return rank_; }
+    int size() const { return size_; }
+    // Ranks of this job on this host (this one included) and this one's index among them.
+    int localRanks() const { return local_size_; }
+    int localRank() const { return local_rank_; }
+    MPI_Comm comm() const { return MPI_COMM_WORLD; }
+    // A second communicator for what is not a node's message (the end of the tiles, the reports),
+    // so that polling for messages never takes one of those.
+    MPI_Comm control() const { return control_; }
+
+    // Ends the whole job with exit code `code` (MPI_Abort): for a rank that found another gone,
+    // so that none is left waiting.
+    [[noreturn]] void abort(int code) const;
+
+private:
+    int rank_ = 0, size_ = 1, local_size_ = 1, local_rank_ = 0;
+    MPI_Comm control_ = MPI_COMM_NULL;
+};
+
+// Cores this rank's OpenCL device may use: `requested` when > 0, else POCL_CPU_MAX_CU_NUM when
+// the user set it, else the host's cores shared among its ranks (at least 1). Sets
+// POCL_CPU_MAX_CU_NUM (PoCL's worker threads) to it before any device is made, so that P ranks on
+// one host do not each start a thread per core; returns the count.
+int pinDeviceThreads(const Session& session, int requested);
+
+}  // namespace fracvol::mpi

@@ -1,0 +1,698 @@
+#include "host/mpi/rank_render.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cstring>
+#include <map>
+#include <optional>
+#include <stdexcept>
+
+#include <nlohmann/json.hpp>
+#include <unistd.h>
+
+#include "host/common/error.h"
+#include "host/distrib/frame_plan.h"
+#include "host/distrib/lru_slots.h"
+#include "host/distrib/owner.h"
+#include "host/distrib/scheduler.h"
+#include "host/mpi/rank_link.h"
+#include "host/render/brick_pool.h"
+#include "topology/generators.h"
+
+namespace fracvol::mpi {
+
+namespace {
+
+using distrib::MessageKind;
+using Clock = std::chrono::steady_clock;
+double secondsSince(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
+
+// Bricks produced per call, as the in-process nodes do (vsm.cpp): enough to fill the device.
+constexpr int kProduceBatch = 32;
+// A tile's pixels in a tile-result message: rgba and depth, as the in-process nodes count them.
+constexpr std::size_t kPixelBytes = 5 * sizeof(float);
+// The reports after the frame go outside the counted messages (Session::control).
+constexpr int kReportTag = 100;
+constexpr std::uint32_t kNoTile = 0xffffffffu;
+
+template <typename T>
+std::vector<std::uint8_t> bytesOf(const std::vector<T>& v) {
+    std::vector<std::uint8_t> out(v.size() * sizeof(T));
+    if (!v.empty()) std::memcpy(out.data(), v.data(), out.size());
+    return out;
+}
+
+template <typename T>
+std::vector<T> valuesOf(const std::uint8_t* data, std::size_t bytes) {
+    std::vector<T> out(bytes / sizeof(T));
+    if (!out.empty()) std::memcpy(out.data(), data, out.size() * sizeof(T));
+    return out;
+}
+
+std::string hostName() {
+    char name[256] = {};
+    gethostname(name, sizeof name - 1);
+    return name;
+}
+
+// One rank's node: its cache in a pool of its device, the tiles it renders and the messages it
+// answers. Rank 0 also runs the scheduler, makes the skipping tables and assembles the image.
+class RankNode {
+public:
+    RankNode(const Session& session, RenderBackend& backend, const distrib::ClusterConfig& config,
+             const FvFractalParams& fractal, const FvRenderParams& params, const BrickLayout& layout, int slots,
+             const RankOptions& options)
+        : session_(session),
+          backend_(backend),
+          config_(config),
+          fractal_(fractal),
+          params_(params),
+          layout_(layout),
+          rank_(session.rank()),
+          ranks_(session.size()),
+          bricks_(layout.count()),
+          brick_bytes_(distrib::brickBytes(layout)),
+          cell_shift_(distrib::skippingCellShift(params, layout)),
+          slots_(slots),
+          graph_(topology::generate(config.topology, session.size())),
+          link_(session, graph_, options.route_over_topology, options.timeout_s),
+          cache_(bricks_, slots),
+          // one slot beyond the cache: where an owner whose every slot is pinned by its own tile
+          // produces a requested brick to send it
+          pool_(backend.createPool(layout, slots + 1)),
+          brick_iterations_(std::size_t(bricks_), 0) {
+        report_.id = rank_;
+        const distrib::BrickRange own = distrib::ownedBricks(rank_, bricks_, ranks_);
+        own_first_ = own.first;
+        own_end_ = own.end;
+        report_.bricks_owned = std::uint64_t(own.end - own.first);
+        rank_report_.rank = rank_;
+        rank_report_.host = hostName();
+        rank_report_.cores = options.cores;
+    }
+    ~RankNode() {
+        try {
+            backend_.releasePool(pool_);
+        } catch (...) {
+        }
+    }
+    RankNode(const RankNode&) = delete;
+    RankNode& operator=(const RankNode&) = delete;
+
+    // Each rank produces its own block; the min/max goes to rank 0, the tables come back.
+    FrameSkipping start(const std::vector<FvLutEntry>& lut, const distrib::PhaseProgress& progress) {
+        std::vector<float> minmax;  // of the block, brick by brick
+        for (int first = own_first_; first < own_end_; first += kProduceBatch) {
+            std::vector<int> batch;
+            for (int b = first; b < std::min(own_end_, first + kProduceBatch); ++b) batch.push_back(b);
+            const ProducedBricks made = produce(batch, false, nullptr);
+            minmax.insert(minmax.end(), made.cell_minmax.begin(), made.cell_minmax.end());
+            if (progress) progress(double(first + int(batch.size()) - own_first_) / std::max(1, own_end_ - own_first_));
+        }
+        report_.start_produced = report_.produced;
+        if (rank_ != 0) {
+            link_.send(MessageKind::kCellMinMax, 0, std::uint32_t(own_end_ - own_first_), bytesOf(minmax));
+            link_.wait([&] { return tables_.has_value(); }, handler(), "the skipping tables", [] { return 0; });
+            return std::move(*tables_);
+        }
+        BrickCellMinMax cells = distrib::frameCellMinMax(params_, layout_);
+        addCells(cells, 0, minmax);
+        link_.wait([&] { return int(gathered_.size()) == ranks_ - 1; }, handler(), "the bricks' cell min/max",
+                   [&] { return firstSilent(gathered_); });
+        for (auto& [from, values] : gathered_) addCells(cells, from, values);
+        gathered_.clear();
+        FrameSkipping skipping = distrib::frameSkipping(params_, layout_, cells, lut);
+        std::vector<std::uint8_t> tables = skipping.occupancy;
+        const std::vector<std::uint8_t> masks = bytesOf(skipping.sub_masks);
+        tables.insert(tables.end(), masks.begin(), masks.end());
+        for (int r = 1; r < ranks_; ++r)
+            link_.send(MessageKind::kSkipTables, r, std::uint32_t(skipping.occupancy.size()), tables);
+        return skipping;
+    }
+
+    // The tiles, handed out by rank 0's scheduler; returns the indices this rank rendered.
+    void renderTiles(const distrib::TilePlan& plan, const distrib::PhaseProgress& progress) {
+        plan_ = &plan;
+        const int tiles_x = (params_.width + config_.tile - 1) / config_.tile;
+        const int tiles_y = (params_.height + config_.tile - 1) / config_.tile;
+        if (rank_ == 0) scheduler_.emplace(config_.schedule, tiles_x, tiles_y, ranks_);
+        progress_ = progress;
+        int pending = -1;  // the tile on the device, not yet taken
+        for (;;) {
+            const int index = nextTile();
+            if (index < 0) break;
+            fetch(plan.tile_bricks[index]);
+            if (pending >= 0) take(pending);
+            backend_.enqueueTile(plan.tiles[index], pool_, cache_.pageTable());
+            cache_.unpinAll();
+            pending = index;
+        }
+        if (pending >= 0) take(pending);
+        // the end: once every rank has asked for a tile and got none, no brick request is left
+        // anywhere (a rank asks for its next tile only with its bricks in), so all may stop
+        // answering; until then each goes on serving the others
+        MPI_Request barrier;
+        check(MPI_Ibarrier(session_.control(), &barrier), "MPI_Ibarrier");
+        link_.wait(
+            [&] {
+                int done = 0;
+                check(MPI_Test(&barrier, &done, MPI_STATUS_IGNORE), "MPI_Test (the end of the tiles)");
+                return done != 0;
+            },
+            handler(), "the other ranks to finish their tiles", [&] { return rank_ == 0 ? 1 : 0; });
+    }
+
+    // The tiles' pixels on rank 0, in `out` (a rank's own image holds its own tiles).
+    void gatherImage(Image& out) {
+        touched_count_ = backend_.finishFrame(out, &touched_);
+        if (rank_ != 0) {
+            const int width = out.width;
+            for (int index : my_tiles_) {
+                const Tile& t = plan_->tiles[index];
+                std::vector<std::uint8_t> pixels(std::size_t(t.width) * t.height * kPixelBytes);
+                std::uint8_t* p = pixels.data();
+                for (int y = t.y; y < t.y + t.height; ++y) {
+                    std::memcpy(p, &out.rgba[(std::size_t(y) * width + t.x) * 4], std::size_t(t.width) * 16);
+                    p += std::size_t(t.width) * 16;
+                }
+                for (int y = t.y; y < t.y + t.height; ++y) {
+                    std::memcpy(p, &out.depth[std::size_t(y) * width + t.x], std::size_t(t.width) * 4);
+                    p += std::size_t(t.width) * 4;
+                }
+                link_.send(MessageKind::kTileResult, 0, std::uint32_t(index), std::move(pixels));
+            }
+            return;
+        }
+        image_ = &out;
+        const int expected = static_cast<int>(plan_->tiles.size() - my_tiles_.size());
+        link_.wait([&] { return results_ == expected; }, handler(), "the tiles' pixels",
+                   [&] { return firstRankMissingResults(); });
+    }
+
+    // Each rank's counts, its messages and its bricks touched, to rank 0 (outside the counted
+    // messages); on rank 0 the whole run's report.
+    distrib::ClusterReport finish(const distrib::TilePlan& plan, double real_s, double start_s, double frame_s) {
+        rank_report_.messages_sent = link_.counters().messages_sent;
+        rank_report_.bytes_sent = link_.counters().bytes_sent;
+        rank_report_.messages_received = link_.counters().messages_received;
+        rank_report_.bytes_received = link_.counters().bytes_received;
+        rank_report_.messages_forwarded = link_.counters().messages_forwarded;
+        rank_report_.wait_s = link_.counters().wait_s;
+        rank_report_.busy_s = rank_report_.kernel_s + rank_report_.produce_s;
+        rank_report_.real_s = real_s;
+        report_.real_s = real_s;
+        nlohmann::json mine = reportJson();
+        if (rank_ != 0) {
+            const std::vector<std::uint8_t> bytes = nlohmann::json::to_cbor(mine);
+            MPI_Request request;
+            check(MPI_Isend(bytes.data(), static_cast<int>(bytes.size()), MPI_BYTE, 0, kReportTag, session_.control(),
+                            &request),
+                  "MPI_Isend (the report)");
+            link_.wait(
+                [&] {
+                    int done = 0;
+                    check(MPI_Test(&request, &done, MPI_STATUS_IGNORE), "MPI_Test (the report)");
+                    return done != 0;
+                },
+                handler(), "rank 0 to take its report", [] { return 0; });
+            link_.flush(handler());
+            distrib::ClusterReport r;
+            r.nodes.push_back(report_);
+            r.ranks.push_back(rank_report_);
+            return r;
+        }
+        std::vector<nlohmann::json> all(static_cast<std::size_t>(ranks_));
+        all[0] = std::move(mine);
+        for (int got = 1; got < ranks_; ++got) {
+            int flag = 0;
+            MPI_Status status;
+            link_.wait(
+                [&] {
+                    check(MPI_Iprobe(MPI_ANY_SOURCE, kReportTag, session_.control(), &flag, &status), "MPI_Iprobe");
+                    return flag != 0;
+                },
+                handler(), "the ranks' reports", [&] {
+                    for (int r = 1; r < ranks_; ++r)
+                        if (all[r].is_null()) return r;
+                    return 0;
+                });
+            int count = 0;
+            MPI_Get_count(&status, MPI_BYTE, &count);
+            std::vector<std::uint8_t> bytes(static_cast<std::size_t>(count));
+            check(MPI_Recv(bytes.data(), count, MPI_BYTE, status.MPI_SOURCE, kReportTag, session_.control(),
+                           MPI_STATUS_IGNORE),
+                  "MPI_Recv (a report)");
+            all[std::size_t(status.MPI_SOURCE)] = nlohmann::json::from_cbor(bytes);
+        }
+        link_.flush(handler());
+        return combine(all, plan, start_s, frame_s);
+    }
+
+private:
+    RankLink::Handler handler() {
+        return [this](Envelope&& e) { handle(std::move(e)); };
+    }
+
+    void handle(Envelope&& e) {
+        switch (e.kind) {
+            case MessageKind::kBrickRequest: serve(e.from, static_cast<int>(e.id)); break;
+            case MessageKind::kBrickReply: replies_[static_cast<int>(e.id)] = std::move(e.payload); break;
+            case MessageKind::kTileRequest: assign(e.from); break;
+            case MessageKind::kTileAssignment: assignment_ = e.id == kNoTile ? -1 : static_cast<int>(e.id); break;
+            case MessageKind::kCellMinMax: gathered_[e.from] = valuesOf<float>(e.payload.data(), e.payload.size()); break;
+            case MessageKind::kSkipTables: {
+                if (e.id > e.payload.size()) throw RuntimeError("rank 0 sent skipping tables that do not add up");
+                FrameSkipping s;
+                s.occupancy.assign(e.payload.begin(), e.payload.begin() + e.id);
+                s.sub_masks = valuesOf<std::uint32_t>(e.payload.data() + e.id, e.payload.size() - e.id);
+                tables_ = std::move(s);
+                break;
+            }
+            case MessageKind::kTileResult: placeTile(static_cast<int>(e.id), e.payload); break;
+            case MessageKind::kBrickDelivery:
+                throw RuntimeError("rank " + std::to_string(e.from) + " delivered a brick; MPI ranks start statically");
+        }
+    }
+
+    // Makes bricks in this rank's cache from the fractal; `pin`: the current tile's. `scratch`
+    // not null: the bricks into that slot instead, outside the cache (one at a time).
+    ProducedBricks produce(const std::vector<int>& batch, bool pin, const int* scratch) {
+        const auto t0 = Clock::now();
+        std::vector<BrickPlacement> placements;
+        for (int b : batch) {
+            if (scratch) {
+                placements.push_back({b, *scratch});
+                continue;
+            }
+            const distrib::LruSlots::Placement p = cache_.insert(b);
+            if (p.evicted >= 0) report_.evictions++;
+            if (pin) cache_.pin(b);
+            placements.push_back({b, p.slot});
+        }
+        ProducedBricks made = backend_.produceFractalBricks(fractal_, pool_, placements, cell_shift_);
+        for (std::size_t k = 0; k < batch.size(); ++k) brick_iterations_[batch[k]] = made.brick_iterations[k];
+        report_.produced += batch.size();
+        rank_report_.produced += batch.size();
+        rank_report_.produce_s += secondsSince(t0);
+        return made;
+    }
+
+    void addCells(BrickCellMinMax& cells, int from, const std::vector<float>& values) {
+        const distrib::BrickRange range = distrib::ownedBricks(from, bricks_, ranks_);
+        const std::size_t per = std::size_t(distrib::cellMinMaxBytes(params_, layout_) / sizeof(float));
+        if (values.size() != per * std::size_t(range.end - range.first))
+            throw RuntimeError("rank " + std::to_string(from) + " sent the cell min/max of " +
+                               std::to_string(values.size() / std::max<std::size_t>(1, per)) + " bricks, not " +
+                               std::to_string(range.end - range.first));
+        for (int b = range.first; b < range.end; ++b) cells.add(b, values.data() + per * std::size_t(b - range.first));
+    }
+
+    int firstSilent(const std::map<int, std::vector<float>>& heard) const {
+        for (int r = 1; r < ranks_; ++r)
+            if (!heard.count(r)) return r;
+        return 0;
+    }
+
+    // An owner answering a request: from its cache, or produced again (central storage).
+    void serve(int from, int b) {
+        if (b < 0 || b >= bricks_ || distrib::ownerOf(b, bricks_, ranks_) != rank_)
+            throw RuntimeError("rank " + std::to_string(from) + " asked rank " + std::to_string(rank_) +
+                               " for brick " + std::to_string(b) + ", which it does not own");
+        int slot = cache_.slotOf(b);
+        if (slot >= 0) {
+            cache_.touch(b);
+        } else {
+            const bool room = cache_.residentCount() < cache_.slots() || !everySlotPinned();
+            const int scratch = slots_;
+            produce({b}, false, room ? nullptr : &scratch);
+            slot = room ? cache_.slotOf(b) : scratch;
+        }
+        report_.served++;
+        rank_report_.bricks_served++;
+        link_.send(MessageKind::kBrickReply, from, std::uint32_t(b), backend_.readBrick(pool_, slot));
+    }
+
+    bool everySlotPinned() const {
+        for (int s = 0; s < cache_.slots(); ++s)
+            if (!cache_.isPinned(cache_.brickIn(s))) return false;
+        return true;
+    }
+
+    // Rank 0's scheduler, for rank `from`.
+    void assign(int from) {
+        if (!scheduler_) throw RuntimeError("rank " + std::to_string(from) + " asked rank " + std::to_string(rank_) +
+                                            " for a tile; rank 0 hands them out");
+        const int index = scheduler_->next(from);
+        if (index >= 0) {
+            countAssigned();
+            assigned_to_[index] = from;
+        }
+        link_.send(MessageKind::kTileAssignment, from, index < 0 ? kNoTile : std::uint32_t(index), {});
+    }
+
+    void countAssigned() {
+        ++assigned_;
+        if (progress_) progress_(double(assigned_) / double(plan_->tiles.size()));
+    }
+
+    int nextTile() {
+        if (rank_ == 0) {
+            const int index = scheduler_->next(0);
+            if (index >= 0) countAssigned();
+            return index;
+        }
+        assignment_.reset();
+        link_.send(MessageKind::kTileRequest, 0, 0, {});
+        link_.wait([&] { return assignment_.has_value(); }, handler(), "a tile", [] { return 0; });
+        return *assignment_;
+    }
+
+    // Every brick of a tile resident and pinned: requests to the owners first, then this rank's
+    // own bricks produced meanwhile, then the replies written into their slots; the cache changes
+    // in the in-process nodes' order (vsm.cpp), so static schedules count the same messages.
+    void fetch(const std::vector<int>& bricks) {
+        std::vector<int> own;
+        std::map<int, int> awaited;  // brick -> slot
+        for (int b : bricks) {
+            report_.bricks_requested++;
+            if (cache_.slotOf(b) >= 0) {
+                report_.hits++;
+                cache_.touch(b);
+                cache_.pin(b);
+                continue;
+            }
+            report_.misses++;
+            const int owner = distrib::ownerOf(b, bricks_, ranks_);
+            if (owner == rank_) {
+                own.push_back(b);
+                continue;
+            }
+            const distrib::LruSlots::Placement p = cache_.insert(b);
+            if (p.evicted >= 0) report_.evictions++;
+            cache_.pin(b);
+            awaited[b] = p.slot;
+            link_.send(MessageKind::kBrickRequest, owner, std::uint32_t(b), {});
+        }
+        for (std::size_t first = 0; first < own.size(); first += kProduceBatch)
+            produce(std::vector<int>(own.begin() + first, own.begin() + std::min(own.size(), first + kProduceBatch)),
+                    true, nullptr);
+        while (!awaited.empty()) {
+            link_.wait([&] { return !replies_.empty(); }, handler(), "a brick",
+                       [&] { return distrib::ownerOf(awaited.begin()->first, bricks_, ranks_); });
+            for (auto it = replies_.begin(); it != replies_.end();) {
+                const auto slot = awaited.find(it->first);
+                if (slot == awaited.end())
+                    throw RuntimeError("rank " + std::to_string(rank_) + " got brick " + std::to_string(it->first) +
+                                       ", which it did not ask for");
+                backend_.writeBrick(pool_, slot->second, it->second.data(), it->second.size());
+                rank_report_.bricks_fetched++;
+                awaited.erase(slot);
+                it = replies_.erase(it);
+            }
+        }
+    }
+
+    // The oldest tile's counts, answering messages while the device renders it.
+    void take(int index) {
+        link_.wait([&] { return backend_.tileReady(); }, handler(), "its own device", [&] { return rank_; });
+        const TileCounts c = backend_.takeTile();
+        const Tile& tile = plan_->tiles[index];
+        distrib::WorkCounts w;
+        w.rays = std::uint64_t(tile.width) * tile.height;
+        w.samples = c.samples;
+        w.skipped = c.skipped;
+        w.cells = c.cells;
+        report_.tiles++;
+        report_.work.rays += w.rays;
+        report_.work.samples += w.samples;
+        report_.work.skipped += w.skipped;
+        report_.work.cells += w.cells;
+        rank_report_.tiles++;
+        rank_report_.samples += w.samples;
+        rank_report_.kernel_s += c.seconds;
+        my_tiles_.push_back(index);
+        tile_counts_.push_back({index, w, c.seconds});
+    }
+
+    void placeTile(int index, const std::vector<std::uint8_t>& pixels) {
+        if (!image_ || index < 0 || index >= int(plan_->tiles.size()))
+            throw RuntimeError("rank 0 got pixels of tile " + std::to_string(index) + " it cannot place");
+        const Tile& t = plan_->tiles[index];
+        if (pixels.size() != std::size_t(t.width) * t.height * kPixelBytes)
+            throw RuntimeError("rank 0 got " + std::to_string(pixels.size()) + " bytes for tile " +
+                               std::to_string(index));
+        const int width = image_->width;
+        const std::uint8_t* p = pixels.data();
+        for (int y = t.y; y < t.y + t.height; ++y) {
+            std::memcpy(&image_->rgba[(std::size_t(y) * width + t.x) * 4], p, std::size_t(t.width) * 16);
+            p += std::size_t(t.width) * 16;
+        }
+        for (int y = t.y; y < t.y + t.height; ++y) {
+            std::memcpy(&image_->depth[std::size_t(y) * width + t.x], p, std::size_t(t.width) * 4);
+            p += std::size_t(t.width) * 4;
+        }
+        results_++;
+        result_from_.push_back(index);
+    }
+
+    // The lowest rank whose tiles' pixels have not all arrived.
+    int firstRankMissingResults() const {
+        std::vector<std::uint8_t> got(plan_->tiles.size(), 0);
+        for (int index : result_from_) got[std::size_t(index)] = 1;
+        int lowest = ranks_;
+        for (const auto& [index, rank] : assigned_to_)
+            if (!got[std::size_t(index)]) lowest = std::min(lowest, rank);
+        return lowest == ranks_ ? 0 : lowest;
+    }
+
+    nlohmann::json reportJson() const {
+        nlohmann::json j;
+        const distrib::NodeReport& n = report_;
+        j["node"] = {n.tiles, n.work.rays, n.work.samples, n.work.skipped, n.work.cells, n.bricks_owned,
+                     n.bricks_requested, n.hits, n.misses, n.evictions, n.produced, n.start_produced, n.served,
+                     n.real_s};
+        const distrib::RankReport& r = rank_report_;
+        j["rank"] = {r.host, r.cores, r.tiles, r.samples, r.bricks_fetched, r.bricks_served, r.produced,
+                     r.messages_sent, r.bytes_sent, r.messages_received, r.bytes_received, r.messages_forwarded,
+                     r.kernel_s, r.produce_s, r.busy_s, r.wait_s, r.real_s};
+        nlohmann::json sent = nlohmann::json::array();
+        for (const SentRecord& s : link_.sent()) sent.push_back({s.kind, s.to, s.payload_bytes});
+        j["sent"] = std::move(sent);
+        nlohmann::json tiles = nlohmann::json::array();
+        for (const TileRecord& t : tile_counts_)
+            tiles.push_back({t.index, t.work.samples, t.work.skipped, t.work.cells, t.seconds});
+        j["tiles"] = std::move(tiles);
+        nlohmann::json its = nlohmann::json::array();
+        for (int b = 0; b < bricks_; ++b)
+            if (brick_iterations_[b]) its.push_back({b, brick_iterations_[b]});
+        j["iterations"] = std::move(its);
+        j["touched"] = nlohmann::json::binary(touched_);
+        return j;
+    }
+
+    distrib::ClusterReport combine(const std::vector<nlohmann::json>& all, const distrib::TilePlan& plan,
+                                   double start_s, double frame_s) {
+        distrib::ClusterReport r;
+        r.config = config_;
+        r.config.nodes = ranks_;
+        r.bricks = bricks_;
+        r.brick_bytes = brick_bytes_;
+        r.slots = slots_;
+        r.tiles = static_cast<int>(plan.tiles.size());
+        r.route_over_topology = link_route_;
+        distrib::FrameTrace& trace = r.trace;
+        trace.width = params_.width;
+        trace.height = params_.height;
+        trace.tile = config_.tile;
+        trace.bricks = bricks_;
+        trace.brick_bytes = brick_bytes_;
+        trace.tiles.assign(plan.tiles.size(), {});
+        trace.tile_bricks = plan.tile_bricks;
+        trace.brick_iterations.assign(std::size_t(bricks_), 0);
+        trace.cell_minmax_bytes = distrib::cellMinMaxBytes(params_, layout_);
+        trace.skip_table_bytes = skip_table_bytes_;
+        distrib::countNeeds(r, plan.tile_bricks, bricks_);
+        distrib::Traffic traffic(graph_);
+        std::vector<std::uint8_t> touched(std::size_t(bricks_), 0);
+        for (int rank = 0; rank < ranks_; ++rank) {
+            const nlohmann::json& j = all[std::size_t(rank)];
+            const auto& n = j.at("node");
+            distrib::NodeReport node;
+            node.id = rank;
+            node.tiles = n[0];
+            node.work.rays = n[1];
+            node.work.samples = n[2];
+            node.work.skipped = n[3];
+            node.work.cells = n[4];
+            node.bricks_owned = n[5];
+            node.bricks_requested = n[6];
+            node.hits = n[7];
+            node.misses = n[8];
+            node.evictions = n[9];
+            node.produced = n[10];
+            node.start_produced = n[11];
+            node.served = n[12];
+            node.real_s = n[13];
+            r.nodes.push_back(node);
+            const auto& k = j.at("rank");
+            distrib::RankReport rr;
+            rr.rank = rank;
+            rr.host = k[0];
+            rr.cores = k[1];
+            rr.tiles = k[2];
+            rr.samples = k[3];
+            rr.bricks_fetched = k[4];
+            rr.bricks_served = k[5];
+            rr.produced = k[6];
+            rr.messages_sent = k[7];
+            rr.bytes_sent = k[8];
+            rr.messages_received = k[9];
+            rr.bytes_received = k[10];
+            rr.messages_forwarded = k[11];
+            rr.kernel_s = k[12];
+            rr.produce_s = k[13];
+            rr.busy_s = k[14];
+            rr.wait_s = k[15];
+            rr.real_s = k[16];
+            r.ranks.push_back(rr);
+            r.kernel_real_s += rr.kernel_s;
+            for (const auto& s : j.at("sent"))
+                traffic.send({static_cast<MessageKind>(s[0].get<std::uint32_t>()), rank, s[1].get<int>(),
+                              s[2].get<std::uint64_t>()});
+            for (const auto& t : j.at("tiles")) {
+                const int index = t[0];
+                distrib::WorkCounts w;
+                w.rays = std::uint64_t(plan.tiles[index].width) * plan.tiles[index].height;
+                w.samples = t[1];
+                w.skipped = t[2];
+                w.cells = t[3];
+                trace.tiles[std::size_t(index)] = w;
+                r.tile_counts.push_back(w);
+                r.tile_seconds.push_back(t[4]);
+            }
+            for (const auto& it : j.at("iterations")) {
+                const std::uint64_t its = it[1];
+                trace.brick_iterations[it[0].get<std::size_t>()] = its;
+                r.iterations += its;
+            }
+            const auto& flags = j.at("touched").get_binary();
+            for (std::size_t b = 0; b < std::min(flags.size(), touched.size()); ++b) touched[b] |= flags[b];
+        }
+        r.bricks_touched = std::uint64_t(std::count(touched.begin(), touched.end(), 1));
+        for (distrib::NodeReport& node : r.nodes) node.traffic = traffic.nodes()[std::size_t(node.id)];
+        r.messages = traffic.totalMessages();
+        r.bytes = traffic.totalBytes();
+        r.hop_bytes = traffic.totalHopBytes();
+        r.kinds = traffic.kinds();
+        r.links = traffic.links();
+        r.produce_real_s = start_s;
+        r.frame_real_s = frame_s;
+        // what the in-process nodes predict for the same run: simulated times, and the traffic to
+        // compare with the real one
+        const distrib::ClusterReport predicted = distrib::simulateOnNodes(r.config, trace);
+        r.predicted_messages = predicted.messages;
+        r.predicted_bytes = predicted.bytes;
+        r.predicted_kinds = predicted.kinds;
+        r.makespan_s = predicted.makespan_s;
+        r.efficiency = predicted.efficiency;
+        r.imbalance = predicted.imbalance;
+        r.comm_share = predicted.comm_share;
+        r.tiles_start_s = predicted.tiles_start_s;
+        r.tile_efficiency = predicted.tile_efficiency;
+        r.tile_imbalance = predicted.tile_imbalance;
+        r.start_imbalance = predicted.start_imbalance;
+        for (std::size_t n = 0; n < r.nodes.size(); ++n) {
+            r.nodes[n].render_s = predicted.nodes[n].render_s;
+            r.nodes[n].produce_s = predicted.nodes[n].produce_s;
+            r.nodes[n].start_produce_s = predicted.nodes[n].start_produce_s;
+            r.nodes[n].wait_s = predicted.nodes[n].wait_s;
+            r.nodes[n].finish_s = predicted.nodes[n].finish_s;
+        }
+        return r;
+    }
+
+public:
+    void setSkipTableBytes(std::uint64_t bytes) { skip_table_bytes_ = bytes; }
+    void setRoute(bool route) { link_route_ = route; }
+
+private:
+    struct TileRecord {
+        int index;
+        distrib::WorkCounts work;
+        double seconds;
+    };
+
+    const Session& session_;
+    RenderBackend& backend_;
+    const distrib::ClusterConfig& config_;
+    const FvFractalParams& fractal_;
+    const FvRenderParams& params_;
+    const BrickLayout& layout_;
+    int rank_, ranks_, bricks_;
+    std::uint64_t brick_bytes_;
+    int cell_shift_;
+    int slots_;
+    topology::Graph graph_;
+    RankLink link_;
+    distrib::LruSlots cache_;
+    int pool_;
+    int own_first_ = 0, own_end_ = 0;
+    std::vector<std::uint64_t> brick_iterations_;
+    distrib::NodeReport report_;
+    distrib::RankReport rank_report_;
+    // what messages bring
+    std::map<int, std::vector<std::uint8_t>> replies_;
+    std::optional<int> assignment_;
+    std::map<int, std::vector<float>> gathered_;
+    std::optional<FrameSkipping> tables_;
+    // the frame
+    const distrib::TilePlan* plan_ = nullptr;
+    std::optional<distrib::TileScheduler> scheduler_;
+    distrib::PhaseProgress progress_;
+    int assigned_ = 0;
+    std::map<int, int> assigned_to_;  // rank 0: tile -> the rank it went to
+    std::vector<int> my_tiles_;
+    std::vector<TileRecord> tile_counts_;
+    Image* image_ = nullptr;
+    int results_ = 0;
+    std::vector<int> result_from_;
+    std::vector<std::uint8_t> touched_;
+    std::uint64_t touched_count_ = 0;
+    std::uint64_t skip_table_bytes_ = 0;
+    bool link_route_ = false;
+};
+
+}  // namespace
+
+distrib::ClusterReport renderOnRanks(const Session& session, RenderBackend& backend,
+                                     const distrib::ClusterConfig& config_in, const FvFractalParams& fractal,
+                                     const FvRenderParams& params, const std::vector<FvLutEntry>& lut,
+                                     const std::vector<float4>& palette, Image& out, const RankOptions& options,
+                                     const distrib::PhaseProgress& produce_progress,
+                                     const distrib::PhaseProgress& frame_progress) {
+    const auto t0 = Clock::now();
+    distrib::ClusterConfig config = config_in;
+    config.nodes = session.size();
+    const BrickLayout layout = brickLayout({params.dims_x, params.dims_y, params.dims_z}, backend.brickSize());
+    distrib::checkClusterConfig(config, layout, backend.memory());
+    const int slots = distrib::cacheSlots(config, layout, backend.memory());
+    backend.prepareKernels(params);
+    RankNode node(session, backend, config, fractal, params, layout, slots, options);
+    node.setRoute(options.route_over_topology);
+
+    const auto t_start = Clock::now();
+    const FrameSkipping skipping = node.start(lut, produce_progress);
+    const double start_s = secondsSince(t_start);
+    node.setSkipTableBytes(distrib::skipTableBytes(skipping));
+
+    const auto t_frame = Clock::now();
+    const distrib::TilePlan plan = distrib::planTiles(params, layout, skipping, config.tile);
+    distrib::checkTilesFit(slots, distrib::brickBytes(layout), plan.tiles, plan.tile_bricks);
+    backend.beginFrame(params, lut, palette, skipping);
+    node.renderTiles(plan, frame_progress);
+    node.gatherImage(out);
+    const double frame_s = secondsSince(t_frame);
+    return node.finish(plan, secondsSince(t0), start_s, frame_s);
+}
+
+}  // namespace fracvol::mpi
