@@ -49,5 +49,17 @@ fracvol_test(topology_cli_test LIBS fracvol_topology nlohmann_json::nlohmann_jso
 add_dependencies(topology_cli_test fracvol)
 fracvol_test(simulate_cli_test OPENCL LIBS fracvol_test_support nlohmann_json::nlohmann_json)
 add_dependencies(simulate_cli_test fracvol)
+# The MPI ranks, under mpirun (label "mpi"); a build without MPI registers one test that says so
+# (reported as skipped, never silently absent), and CI builds with -DFRACVOL_MPI=ON.
+if(FRACVOL_HAVE_MPI)
+  fracvol_test(mpi_render_test OPENCL LIBS fracvol_test_support nlohmann_json::nlohmann_json)
+  add_dependencies(mpi_render_test fracvol)
+  target_compile_definitions(mpi_render_test PRIVATE FRACVOL_MPIEXEC="${MPIEXEC_EXECUTABLE}")
+  set_property(DIRECTORY APPEND PROPERTY TEST_PROPERTIES LABELS mpi)
+else()
+  add_test(NAME mpi_render_test_not_built
+           COMMAND sh -c "echo 'the MPI tests did not run: this build has no MPI (install libopenmpi-dev, -DFRACVOL_MPI=ON)'; exit 77")
+  set_tests_properties(mpi_render_test_not_built PROPERTIES SKIP_RETURN_CODE 77 LABELS mpi)
+endif()
 
 add_subdirectory(topology)

@@ -1,7 +1,12 @@
 #include "tests/test_support.h"
 
+#include <sys/wait.h>
+
 #include <cmath>
+#include <cstdio>
 #include <filesystem>
+#include <fstream>
+#include <iterator>
 
 #include "host/image/image_io.h"
 #include "host/render/frame_params.h"
@@ -178,6 +183,23 @@ std::string writeFailureImages(const std::string& name, const Image& a, const Im
     writeImage(name + "_b.exr", b, bg);
     writeImage(name + "_diff.exr", diff, bg);
     return "images written to " + (std::filesystem::current_path() / (name + "_{a,b,diff}.exr")).string();
+}
+
+std::string readFile(const std::string& path) {
+    std::ifstream in(path, std::ios::binary);
+    return {std::istreambuf_iterator<char>(in), {}};
+}
+
+CommandResult runCommand(const std::string& shell_command, const std::string& err_path) {
+    CommandResult r;
+    FILE* p = popen((shell_command + " 2>'" + err_path + "'").c_str(), "r");
+    if (p == nullptr) return r;
+    char buf[4096];
+    while (std::size_t n = fread(buf, 1, sizeof buf, p)) r.out.append(buf, n);
+    const int status = pclose(p);
+    r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+    r.err = readFile(err_path);
+    return r;
 }
 
 }  // namespace fracvol::test

@@ -65,4 +65,14 @@ ImageDiff compareImages(const Image& a, const Image& b, double tolerance);
 // directory and returns a line that says where.
 std::string writeFailureImages(const std::string& name, const Image& a, const Image& b);
 
+// A shell command run to its end: its exit code (-1 when it did not exit normally), its stdout,
+// and its stderr (kept apart, through a file beside the test's scratch files at err_path).
+struct CommandResult {
+    int code = -1;
+    std::string out;
+    std::string err;
+};
+CommandResult runCommand(const std::string& shell_command, const std::string& err_path);
+std::string readFile(const std::string& path);
+
 }  // namespace fracvol::test

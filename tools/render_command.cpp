@@ -144,7 +144,7 @@ std::function<int()> addRenderCommand(CLI::App& app) {
                                                      "the job with exit code 1 (default 30)");
     sub->add_option("--cores-per-rank", o->cores_per_rank, "With --mpi: CPU cores each rank's OpenCL device "
                                                            "uses (default: this host's cores shared among its "
-                                                           "ranks; sets POCL_CPU_MAX_CU_NUM)");
+                                                           "ranks; sets POCL_MAX_PTHREAD_COUNT)");
     return [o] { return run(*o); };
 }
 

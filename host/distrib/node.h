@@ -49,7 +49,13 @@ struct RankReport {
     double kernel_s = 0;   // its tiles' ray-casting kernels
     double produce_s = 0;  // producing bricks (start and on demand)
     double busy_s = 0;     // kernel_s + produce_s
-    double wait_s = 0;     // blocked on messages (tiles, bricks, the start, the end)
+    double wait_s = 0;     // blocked on messages (tiles, bricks, the start, the end), the sum of:
+    double wait_start_s = 0;   // the min/max gathered, the skipping tables
+    double wait_tile_s = 0;    // a tile assignment from rank 0
+    double wait_brick_s = 0;   // bricks from their owners
+    double wait_device_s = 0;  // its own device rendering the previous tile (answering meanwhile)
+    double wait_end_s = 0;     // the other ranks' last tiles, the pixels, the reports
+    double serve_s = 0;        // reading the bricks it served from its device (within the waits)
     double real_s = 0;     // from its start to its report
 };
 

@@ -50,10 +50,12 @@ void Session::abort(int code) const {
 int pinDeviceThreads(const Session& session, int requested) {
     int cores = requested;
     if (cores <= 0) {
-        if (const char* set = std::getenv("POCL_CPU_MAX_CU_NUM"); set && *set) return std::atoi(set);
+        if (const char* set = std::getenv("POCL_MAX_PTHREAD_COUNT"); set && *set) return std::atoi(set);
         const int host = std::max(1, static_cast<int>(std::thread::hardware_concurrency()));
         cores = std::max(1, host / session.localRanks());
     }
+    // PoCL 3.1 (Debian 12) reads the first; later PoCL releases the second
+    setenv("POCL_MAX_PTHREAD_COUNT", std::to_string(cores).c_str(), 1);
     setenv("POCL_CPU_MAX_CU_NUM", std::to_string(cores).c_str(), 1);
     return cores;
 }

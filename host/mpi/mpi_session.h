@@ -37,10 +37,11 @@ private:
     MPI_Comm control_ = MPI_COMM_NULL;
 };
 
-// Cores this rank's OpenCL device may use: `requested` when > 0, else POCL_CPU_MAX_CU_NUM when
-// the user set it, else the host's cores shared among its ranks (at least 1). Sets
-// POCL_CPU_MAX_CU_NUM (PoCL's worker threads) to it before any device is made, so that P ranks on
-// one host do not each start a thread per core; returns the count.
+// Cores this rank's OpenCL device may use: `requested` when > 0, else POCL_MAX_PTHREAD_COUNT when
+// the user set it, else the host's cores shared among its ranks (at least 1). Sets PoCL's worker
+// thread count to it (POCL_MAX_PTHREAD_COUNT, and POCL_CPU_MAX_CU_NUM for later PoCL releases)
+// before any device is made, so that P ranks on one host do not each start a thread per core;
+// returns the count.
 int pinDeviceThreads(const Session& session, int requested);
 
 }  // namespace fracvol::mpi

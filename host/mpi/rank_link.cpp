@@ -9,6 +9,7 @@ namespace fracvol::mpi {
 
 namespace {
 using Clock = std::chrono::steady_clock;
+constexpr int kHeartbeatTag = 200;
 
 // A frame's header: kind, from, to, id (distrib::kMessageHeaderBytes).
 void writeHeader(std::uint8_t* out, std::uint32_t kind, std::uint32_t from, std::uint32_t to, std::uint32_t id) {
@@ -20,17 +21,51 @@ static_assert(distrib::kMessageHeaderBytes == 4 * sizeof(std::uint32_t));
 
 RankLink::RankLink(const Session& session, const topology::Graph& graph, bool route_over_topology, double timeout_s)
     : comm_(session.comm()),
+      control_(session.control()),
       rank_(session.rank()),
       size_(session.size()),
       route_(route_over_topology),
       timeout_s_(timeout_s),
-      routing_(graph) {}
+      routing_(graph),
+      last_heard_(std::size_t(session.size()), Clock::now()),
+      last_beat_(Clock::now()) {}
 
 RankLink::~RankLink() {
     // a send still pending when the rank gives up (an error elsewhere): cancel rather than leak
     for (Outgoing& o : outgoing_) {
         MPI_Cancel(&o.request);
         MPI_Request_free(&o.request);
+    }
+    for (MPI_Request& r : beats_) MPI_Request_free(&r);
+}
+
+void RankLink::heartbeat() {
+    const auto now = Clock::now();
+    if (std::chrono::duration<double>(now - last_beat_).count() < timeout_s_ / 4) return;
+    last_beat_ = now;
+    while (!beats_.empty()) {  // the earlier ones, done by now unless a rank is gone
+        int done = 0;
+        MPI_Test(&beats_.front(), &done, MPI_STATUS_IGNORE);
+        if (!done) break;
+        beats_.pop_front();
+    }
+    for (int r = 0; r < size_; ++r) {
+        if (r == rank_) continue;
+        beats_.push_back(MPI_REQUEST_NULL);
+        check(MPI_Isend(&beat_byte_, 1, MPI_BYTE, r, kHeartbeatTag, control_, &beats_.back()), "MPI_Isend (heartbeat)");
+    }
+}
+
+void RankLink::takeHeartbeats() {
+    for (;;) {
+        int flag = 0;
+        MPI_Status status;
+        check(MPI_Iprobe(MPI_ANY_SOURCE, kHeartbeatTag, control_, &flag, &status), "MPI_Iprobe (heartbeat)");
+        if (!flag) return;
+        char byte = 0;
+        check(MPI_Recv(&byte, 1, MPI_BYTE, status.MPI_SOURCE, kHeartbeatTag, control_, MPI_STATUS_IGNORE),
+              "MPI_Recv (heartbeat)");
+        last_heard_[std::size_t(status.MPI_SOURCE)] = Clock::now();
     }
 }
 
@@ -70,6 +105,7 @@ void RankLink::reap() {
 
 bool RankLink::poll(const Handler& handle) {
     reap();
+    takeHeartbeats();
     bool any = false;
     for (;;) {
         int flag = 0;
@@ -82,6 +118,7 @@ bool RankLink::poll(const Handler& handle) {
         check(MPI_Recv(frame.data(), count, MPI_BYTE, status.MPI_SOURCE, status.MPI_TAG, comm_, MPI_STATUS_IGNORE),
               "MPI_Recv");
         any = true;
+        last_heard_[std::size_t(status.MPI_SOURCE)] = Clock::now();
         if (frame.size() < distrib::kMessageHeaderBytes)
             throw RuntimeError("rank " + std::to_string(status.MPI_SOURCE) + " sent a message of " +
                                std::to_string(count) + " bytes, shorter than a header");
@@ -109,31 +146,32 @@ bool RankLink::poll(const Handler& handle) {
 }
 
 void RankLink::wait(const std::function<bool()>& done, const Handler& handle, const std::string& what,
-                    const std::function<int()>& waited_on) {
+                    const std::function<std::vector<int>()>& waited_on) {
     const auto t0 = Clock::now();
-    auto last = t0;
     int idle = 0;
     while (!done()) {
+        heartbeat();
         if (poll(handle)) {
-            last = Clock::now();
             idle = 0;
             continue;
         }
         if (done()) break;
         const auto now = Clock::now();
-        if (std::chrono::duration<double>(now - last).count() > timeout_s_)
-            throw RuntimeError("rank " + std::to_string(waited_on()) + " stopped answering: rank " +
-                               std::to_string(rank_) + " waited " + std::to_string(int(timeout_s_)) +
-                               " s for " + what + " (--mpi-timeout)");
-        // spin briefly, then yield the core: a rank's device threads may need it
-        if (++idle > 64) std::this_thread::sleep_for(std::chrono::microseconds(idle > 2000 ? 500 : 20));
+        for (int r : waited_on())
+            if (r != rank_ && std::chrono::duration<double>(now - last_heard_[std::size_t(r)]).count() > timeout_s_)
+                throw RuntimeError("rank " + std::to_string(r) + " stopped answering: rank " + std::to_string(rank_) +
+                                   " heard nothing from it for " + std::to_string(int(timeout_s_)) +
+                                   " s while waiting for " + what + " (--mpi-timeout)");
+        // spin briefly, then yield the core: the rank's device threads (its previous tile, bound
+        // to the same core by mpirun) need it more than a poll does
+        if (++idle > 16) std::this_thread::yield();
     }
     counters_.wait_s += std::chrono::duration<double>(Clock::now() - t0).count();
 }
 
 void RankLink::flush(const Handler& handle) {
     wait([&] { reap(); return outgoing_.empty(); }, handle, "its messages to be received",
-         [&] { return outgoing_.empty() ? rank_ : outgoing_.front().dest; });
+         [&] { return outgoing_.empty() ? std::vector<int>{} : std::vector<int>{outgoing_.front().dest}; });
 }
 
 }  // namespace fracvol::mpi

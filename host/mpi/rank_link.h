@@ -5,7 +5,10 @@
 // block (MPI_Isend, buffers kept until done); receiving is polling, so a rank that waits for one
 // message answers every other meanwhile (a brick request while it waits for a reply: no
 // deadlock). Every wait has a deadline: a rank that stops answering ends it with a RuntimeError
-// naming that rank, never a hang.
+// naming that rank, never a hang. A rank is answering while anything arrives from it: besides its
+// messages, every rank sends the others a heartbeat (outside the counted messages, on the
+// session's control communicator) every quarter of the timeout while it waits or produces, so a
+// busy rank is not taken for a dead one, and a rank waiting on a dead one is not blamed for it.
 #include <chrono>
 #include <cstdint>
 #include <deque>
@@ -62,10 +65,13 @@ public:
     // Handles every message that has arrived for this rank, forwards those for others; returns
     // whether there was any.
     bool poll(const Handler& handle);
-    // Polls until done() holds. RuntimeError when no message arrives for the timeout:
-    // "rank R stopped answering (waiting for WHAT)", R from waited_on().
+    // Polls until done() holds. RuntimeError when one of the ranks waited_on() names has sent
+    // nothing for the timeout: "rank R stopped answering: ... waited for WHAT".
     void wait(const std::function<bool()>& done, const Handler& handle, const std::string& what,
-              const std::function<int()>& waited_on);
+              const std::function<std::vector<int>()>& waited_on);
+    // Sends the heartbeat when a quarter of the timeout has passed since the last (between long
+    // pieces of work that do not poll).
+    void heartbeat();
     // Waits (as wait) until every send of this rank has completed.
     void flush(const Handler& handle);
 
@@ -75,10 +81,11 @@ public:
 
 private:
     void post(int dest, int tag, std::vector<std::uint8_t> frame);
+    void takeHeartbeats();
     void reap();
     int nextHop(int to) const;
 
-    MPI_Comm comm_;
+    MPI_Comm comm_, control_;
     int rank_, size_;
     bool route_;
     double timeout_s_;
@@ -91,6 +98,10 @@ private:
     std::deque<Outgoing> outgoing_;
     std::vector<SentRecord> sent_;
     LinkCounters counters_;
+    std::vector<std::chrono::steady_clock::time_point> last_heard_;  // per rank
+    std::chrono::steady_clock::time_point last_beat_;
+    std::deque<MPI_Request> beats_;
+    char beat_byte_ = 0;
 };
 
 }  // namespace fracvol::mpi

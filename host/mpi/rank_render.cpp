@@ -5,6 +5,7 @@
 #include <cstring>
 #include <map>
 #include <optional>
+#include <set>
 #include <stdexcept>
 
 #include <nlohmann/json.hpp>
@@ -106,19 +107,21 @@ public:
             std::vector<int> batch;
             for (int b = first; b < std::min(own_end_, first + kProduceBatch); ++b) batch.push_back(b);
             const ProducedBricks made = produce(batch, false, nullptr);
+            link_.heartbeat();
             minmax.insert(minmax.end(), made.cell_minmax.begin(), made.cell_minmax.end());
             if (progress) progress(double(first + int(batch.size()) - own_first_) / std::max(1, own_end_ - own_first_));
         }
         report_.start_produced = report_.produced;
         if (rank_ != 0) {
             link_.send(MessageKind::kCellMinMax, 0, std::uint32_t(own_end_ - own_first_), bytesOf(minmax));
-            link_.wait([&] { return tables_.has_value(); }, handler(), "the skipping tables", [] { return 0; });
+            waitIn(rank_report_.wait_start_s, [&] { return tables_.has_value(); }, handler(), "the skipping tables",
+                   [] { return std::vector<int>{0}; });
             return std::move(*tables_);
         }
         BrickCellMinMax cells = distrib::frameCellMinMax(params_, layout_);
         addCells(cells, 0, minmax);
-        link_.wait([&] { return int(gathered_.size()) == ranks_ - 1; }, handler(), "the bricks' cell min/max",
-                   [&] { return firstSilent(gathered_); });
+        waitIn(rank_report_.wait_start_s, [&] { return int(gathered_.size()) == ranks_ - 1; }, handler(), "the bricks' cell min/max",
+                   [&] { return unheard(gathered_); });
         for (auto& [from, values] : gathered_) addCells(cells, from, values);
         gathered_.clear();
         FrameSkipping skipping = distrib::frameSkipping(params_, layout_, cells, lut);
@@ -151,18 +154,12 @@ public:
         // the end: once every rank has asked for a tile and got none, no brick request is left
         // anywhere (a rank asks for its next tile only with its bricks in), so all may stop
         // answering; until then each goes on serving the others
-        MPI_Request barrier;
-        check(MPI_Ibarrier(session_.control(), &barrier), "MPI_Ibarrier");
-        link_.wait(
-            [&] {
-                int done = 0;
-                check(MPI_Test(&barrier, &done, MPI_STATUS_IGNORE), "MPI_Test (the end of the tiles)");
-                return done != 0;
-            },
-            handler(), "the other ranks to finish their tiles", [&] { return rank_ == 0 ? 1 : 0; });
+        barrier("the other ranks to finish their tiles");
     }
 
-    // The tiles' pixels on rank 0, in `out` (a rank's own image holds its own tiles).
+    // The tiles' pixels on rank 0, in `out` (a rank's own image holds its own tiles). Then a
+    // second barrier, which rank 0 enters once it has them all: until it completes every rank
+    // goes on passing messages on (--route-over-topology), so none is lost in a rank that ended.
     void gatherImage(Image& out) {
         touched_count_ = backend_.finishFrame(out, &touched_);
         if (rank_ != 0) {
@@ -181,12 +178,29 @@ public:
                 }
                 link_.send(MessageKind::kTileResult, 0, std::uint32_t(index), std::move(pixels));
             }
-            return;
+        } else {
+            image_ = &out;
+            for (auto& [index, pixels] : early_results_) placeTile(index, std::move(pixels));
+            early_results_.clear();
+            const int expected = static_cast<int>(plan_->tiles.size() - my_tiles_.size());
+            waitIn(rank_report_.wait_end_s, [&] { return results_ == expected; }, handler(), "the tiles' pixels",
+                   [&] { return ranksMissingResults(); });
         }
-        image_ = &out;
-        const int expected = static_cast<int>(plan_->tiles.size() - my_tiles_.size());
-        link_.wait([&] { return results_ == expected; }, handler(), "the tiles' pixels",
-                   [&] { return firstRankMissingResults(); });
+        barrier("rank 0 to have every tile's pixels");
+    }
+
+    // A barrier on the control communicator, answering messages until every rank is in.
+    void barrier(const std::string& what) {
+        MPI_Request request;
+        check(MPI_Ibarrier(session_.control(), &request), "MPI_Ibarrier");
+        waitIn(
+            rank_report_.wait_end_s,
+            [&] {
+                int done = 0;
+                check(MPI_Test(&request, &done, MPI_STATUS_IGNORE), "MPI_Test (a barrier)");
+                return done != 0;
+            },
+            handler(), what, [&] { return everyOther(); });
     }
 
     // Each rank's counts, its messages and its bricks touched, to rank 0 (outside the counted
@@ -208,13 +222,13 @@ public:
             check(MPI_Isend(bytes.data(), static_cast<int>(bytes.size()), MPI_BYTE, 0, kReportTag, session_.control(),
                             &request),
                   "MPI_Isend (the report)");
-            link_.wait(
+            waitIn(rank_report_.wait_end_s, 
                 [&] {
                     int done = 0;
                     check(MPI_Test(&request, &done, MPI_STATUS_IGNORE), "MPI_Test (the report)");
                     return done != 0;
                 },
-                handler(), "rank 0 to take its report", [] { return 0; });
+                handler(), "rank 0 to take its report", [] { return std::vector<int>{0}; });
             link_.flush(handler());
             distrib::ClusterReport r;
             r.nodes.push_back(report_);
@@ -226,15 +240,16 @@ public:
         for (int got = 1; got < ranks_; ++got) {
             int flag = 0;
             MPI_Status status;
-            link_.wait(
+            waitIn(rank_report_.wait_end_s, 
                 [&] {
                     check(MPI_Iprobe(MPI_ANY_SOURCE, kReportTag, session_.control(), &flag, &status), "MPI_Iprobe");
                     return flag != 0;
                 },
                 handler(), "the ranks' reports", [&] {
+                    std::vector<int> out;
                     for (int r = 1; r < ranks_; ++r)
-                        if (all[r].is_null()) return r;
-                    return 0;
+                        if (all[std::size_t(r)].is_null()) out.push_back(r);
+                    return out;
                 });
             int count = 0;
             MPI_Get_count(&status, MPI_BYTE, &count);
@@ -249,6 +264,14 @@ public:
     }
 
 private:
+    // link_.wait, its time added to one of the report's kinds of waiting
+    template <typename... Args>
+    void waitIn(double& seconds, Args&&... args) {
+        const auto t0 = Clock::now();
+        link_.wait(std::forward<Args>(args)...);
+        seconds += secondsSince(t0);
+    }
+
     RankLink::Handler handler() {
         return [this](Envelope&& e) { handle(std::move(e)); };
     }
@@ -268,7 +291,7 @@ private:
                 tables_ = std::move(s);
                 break;
             }
-            case MessageKind::kTileResult: placeTile(static_cast<int>(e.id), e.payload); break;
+            case MessageKind::kTileResult: placeTile(static_cast<int>(e.id), std::move(e.payload)); break;
             case MessageKind::kBrickDelivery:
                 throw RuntimeError("rank " + std::to_string(e.from) + " delivered a brick; MPI ranks start statically");
         }
@@ -307,10 +330,19 @@ private:
         for (int b = range.first; b < range.end; ++b) cells.add(b, values.data() + per * std::size_t(b - range.first));
     }
 
-    int firstSilent(const std::map<int, std::vector<float>>& heard) const {
+    // The ranks 1.. that have not sent their part yet.
+    template <typename Map>
+    std::vector<int> unheard(const Map& heard) const {
+        std::vector<int> out;
         for (int r = 1; r < ranks_; ++r)
-            if (!heard.count(r)) return r;
-        return 0;
+            if (!heard.count(r)) out.push_back(r);
+        return out;
+    }
+    std::vector<int> everyOther() const {
+        std::vector<int> out;
+        for (int r = 0; r < ranks_; ++r)
+            if (r != rank_) out.push_back(r);
+        return out;
     }
 
     // An owner answering a request: from its cache, or produced again (central storage).
@@ -329,7 +361,10 @@ private:
         }
         report_.served++;
         rank_report_.bricks_served++;
-        link_.send(MessageKind::kBrickReply, from, std::uint32_t(b), backend_.readBrick(pool_, slot));
+        const auto t0 = Clock::now();
+        std::vector<std::uint8_t> bytes = backend_.readBrick(pool_, slot);
+        rank_report_.serve_s += secondsSince(t0);
+        link_.send(MessageKind::kBrickReply, from, std::uint32_t(b), std::move(bytes));
     }
 
     bool everySlotPinned() const {
@@ -355,16 +390,23 @@ private:
         if (progress_) progress_(double(assigned_) / double(plan_->tiles.size()));
     }
 
+    // The next tile: rank 0 asks its scheduler; the others ask rank 0, one tile ahead (the request
+    // for the next goes out as soon as this one is known, so that its answer is there when this
+    // tile is done: the same requests, without the round trip between tiles).
     int nextTile() {
         if (rank_ == 0) {
             const int index = scheduler_->next(0);
             if (index >= 0) countAssigned();
             return index;
         }
+        if (!asked_) link_.send(MessageKind::kTileRequest, 0, 0, {});
+        waitIn(rank_report_.wait_tile_s, [&] { return assignment_.has_value(); }, handler(), "a tile",
+               [] { return std::vector<int>{0}; });
+        const int index = *assignment_;
         assignment_.reset();
-        link_.send(MessageKind::kTileRequest, 0, 0, {});
-        link_.wait([&] { return assignment_.has_value(); }, handler(), "a tile", [] { return 0; });
-        return *assignment_;
+        asked_ = index >= 0;
+        if (asked_) link_.send(MessageKind::kTileRequest, 0, 0, {});
+        return index;
     }
 
     // Every brick of a tile resident and pinned: requests to the owners first, then this rank's
@@ -397,14 +439,18 @@ private:
             produce(std::vector<int>(own.begin() + first, own.begin() + std::min(own.size(), first + kProduceBatch)),
                     true, nullptr);
         while (!awaited.empty()) {
-            link_.wait([&] { return !replies_.empty(); }, handler(), "a brick",
-                       [&] { return distrib::ownerOf(awaited.begin()->first, bricks_, ranks_); });
+            waitIn(rank_report_.wait_brick_s, [&] { return !replies_.empty(); }, handler(), "a brick",
+                       [&] {
+                           std::vector<int> owners;
+                           for (const auto& [b, slot] : awaited) owners.push_back(distrib::ownerOf(b, bricks_, ranks_));
+                           return owners;
+                       });
             for (auto it = replies_.begin(); it != replies_.end();) {
                 const auto slot = awaited.find(it->first);
                 if (slot == awaited.end())
                     throw RuntimeError("rank " + std::to_string(rank_) + " got brick " + std::to_string(it->first) +
                                        ", which it did not ask for");
-                backend_.writeBrick(pool_, slot->second, it->second.data(), it->second.size());
+                backend_.writeBrick(pool_, slot->second, std::move(it->second));
                 rank_report_.bricks_fetched++;
                 awaited.erase(slot);
                 it = replies_.erase(it);
@@ -414,7 +460,8 @@ private:
 
     // The oldest tile's counts, answering messages while the device renders it.
     void take(int index) {
-        link_.wait([&] { return backend_.tileReady(); }, handler(), "its own device", [&] { return rank_; });
+        waitIn(rank_report_.wait_device_s, [&] { return backend_.tileReady(); }, handler(), "its own device",
+               [] { return std::vector<int>{}; });
         const TileCounts c = backend_.takeTile();
         const Tile& tile = plan_->tiles[index];
         distrib::WorkCounts w;
@@ -434,7 +481,11 @@ private:
         tile_counts_.push_back({index, w, c.seconds});
     }
 
-    void placeTile(int index, const std::vector<std::uint8_t>& pixels) {
+    void placeTile(int index, std::vector<std::uint8_t>&& pixels) {
+        if (!image_ && plan_ && rank_ == 0) {  // before rank 0's own frame is read back: kept for then
+            early_results_.emplace_back(index, std::move(pixels));
+            return;
+        }
         if (!image_ || index < 0 || index >= int(plan_->tiles.size()))
             throw RuntimeError("rank 0 got pixels of tile " + std::to_string(index) + " it cannot place");
         const Tile& t = plan_->tiles[index];
@@ -455,14 +506,14 @@ private:
         result_from_.push_back(index);
     }
 
-    // The lowest rank whose tiles' pixels have not all arrived.
-    int firstRankMissingResults() const {
+    // The ranks whose tiles' pixels have not all arrived.
+    std::vector<int> ranksMissingResults() const {
         std::vector<std::uint8_t> got(plan_->tiles.size(), 0);
         for (int index : result_from_) got[std::size_t(index)] = 1;
-        int lowest = ranks_;
+        std::set<int> missing;
         for (const auto& [index, rank] : assigned_to_)
-            if (!got[std::size_t(index)]) lowest = std::min(lowest, rank);
-        return lowest == ranks_ ? 0 : lowest;
+            if (!got[std::size_t(index)]) missing.insert(rank);
+        return {missing.begin(), missing.end()};
     }
 
     nlohmann::json reportJson() const {
@@ -474,7 +525,8 @@ private:
         const distrib::RankReport& r = rank_report_;
         j["rank"] = {r.host, r.cores, r.tiles, r.samples, r.bricks_fetched, r.bricks_served, r.produced,
                      r.messages_sent, r.bytes_sent, r.messages_received, r.bytes_received, r.messages_forwarded,
-                     r.kernel_s, r.produce_s, r.busy_s, r.wait_s, r.real_s};
+                     r.kernel_s, r.produce_s, r.busy_s, r.wait_s, r.real_s, r.wait_start_s, r.wait_tile_s,
+                     r.wait_brick_s, r.wait_device_s, r.wait_end_s, r.serve_s};
         nlohmann::json sent = nlohmann::json::array();
         for (const SentRecord& s : link_.sent()) sent.push_back({s.kind, s.to, s.payload_bytes});
         j["sent"] = std::move(sent);
@@ -554,6 +606,12 @@ private:
             rr.busy_s = k[14];
             rr.wait_s = k[15];
             rr.real_s = k[16];
+            rr.wait_start_s = k[17];
+            rr.wait_tile_s = k[18];
+            rr.wait_brick_s = k[19];
+            rr.wait_device_s = k[20];
+            rr.wait_end_s = k[21];
+            rr.serve_s = k[22];
             r.ranks.push_back(rr);
             r.kernel_real_s += rr.kernel_s;
             for (const auto& s : j.at("sent"))
@@ -643,6 +701,7 @@ private:
     // what messages bring
     std::map<int, std::vector<std::uint8_t>> replies_;
     std::optional<int> assignment_;
+    bool asked_ = false;  // a tile request is out
     std::map<int, std::vector<float>> gathered_;
     std::optional<FrameSkipping> tables_;
     // the frame
@@ -654,6 +713,7 @@ private:
     std::vector<int> my_tiles_;
     std::vector<TileRecord> tile_counts_;
     Image* image_ = nullptr;
+    std::vector<std::pair<int, std::vector<std::uint8_t>>> early_results_;
     int results_ = 0;
     std::vector<int> result_from_;
     std::vector<std::uint8_t> touched_;

@@ -269,7 +269,9 @@ std::vector<std::uint8_t> ReferenceBackend::readBrick(int pool_id, int slot) {
     return bytes;
 }
 
-void ReferenceBackend::writeBrick(int pool_id, int slot, const std::uint8_t* bytes, std::size_t size) {
+void ReferenceBackend::writeBrick(int pool_id, int slot, std::vector<std::uint8_t> data) {
+    const std::uint8_t* bytes = data.data();
+    const std::size_t size = data.size();
     HostBrickPool& p = pool(pool_id);
     if (slot < 0 || slot >= p.slots) throw RuntimeError("writeBrick: slot outside its pool");
     const std::size_t v = p.layout.slotVoxels();

@@ -18,7 +18,15 @@ OpenClBackend::OpenClBackend(const std::string& device_selector, const std::stri
     s_->programs.emplace(s_->context, s_->info.device, extra_build_options);
 }
 
-OpenClBackend::~OpenClBackend() = default;
+OpenClBackend::~OpenClBackend() {
+    // writeBrick's bytes must outlive the writes still on the queue
+    if (!s_->writes.empty()) {
+        try {
+            s_->queue.finish();
+        } catch (const cl::Error&) {
+        }
+    }
+}
 
 void OpenClBackend::checkLatticeFits(const std::array<int, 3>& dims) const {
     checkLatticeFitsMemory(dims, s_->info.global_mem_bytes, s_->info.max_alloc_bytes, "device " + s_->info.name,

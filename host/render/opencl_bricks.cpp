@@ -35,7 +35,16 @@ int OpenClBackend::createPool(const BrickLayout& layout, int slots) {
 
 void OpenClBackend::releasePool(int id) {
     if (id == 0) throw RuntimeError("releasePool: pool 0 is the lattice's");
-    s_->pool(id) = DevicePool{};
+    DevicePool& pool = s_->pool(id);
+    if (!s_->writes.empty()) {  // writes into it may be on their way
+        try {
+            s_->queue.finish();
+        } catch (const cl::Error& e) {
+            cl_util::rethrow(e, "releasing a pool");
+        }
+        s_->writes.clear();
+    }
+    pool = DevicePool{};
 }
 
 ProducedBricks OpenClBackend::produceFractalBricks(const FvFractalParams& p, int pool_id,
@@ -121,33 +130,47 @@ std::vector<std::uint8_t> OpenClBackend::readBrick(int pool, int slot) {
     const std::size_t v = p.layout.slotVoxels();
     std::vector<std::uint8_t> bytes(v * kPoolBytesPerVoxel + 1);
     try {
-        auto& q = s_->queue;
-        q.enqueueReadBuffer(p.values, CL_FALSE, slot * v * sizeof(float), v * sizeof(float), bytes.data());
+        std::vector<cl::Event> after;  // a write to this slot still on its way
+        for (const auto& w : s_->writes)
+            if (w.pool == pool && w.slot == slot) after.push_back(w.done);
+        if (!s_->transfer_queue) s_->transfer_queue.emplace(s_->context, s_->info.device);
+        auto& q = *s_->transfer_queue;
+        const std::vector<cl::Event>* wait = after.empty() ? nullptr : &after;
+        q.enqueueReadBuffer(p.values, CL_FALSE, slot * v * sizeof(float), v * sizeof(float), bytes.data(), wait);
         q.enqueueReadBuffer(p.gradients, CL_FALSE, slot * v * sizeof(std::uint32_t), v * sizeof(std::uint32_t),
-                            bytes.data() + v * sizeof(float));
-        q.enqueueReadBuffer(p.periods, CL_FALSE, slot * v, v, bytes.data() + v * 8);
-        q.enqueueReadBuffer(p.slot_periodic, CL_TRUE, slot, 1, bytes.data() + v * 9);
+                            bytes.data() + v * sizeof(float), wait);
+        q.enqueueReadBuffer(p.periods, CL_FALSE, slot * v, v, bytes.data() + v * 8, wait);
+        q.enqueueReadBuffer(p.slot_periodic, CL_FALSE, slot, 1, bytes.data() + v * 9, wait);
+        q.finish();
     } catch (const cl::Error& e) {
         cl_util::rethrow(e, "reading a brick from its pool");
     }
     return bytes;
 }
 
-void OpenClBackend::writeBrick(int pool, int slot, const std::uint8_t* bytes, std::size_t size) {
+void OpenClBackend::writeBrick(int pool, int slot, std::vector<std::uint8_t> bytes) {
     DevicePool& p = s_->pool(pool);
     if (slot < 0 || slot >= p.slots) throw RuntimeError("writeBrick: slot outside its pool");
     const std::size_t v = p.layout.slotVoxels();
-    if (size != v * kPoolBytesPerVoxel + 1)
-        throw RuntimeError("writeBrick: " + std::to_string(size) + " bytes for a brick of " +
+    if (bytes.size() != v * kPoolBytesPerVoxel + 1)
+        throw RuntimeError("writeBrick: " + std::to_string(bytes.size()) + " bytes for a brick of " +
                            std::to_string(v * kPoolBytesPerVoxel + 1));
     try {
+        // the writes that are done give their bytes back
+        while (!s_->writes.empty() &&
+               s_->writes.front().done.getInfo<CL_EVENT_COMMAND_EXECUTION_STATUS>() == CL_COMPLETE)
+            s_->writes.pop_front();
         auto& q = s_->queue;
-        // blocking: the caller's buffer may go once this returns
-        q.enqueueWriteBuffer(p.values, CL_FALSE, slot * v * sizeof(float), v * sizeof(float), bytes);
+        s_->writes.push_back({pool, slot, std::move(bytes), {}});
+        State::PendingWrite& w = s_->writes.back();
+        const std::uint8_t* b = w.bytes.data();
+        q.enqueueWriteBuffer(p.values, CL_FALSE, slot * v * sizeof(float), v * sizeof(float), b);
         q.enqueueWriteBuffer(p.gradients, CL_FALSE, slot * v * sizeof(std::uint32_t), v * sizeof(std::uint32_t),
-                             bytes + v * sizeof(float));
-        q.enqueueWriteBuffer(p.periods, CL_FALSE, slot * v, v, bytes + v * 8);
-        q.enqueueWriteBuffer(p.slot_periodic, CL_TRUE, slot, 1, bytes + v * 9);
+                             b + v * sizeof(float));
+        q.enqueueWriteBuffer(p.periods, CL_FALSE, slot * v, v, b + v * 8);
+        // in order on the queue: when the last is done, all are
+        q.enqueueWriteBuffer(p.slot_periodic, CL_FALSE, slot, 1, b + v * 9, nullptr, &w.done);
+        q.flush();
     } catch (const cl::Error& e) {
         cl_util::rethrow(e, "writing a brick into its pool");
     }

@@ -128,6 +128,17 @@ struct OpenClBackend::State {
         return p;
     }
     DeviceFrame frame;
+    // Bricks moving to and from other processes (readBrick, writeBrick). Reads go on a queue of
+    // their own, so that an owner answering a request does not wait for the tile it is rendering;
+    // writes go on `queue` after the tiles before them (the slot may be one a tile still reads),
+    // without the host waiting: each keeps its bytes until done.
+    std::optional<cl::CommandQueue> transfer_queue;
+    struct PendingWrite {
+        int pool, slot;
+        std::vector<std::uint8_t> bytes;
+        cl::Event done;
+    };
+    std::deque<PendingWrite> writes;
     MacroGrid grid;  // host copy of the lattice's macro min/max; shift -1 after a lattice change
 
     // Min/max per cell of 1 << shift voxels, computed on the device, read

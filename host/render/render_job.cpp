@@ -88,7 +88,7 @@ std::string summaryLine(const RenderResult& r) {
                   "%dx%d in %.2f s (set-up %.2f s of which kernel builds %.2f s, bricks %.2f s, frame %.3f s, "
                   "output %.2f s) on %s (kernel path %s): %llu rays, %.3g samples (%.3g skipped, %.3g macro cells), "
                   "%llu of %llu bricks touched, %llu produced, %.3g samples/s, %.3g quaternion iterations/s; "
-                  "%d node%s, %d tiles of %d",
+                  "%d %s, %d tiles of %d",
                   r.image.width, r.image.height, r.wall_seconds, setupSeconds(r), r.kernel_build_seconds,
                   c.produce_real_s, r.frame.seconds, r.output_seconds, r.device.c_str(), r.kernel_path.c_str(),
                   static_cast<unsigned long long>(r.frame.rays), double(r.frame.samples),
@@ -97,13 +97,45 @@ std::string summaryLine(const RenderResult& r) {
                   static_cast<unsigned long long>(r.frame.bricks),
                   static_cast<unsigned long long>(sum(r, &distrib::NodeReport::produced)),
                   perSecond(double(r.frame.samples), c.kernel_real_s),
-                  perSecond(double(c.iterations), c.produce_real_s), c.config.nodes, c.config.nodes == 1 ? "" : "s",
+                  perSecond(double(c.iterations), c.produce_real_s), c.config.nodes,
+                  c.ranks.empty() ? (c.config.nodes == 1 ? "node" : "nodes") : (c.config.nodes == 1 ? "MPI rank" : "MPI ranks"),
                   c.tiles, c.config.tile);
     return buf;
 }
 
+namespace {
+// MPI ranks: what each measured in real time, and the real traffic against the simulation's.
+std::string rankTable(const RenderResult& r) {
+    const auto& c = r.cluster;
+    std::string out;
+    char line[512];
+    std::snprintf(line, sizeof line, "%5s %6s %10s %7s %8s %8s %8s %8s %8s %10s %8s\n", "rank", "tiles", "samples",
+                  "cores", "busy s", "wait s", "fetched", "served", "messages", "MB sent", "real s");
+    out += line;
+    for (const auto& k : c.ranks) {
+        std::snprintf(line, sizeof line, "%5d %6d %10.3g %7d %8.3f %8.3f %8llu %8llu %8llu %10.2f %8.3f\n", k.rank,
+                      k.tiles, double(k.samples), k.cores, k.busy_s, k.wait_s,
+                      static_cast<unsigned long long>(k.bricks_fetched),
+                      static_cast<unsigned long long>(k.bricks_served),
+                      static_cast<unsigned long long>(k.messages_sent), k.bytes_sent / 1e6, k.real_s);
+        out += line;
+    }
+    std::snprintf(line, sizeof line,
+                  "messages (%s, %s schedule, %s): %llu, %.4g bytes, %.4g hop-bytes; the in-process simulation of "
+                  "the same run predicts %llu, %.4g bytes\n",
+                  c.route_over_topology ? "routed hop by hop over the topology" : "routed by MPI, hops counted",
+                  std::string(distrib::scheduleName(c.config.schedule)).c_str(),
+                  std::string(topology::kindName(c.config.topology)).c_str(),
+                  static_cast<unsigned long long>(c.messages), double(c.bytes), double(c.hop_bytes),
+                  static_cast<unsigned long long>(c.predicted_messages), double(c.predicted_bytes));
+    out += line;
+    return out;
+}
+}  // namespace
+
 std::string nodeTable(const RenderResult& r) {
     const auto& c = r.cluster;
+    if (!c.ranks.empty()) return rankTable(r);
     if (c.config.nodes <= 1) return {};
     std::string out;
     char line[512];
@@ -229,6 +261,44 @@ std::string statsJson(const RenderResult& r) {
     nlohmann::ordered_json links = nlohmann::ordered_json::array();
     for (const auto& l : c.links) links.push_back({{"a", l.a}, {"b", l.b}, {"messages", l.messages}, {"bytes", l.bytes}});
     j["per_link"] = links;
+    if (!c.ranks.empty()) {
+        j["mpi"] = {{"ranks", c.config.nodes},
+                    {"route_over_topology", c.route_over_topology},
+                    {"predicted_messages", c.predicted_messages},
+                    {"predicted_message_bytes", c.predicted_bytes}};
+        nlohmann::ordered_json predicted;
+        for (std::size_t k = 0; k < c.predicted_kinds.size(); ++k)
+            predicted[std::string(distrib::messageKindName(static_cast<distrib::MessageKind>(k)))] = {
+                {"messages", c.predicted_kinds[k].messages}, {"bytes", c.predicted_kinds[k].bytes}};
+        j["mpi"]["predicted_message_kinds"] = predicted;
+        nlohmann::ordered_json ranks = nlohmann::ordered_json::array();
+        for (const auto& k : c.ranks)
+            ranks.push_back({{"rank", k.rank},
+                             {"host", k.host},
+                             {"cores", k.cores},
+                             {"tiles", k.tiles},
+                             {"samples", k.samples},
+                             {"busy_s", k.busy_s},
+                             {"kernel_s", k.kernel_s},
+                             {"produce_s", k.produce_s},
+                             {"wait_s", k.wait_s},
+                             {"wait_start_s", k.wait_start_s},
+                             {"wait_tile_s", k.wait_tile_s},
+                             {"wait_brick_s", k.wait_brick_s},
+                             {"wait_device_s", k.wait_device_s},
+                             {"wait_end_s", k.wait_end_s},
+                             {"serve_s", k.serve_s},
+                             {"real_s", k.real_s},
+                             {"bricks_produced", k.produced},
+                             {"bricks_fetched", k.bricks_fetched},
+                             {"bricks_served", k.bricks_served},
+                             {"messages_sent", k.messages_sent},
+                             {"bytes_sent", k.bytes_sent},
+                             {"messages_received", k.messages_received},
+                             {"bytes_received", k.bytes_received},
+                             {"messages_forwarded", k.messages_forwarded}});
+        j["per_rank"] = ranks;
+    }
     return j.dump(2) + "\n";
 }
 
