@@ -8,7 +8,7 @@ target_compile_options(fracvol_test_support PRIVATE ${FRACVOL_WARNINGS})
 # Tests that run OpenCL kernels carry the label "opencl": CI requires the
 # device (they fail, never skip, without one).
 function(fracvol_test name)
-  cmake_parse_arguments(T "OPENCL" "" "LIBS" ${ARGN})
+  cmake_parse_arguments(T "OPENCL;MPI" "" "LIBS" ${ARGN})
   add_executable(${name} ${name}.cpp)
   target_link_libraries(${name} PRIVATE ${T_LIBS} GTest::gtest_main)
   target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR})
@@ -18,6 +18,11 @@ function(fracvol_test name)
   set(labels cpu)
   if(T_OPENCL)
     set(labels opencl)
+  endif()
+  if(T_MPI)
+    # under mpirun with the native target only (tools/isa_matrix.sh leaves them out): they test
+    # the ranks, not the kernels
+    set(labels opencl mpi)
   endif()
   gtest_discover_tests(${name} PROPERTIES LABELS "${labels}" DISCOVERY_TIMEOUT 60)
 endfunction()
@@ -52,10 +57,9 @@ add_dependencies(simulate_cli_test fracvol)
 # The MPI ranks, under mpirun (label "mpi"); a build without MPI registers one test that says so
 # (reported as skipped, never silently absent), and CI builds with -DFRACVOL_MPI=ON.
 if(FRACVOL_HAVE_MPI)
-  fracvol_test(mpi_render_test OPENCL LIBS fracvol_test_support nlohmann_json::nlohmann_json)
+  fracvol_test(mpi_render_test MPI LIBS fracvol_test_support nlohmann_json::nlohmann_json)
   add_dependencies(mpi_render_test fracvol)
   target_compile_definitions(mpi_render_test PRIVATE FRACVOL_MPIEXEC="${MPIEXEC_EXECUTABLE}")
-  set_property(DIRECTORY APPEND PROPERTY TEST_PROPERTIES LABELS mpi)
 else()
   add_test(NAME mpi_render_test_not_built
            COMMAND sh -c "echo 'the MPI tests did not run: this build has no MPI (install libopenmpi-dev, -DFRACVOL_MPI=ON)'; exit 77")

@@ -13,5 +13,6 @@ if [ ${#missing[@]} -gt 0 ]; then
   $SUDO apt-get update -qq
   DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq "${missing[@]}"
 fi
-cmake -S . -B build -G Ninja -DCMAKE_BUILD_TYPE=Release
+# -DFRACVOL_MPI=ON: the packages above include OpenMPI, so the MPI ranks are built and tested
+cmake -S . -B build -G Ninja -DCMAKE_BUILD_TYPE=Release -DFRACVOL_MPI=ON
 cmake --build build -j"$(nproc)"

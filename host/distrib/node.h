@@ -55,7 +55,7 @@ struct RankReport {
     double wait_brick_s = 0;   // bricks from their owners
     double wait_device_s = 0;  // its own device rendering the previous tile (answering meanwhile)
     double wait_end_s = 0;     // the other ranks' last tiles, the pixels, the reports
-    double serve_s = 0;        // reading the bricks it served from its device (within the waits)
+    double serve_s = 0;        // answering brick requests (within the waits)
     double real_s = 0;     // from its start to its report
 };
 

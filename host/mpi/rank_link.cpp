@@ -78,7 +78,7 @@ void RankLink::post(int dest, int tag, std::vector<std::uint8_t> frame) {
           "MPI_Isend");
 }
 
-void RankLink::send(distrib::MessageKind kind, int to, std::uint32_t id, std::vector<std::uint8_t> payload) {
+void RankLink::send(distrib::MessageKind kind, int to, std::uint32_t id, const std::vector<std::uint8_t>& payload) {
     if (to == rank_ || to < 0 || to >= size_)
         throw RuntimeError("RankLink::send: rank " + std::to_string(rank_) + " to rank " + std::to_string(to));
     const std::size_t bytes = distrib::kMessageHeaderBytes + payload.size();

@@ -59,7 +59,7 @@ public:
     int size() const { return size_; }
 
     // Sends a message of `kind` to rank `to` (never to itself); counted and recorded.
-    void send(distrib::MessageKind kind, int to, std::uint32_t id, std::vector<std::uint8_t> payload);
+    void send(distrib::MessageKind kind, int to, std::uint32_t id, const std::vector<std::uint8_t>& payload);
 
     using Handler = std::function<void(Envelope&&)>;
     // Handles every message that has arrived for this rank, forwards those for others; returns

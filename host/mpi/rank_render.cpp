@@ -87,6 +87,7 @@ public:
         own_first_ = own.first;
         own_end_ = own.end;
         report_.bricks_owned = std::uint64_t(own.end - own.first);
+        own_copies_.resize(std::size_t(own.end - own.first));
         rank_report_.rank = rank_;
         rank_report_.host = hostName();
         rank_report_.cores = options.cores;
@@ -313,7 +314,12 @@ private:
             placements.push_back({b, p.slot});
         }
         ProducedBricks made = backend_.produceFractalBricks(fractal_, pool_, placements, cell_shift_);
-        for (std::size_t k = 0; k < batch.size(); ++k) brick_iterations_[batch[k]] = made.brick_iterations[k];
+        for (std::size_t k = 0; k < batch.size(); ++k) {
+            const int b = batch[k];
+            brick_iterations_[b] = made.brick_iterations[k];
+            if (ranks_ > 1 && b >= own_first_ && b < own_end_ && own_copies_[std::size_t(b - own_first_)].empty())
+                own_copies_[std::size_t(b - own_first_)] = backend_.readBrick(pool_, placements[k].slot);
+        }
         report_.produced += batch.size();
         rank_report_.produced += batch.size();
         rank_report_.produce_s += secondsSince(t0);
@@ -350,21 +356,24 @@ private:
         if (b < 0 || b >= bricks_ || distrib::ownerOf(b, bricks_, ranks_) != rank_)
             throw RuntimeError("rank " + std::to_string(from) + " asked rank " + std::to_string(rank_) +
                                " for brick " + std::to_string(b) + ", which it does not own");
+        const auto t0 = Clock::now();
+        report_.served++;
+        rank_report_.bricks_served++;
         int slot = cache_.slotOf(b);
-        if (slot >= 0) {
-            cache_.touch(b);
-        } else {
+        if (slot >= 0) cache_.touch(b);
+        if (const std::vector<std::uint8_t>& copy = own_copies_[std::size_t(b - own_first_)]; !copy.empty()) {
+            link_.send(MessageKind::kBrickReply, from, std::uint32_t(b), copy);
+            rank_report_.serve_s += secondsSince(t0);
+            return;
+        }
+        if (slot < 0) {
             const bool room = cache_.residentCount() < cache_.slots() || !everySlotPinned();
             const int scratch = slots_;
             produce({b}, false, room ? nullptr : &scratch);
             slot = room ? cache_.slotOf(b) : scratch;
         }
-        report_.served++;
-        rank_report_.bricks_served++;
-        const auto t0 = Clock::now();
-        std::vector<std::uint8_t> bytes = backend_.readBrick(pool_, slot);
+        link_.send(MessageKind::kBrickReply, from, std::uint32_t(b), backend_.readBrick(pool_, slot));
         rank_report_.serve_s += secondsSince(t0);
-        link_.send(MessageKind::kBrickReply, from, std::uint32_t(b), std::move(bytes));
     }
 
     bool everySlotPinned() const {
@@ -696,6 +705,10 @@ private:
     int pool_;
     int own_first_ = 0, own_end_ = 0;
     std::vector<std::uint64_t> brick_iterations_;
+    // Host copies of the bricks of its block, taken as they are produced (more than one rank):
+    // an owner answers a request from these at once, without waiting for its device to finish
+    // the tile it is rendering (a CPU device's one worker thread would make it wait a tile).
+    std::vector<std::vector<std::uint8_t>> own_copies_;
     distrib::NodeReport report_;
     distrib::RankReport rank_report_;
     // what messages bring
