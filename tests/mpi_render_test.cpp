@@ -233,13 +233,13 @@ FaultRun runWithFault(const MpiRenderTest& t, const std::string& dir, int signal
         _exit(127);
     }
     FaultRun run;
-    // wait until all three ranks run, and a little more: into the bricks or the tiles
+    // wait until all three ranks run, and a little more: into the set-up, the bricks or the tiles
     std::vector<std::pair<int, pid_t>> found;
     for (int i = 0; i < 200 && found.size() < 3; ++i) {
         std::this_thread::sleep_for(std::chrono::milliseconds(50));
         found = ranksTagged(tag);
     }
-    std::this_thread::sleep_for(std::chrono::milliseconds(600));
+    std::this_thread::sleep_for(std::chrono::milliseconds(1000));
     for (const auto& [rank, pid] : found) {
         run.pids.push_back(pid);
         if (rank == 1) kill(pid, signal);

@@ -36,25 +36,10 @@ int parseCores(const std::optional<std::string>& text) {
     throw InputError("--cores-per-rank '" + *text + "': expected a whole number of cores, at least 1");
 }
 
-// Every rank's outcome of a step agreed on: 0 when all succeeded, else the largest exit code.
-// The error is printed once: by rank 0 when it has one, else by the lowest rank that has.
-int agree(const mpi::Session& session, int code, const std::string& error) {
-    int worst = 0;
-    mpi::check(MPI_Allreduce(&code, &worst, 1, MPI_INT, MPI_MAX, session.comm()), "MPI_Allreduce");
-    if (worst == 0) return 0;
-    int reporter = code ? session.rank() : session.size();
-    int first = 0;
-    mpi::check(MPI_Allreduce(&reporter, &first, 1, MPI_INT, MPI_MIN, session.comm()), "MPI_Allreduce");
-    if (first == session.rank())
-        std::fprintf(stderr, "fracvol: %s%s: %s\n", code == 2 ? "error" : "runtime error",
-                     session.rank() == 0 ? "" : (" (rank " + std::to_string(session.rank()) + ")").c_str(),
-                     error.c_str());
-    return worst;
-}
-
-// Runs `step` on every rank; the agreed code (see agree).
+// Runs `step` on every rank and agrees on the outcome (mpi::agreeOutcome): 0 when all succeeded,
+// else the largest exit code, the error printed once, by the rank agreeOutcome names.
 template <typename Step>
-int together(const mpi::Session& session, Step&& step) {
+int together(const mpi::Session& session, double timeout_s, Step&& step) {
     int code = 0;
     std::string error;
     try {
@@ -66,18 +51,36 @@ int together(const mpi::Session& session, Step&& step) {
         code = 1;
         error = e.what();
     }
-    return agree(session, code, error);
+    const mpi::Verdict verdict = mpi::agreeOutcome(session, code, timeout_s);
+    if (verdict.reporter == session.rank())
+        std::fprintf(stderr, "fracvol: %s%s: %s\n", code == 2 ? "error" : "runtime error",
+                     session.rank() == 0 ? "" : (" (rank " + std::to_string(session.rank()) + ")").c_str(),
+                     error.c_str());
+    return verdict.worst;
 }
 
 }  // namespace
 
 int runRenderOnRanks(const RenderOptions& o) {
     const auto t0 = std::chrono::steady_clock::now();
-    mpi::Session session(nullptr, nullptr);
+    double setup_timeout = 30.0;
+    try {
+        setup_timeout = parseTimeout(o.mpi_timeout);
+    } catch (const InputError&) {  // reported once, by rank 0, after the start
+    }
+    mpi::Session session(setup_timeout);
     const bool root = session.rank() == 0;
     std::optional<RenderSetup> setup;
     mpi::RankOptions options;
-    if (const int code = together(session, [&] {
+    // a rank that stops while setting up is found by agreeOutcome's deadline: the whole job ends
+    const auto fail = [&](const std::exception& e) {
+        std::fprintf(stderr, "fracvol: runtime error (rank %d): %s\n", session.rank(), e.what());
+        std::fflush(stderr);
+        session.abort(1);
+    };
+    int code = 0;
+    try {
+        code = together(session, options.timeout_s, [&] {
             if (o.nodes) throw InputError("--nodes " + *o.nodes + " with --mpi: the ranks are the nodes (mpirun -np P)");
             options.timeout_s = parseTimeout(o.mpi_timeout);
             options.route_over_topology = o.route_over_topology;
@@ -85,10 +88,18 @@ int runRenderOnRanks(const RenderOptions& o) {
             setup = prepareRender(o, root);
             setup->cluster.nodes = session.size();
             options.cores = mpi::pinDeviceThreads(session, cores);
-        }))
-        return code;
+        });
+    } catch (const std::exception& e) {
+        fail(e);
+    }
+    if (code) return code;
     std::unique_ptr<RenderBackend> backend;
-    if (const int code = together(session, [&] { backend = makeRenderBackend(o); })) return code;
+    try {
+        code = together(session, options.timeout_s, [&] { backend = makeRenderBackend(o); });
+    } catch (const std::exception& e) {
+        fail(e);
+    }
+    if (code) return code;
 
     const bool progress = root && !o.quiet && stderrIsTerminal();
     const auto on_ranks = [&](RenderBackend& b, const distrib::ClusterConfig& c, const FvFractalParams& f,
@@ -107,9 +118,7 @@ int runRenderOnRanks(const RenderOptions& o) {
     } catch (const std::exception& e) {
         // one rank's failure (another rank stopped answering, a device error): the others may
         // be waiting for this one, so the whole job ends here
-        std::fprintf(stderr, "fracvol: runtime error (rank %d): %s\n", session.rank(), e.what());
-        std::fflush(stderr);
-        session.abort(1);
+        fail(e);
     }
     if (root) writeRenderOutputs(o, setup->scene, result, t0);
     return 0;

@@ -13,7 +13,10 @@ void check(int rc, const char* call);
 
 class Session {
 public:
-    Session(int* argc, char*** argv);
+    // setup_timeout_s: MPI_Init and the communicators' set-up are collective and cannot time out,
+    // so a watchdog ends this process (exit code 1, which makes mpirun end the job) when they are
+    // not done by then: another rank stopped before it got there.
+    explicit Session(double setup_timeout_s);
     ~Session();
     Session(const Session&) = delete;
     Session& operator=(const Session&) = delete;
@@ -33,9 +36,21 @@ public:
     [[noreturn]] void abort(int code) const;
 
 private:
+    void initialise();
+
     int rank_ = 0, size_ = 1, local_size_ = 1, local_rank_ = 0;
     MPI_Comm control_ = MPI_COMM_NULL;
 };
+
+// Every rank's outcome of a step (0: it succeeded, else its exit code), agreed: `worst` is the
+// largest code, `reporter` the rank that should print its error (rank 0 when it has one, else the
+// lowest that has; -1 when none failed). Point to point through rank 0 with a deadline, not a
+// blocking collective: RuntimeError naming the rank that did not report within timeout_s.
+struct Verdict {
+    int worst = 0;
+    int reporter = -1;
+};
+Verdict agreeOutcome(const Session& session, int code, double timeout_s);
 
 // Cores this rank's OpenCL device may use: `requested` when > 0, else POCL_MAX_PTHREAD_COUNT when
 // the user set it, else the host's cores shared among its ranks (at least 1). Sets PoCL's worker

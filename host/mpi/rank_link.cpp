@@ -140,7 +140,7 @@ bool RankLink::poll(const Handler& handle) {
         e.from = static_cast<int>(words[1]);
         e.to = to;
         e.id = words[3];
-        e.payload.assign(frame.begin() + distrib::kMessageHeaderBytes, frame.end());
+        e.frame = std::move(frame);
         handle(std::move(e));
     }
 }

@@ -28,7 +28,10 @@ struct Envelope {
     int from = 0;  // the rank that sent it first
     int to = 0;    // the rank it is for
     std::uint32_t id = 0;
-    std::vector<std::uint8_t> payload;
+    // the message as it arrived, header first: the payload is not copied out of it
+    std::vector<std::uint8_t> frame;
+    const std::uint8_t* payload() const { return frame.data() + distrib::kMessageHeaderBytes; }
+    std::size_t payloadSize() const { return frame.size() - distrib::kMessageHeaderBytes; }
 };
 
 // One message as its sender counted it: replayed into a distrib::Traffic on rank 0, it gives the

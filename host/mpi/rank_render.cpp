@@ -280,19 +280,19 @@ private:
     void handle(Envelope&& e) {
         switch (e.kind) {
             case MessageKind::kBrickRequest: serve(e.from, static_cast<int>(e.id)); break;
-            case MessageKind::kBrickReply: replies_[static_cast<int>(e.id)] = std::move(e.payload); break;
+            case MessageKind::kBrickReply: replies_[static_cast<int>(e.id)] = std::move(e.frame); break;
             case MessageKind::kTileRequest: assign(e.from); break;
             case MessageKind::kTileAssignment: assignment_ = e.id == kNoTile ? -1 : static_cast<int>(e.id); break;
-            case MessageKind::kCellMinMax: gathered_[e.from] = valuesOf<float>(e.payload.data(), e.payload.size()); break;
+            case MessageKind::kCellMinMax: gathered_[e.from] = valuesOf<float>(e.payload(), e.payloadSize()); break;
             case MessageKind::kSkipTables: {
-                if (e.id > e.payload.size()) throw RuntimeError("rank 0 sent skipping tables that do not add up");
+                if (e.id > e.payloadSize()) throw RuntimeError("rank 0 sent skipping tables that do not add up");
                 FrameSkipping s;
-                s.occupancy.assign(e.payload.begin(), e.payload.begin() + e.id);
-                s.sub_masks = valuesOf<std::uint32_t>(e.payload.data() + e.id, e.payload.size() - e.id);
+                s.occupancy.assign(e.payload(), e.payload() + e.id);
+                s.sub_masks = valuesOf<std::uint32_t>(e.payload() + e.id, e.payloadSize() - e.id);
                 tables_ = std::move(s);
                 break;
             }
-            case MessageKind::kTileResult: placeTile(static_cast<int>(e.id), std::move(e.payload)); break;
+            case MessageKind::kTileResult: placeTile(static_cast<int>(e.id), std::move(e.frame)); break;
             case MessageKind::kBrickDelivery:
                 throw RuntimeError("rank " + std::to_string(e.from) + " delivered a brick; MPI ranks start statically");
         }
@@ -459,7 +459,7 @@ private:
                 if (slot == awaited.end())
                     throw RuntimeError("rank " + std::to_string(rank_) + " got brick " + std::to_string(it->first) +
                                        ", which it did not ask for");
-                backend_.writeBrick(pool_, slot->second, std::move(it->second));
+                backend_.writeBrick(pool_, slot->second, std::move(it->second), distrib::kMessageHeaderBytes);
                 rank_report_.bricks_fetched++;
                 awaited.erase(slot);
                 it = replies_.erase(it);
@@ -490,19 +490,20 @@ private:
         tile_counts_.push_back({index, w, c.seconds});
     }
 
-    void placeTile(int index, std::vector<std::uint8_t>&& pixels) {
+    // `frame`: the tile-result message, header first.
+    void placeTile(int index, std::vector<std::uint8_t>&& frame) {
         if (!image_ && plan_ && rank_ == 0) {  // before rank 0's own frame is read back: kept for then
-            early_results_.emplace_back(index, std::move(pixels));
+            early_results_.emplace_back(index, std::move(frame));
             return;
         }
+        const std::size_t bytes = frame.size() - distrib::kMessageHeaderBytes;
         if (!image_ || index < 0 || index >= int(plan_->tiles.size()))
             throw RuntimeError("rank 0 got pixels of tile " + std::to_string(index) + " it cannot place");
         const Tile& t = plan_->tiles[index];
-        if (pixels.size() != std::size_t(t.width) * t.height * kPixelBytes)
-            throw RuntimeError("rank 0 got " + std::to_string(pixels.size()) + " bytes for tile " +
-                               std::to_string(index));
+        if (bytes != std::size_t(t.width) * t.height * kPixelBytes)
+            throw RuntimeError("rank 0 got " + std::to_string(bytes) + " bytes for tile " + std::to_string(index));
         const int width = image_->width;
-        const std::uint8_t* p = pixels.data();
+        const std::uint8_t* p = frame.data() + distrib::kMessageHeaderBytes;
         for (int y = t.y; y < t.y + t.height; ++y) {
             std::memcpy(&image_->rgba[(std::size_t(y) * width + t.x) * 4], p, std::size_t(t.width) * 16);
             p += std::size_t(t.width) * 16;

@@ -269,9 +269,10 @@ std::vector<std::uint8_t> ReferenceBackend::readBrick(int pool_id, int slot) {
     return bytes;
 }
 
-void ReferenceBackend::writeBrick(int pool_id, int slot, std::vector<std::uint8_t> data) {
-    const std::uint8_t* bytes = data.data();
-    const std::size_t size = data.size();
+void ReferenceBackend::writeBrick(int pool_id, int slot, std::vector<std::uint8_t> data, std::size_t offset) {
+    if (offset > data.size()) throw RuntimeError("writeBrick: offset past the bytes");
+    const std::uint8_t* bytes = data.data() + offset;
+    const std::size_t size = data.size() - offset;
     HostBrickPool& p = pool(pool_id);
     if (slot < 0 || slot >= p.slots) throw RuntimeError("writeBrick: slot outside its pool");
     const std::size_t v = p.layout.slotVoxels();

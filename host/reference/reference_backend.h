@@ -31,7 +31,7 @@ public:
                                         const std::vector<BrickPlacement>& placements, int cell_shift) override;
     void copyBrick(int from_pool, int from_slot, int to_pool, int to_slot) override;
     std::vector<std::uint8_t> readBrick(int pool, int slot) override;
-    void writeBrick(int pool, int slot, std::vector<std::uint8_t> bytes) override;
+    void writeBrick(int pool, int slot, std::vector<std::uint8_t> bytes, std::size_t offset = 0) override;
     MacroGrid& latticeMacroGrid(int shift) override;
     void beginFrame(const FvRenderParams& params, const std::vector<FvLutEntry>& lut,
                     const std::vector<float4>& palette, const FrameSkipping& skipping) override;

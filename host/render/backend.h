@@ -142,10 +142,11 @@ public:
     // A brick's slot as bytes, for a message to another process, and back: its values (float), packed
     // gradients (uint32), periods (uint8), one per slot voxel, then its periodic flag (one byte);
     // slotVoxels() x kPoolBytesPerVoxel + 1 in all. readBrick does not wait for tiles being
-    // rendered (they only read pools), only for a writeBrick to the same slot. writeBrick returns
-    // at once, the write ordered after the tiles enqueued before it and before those after.
+    // rendered (they only read pools), only for a writeBrick to the same slot. writeBrick takes the
+    // brick from `offset` on in `bytes` (a message, its header first) and returns at once, the
+    // write ordered after the tiles enqueued before it and before those after.
     virtual std::vector<std::uint8_t> readBrick(int pool, int slot) = 0;
-    virtual void writeBrick(int pool, int slot, std::vector<std::uint8_t> bytes) = 0;
+    virtual void writeBrick(int pool, int slot, std::vector<std::uint8_t> bytes, std::size_t offset = 0) = 0;
     // The min/max grid of the flat lattice (pool 0's bricks), for render().
     virtual MacroGrid& latticeMacroGrid(int shift) = 0;
 

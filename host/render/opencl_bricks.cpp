@@ -148,12 +148,13 @@ std::vector<std::uint8_t> OpenClBackend::readBrick(int pool, int slot) {
     return bytes;
 }
 
-void OpenClBackend::writeBrick(int pool, int slot, std::vector<std::uint8_t> bytes) {
+void OpenClBackend::writeBrick(int pool, int slot, std::vector<std::uint8_t> bytes, std::size_t offset) {
     DevicePool& p = s_->pool(pool);
     if (slot < 0 || slot >= p.slots) throw RuntimeError("writeBrick: slot outside its pool");
     const std::size_t v = p.layout.slotVoxels();
-    if (bytes.size() != v * kPoolBytesPerVoxel + 1)
-        throw RuntimeError("writeBrick: " + std::to_string(bytes.size()) + " bytes for a brick of " +
+    if (offset > bytes.size() || bytes.size() - offset != v * kPoolBytesPerVoxel + 1)
+        throw RuntimeError("writeBrick: " + std::to_string(bytes.size() - std::min(offset, bytes.size())) +
+                           " bytes for a brick of " +
                            std::to_string(v * kPoolBytesPerVoxel + 1));
     try {
         // the writes that are done give their bytes back
@@ -163,7 +164,7 @@ void OpenClBackend::writeBrick(int pool, int slot, std::vector<std::uint8_t> byt
         auto& q = s_->queue;
         s_->writes.push_back({pool, slot, std::move(bytes), {}});
         State::PendingWrite& w = s_->writes.back();
-        const std::uint8_t* b = w.bytes.data();
+        const std::uint8_t* b = w.bytes.data() + offset;
         q.enqueueWriteBuffer(p.values, CL_FALSE, slot * v * sizeof(float), v * sizeof(float), b);
         q.enqueueWriteBuffer(p.gradients, CL_FALSE, slot * v * sizeof(std::uint32_t), v * sizeof(std::uint32_t),
                              b + v * sizeof(float));
