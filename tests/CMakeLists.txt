@@ -20,9 +20,9 @@ function(fracvol_test name)
     set(labels opencl)
   endif()
   if(T_MPI)
-    # under mpirun with the native target only (tools/isa_matrix.sh leaves them out): they test
-    # the ranks, not the kernels
-    set(labels opencl mpi)
+    # under mpirun, with the device, on the native target only (the ISA matrix runs the label
+    # opencl): they test the ranks, not the kernels
+    set(labels mpi)
   endif()
   gtest_discover_tests(${name} PROPERTIES LABELS "${labels}" DISCOVERY_TIMEOUT 60)
 endfunction()

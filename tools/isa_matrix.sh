@@ -49,7 +49,7 @@ for entry in "${matrix[@]}"; do
   start=$(date +%s)
   mkdir -p "$build/pocl-cache/$name"
   if (cd "$build" && POCL_LLVM_CPU_NAME=$cpu POCL_KERNELLIB_NAME=$lib POCL_CACHE_DIR="$build/pocl-cache/$name" \
-        FRACVOL_EXPECT_KERNEL_PATH=$path ctest -L opencl -LE mpi --no-tests=error --output-on-failure -j"$(nproc)" \
+        FRACVOL_EXPECT_KERNEL_PATH=$path ctest -L opencl --no-tests=error --output-on-failure -j"$(nproc)" \
         --timeout 600); then
     summary+=("$name ($path path): passed in $(( $(date +%s) - start )) s")
   else

@@ -1,6 +1,7 @@
 #include "host/mpi/mpi_session.h"
 
 #include <algorithm>
+#include <malloc.h>
 #include <condition_variable>
 #include <cstdio>
 #include <mutex>
@@ -55,6 +56,10 @@ Session::Session(double setup_timeout_s) {
 }
 
 void Session::initialise() {
+    // Messages of a brick (a few hundred KiB) come and go by the thousand: from the heap, reused,
+    // rather than each a fresh mapping whose every page faults in (glibc maps from 128 KiB)
+    mallopt(M_MMAP_THRESHOLD, 64 << 20);
+    mallopt(M_TRIM_THRESHOLD, 256 << 20);
     int initialised = 0;
     MPI_Initialized(&initialised);
     if (!initialised) check(MPI_Init(nullptr, nullptr), "MPI_Init");

@@ -79,18 +79,22 @@ void RankLink::post(int dest, int tag, std::vector<std::uint8_t> frame) {
 }
 
 void RankLink::send(distrib::MessageKind kind, int to, std::uint32_t id, const std::vector<std::uint8_t>& payload) {
+    std::vector<std::uint8_t> frame(distrib::kMessageHeaderBytes + payload.size());
+    if (!payload.empty()) std::memcpy(frame.data() + distrib::kMessageHeaderBytes, payload.data(), payload.size());
+    sendFrame(kind, to, id, std::move(frame));
+}
+
+void RankLink::sendFrame(distrib::MessageKind kind, int to, std::uint32_t id, std::vector<std::uint8_t> frame) {
     if (to == rank_ || to < 0 || to >= size_)
         throw RuntimeError("RankLink::send: rank " + std::to_string(rank_) + " to rank " + std::to_string(to));
-    const std::size_t bytes = distrib::kMessageHeaderBytes + payload.size();
-    if (bytes > std::size_t(INT32_MAX))
+    if (frame.size() < distrib::kMessageHeaderBytes || frame.size() > std::size_t(INT32_MAX))
         throw RuntimeError("a " + std::string(distrib::messageKindName(kind)) + " message of " +
-                           std::to_string(bytes) + " bytes: more than one MPI message holds");
-    std::vector<std::uint8_t> frame(bytes);
+                           std::to_string(frame.size()) + " bytes: not one MPI message");
     writeHeader(frame.data(), static_cast<std::uint32_t>(kind), std::uint32_t(rank_), std::uint32_t(to), id);
-    if (!payload.empty()) std::memcpy(frame.data() + distrib::kMessageHeaderBytes, payload.data(), payload.size());
-    sent_.push_back({static_cast<std::uint32_t>(kind), std::uint32_t(rank_), std::uint32_t(to), payload.size()});
+    sent_.push_back({static_cast<std::uint32_t>(kind), std::uint32_t(rank_), std::uint32_t(to),
+                     frame.size() - distrib::kMessageHeaderBytes});
     counters_.messages_sent++;
-    counters_.bytes_sent += bytes;
+    counters_.bytes_sent += frame.size();
     post(nextHop(to), static_cast<int>(kind), std::move(frame));
 }
 

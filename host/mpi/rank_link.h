@@ -63,6 +63,9 @@ public:
 
     // Sends a message of `kind` to rank `to` (never to itself); counted and recorded.
     void send(distrib::MessageKind kind, int to, std::uint32_t id, const std::vector<std::uint8_t>& payload);
+    // The same with the payload already in `frame` after kMessageHeaderBytes left for the header
+    // (no copy).
+    void sendFrame(distrib::MessageKind kind, int to, std::uint32_t id, std::vector<std::uint8_t> frame);
 
     using Handler = std::function<void(Envelope&&)>;
     // Handles every message that has arrived for this rank, forwards those for others; returns

@@ -87,7 +87,6 @@ public:
         own_first_ = own.first;
         own_end_ = own.end;
         report_.bricks_owned = std::uint64_t(own.end - own.first);
-        own_copies_.resize(std::size_t(own.end - own.first));
         rank_report_.rank = rank_;
         rank_report_.host = hostName();
         rank_report_.cores = options.cores;
@@ -314,12 +313,7 @@ private:
             placements.push_back({b, p.slot});
         }
         ProducedBricks made = backend_.produceFractalBricks(fractal_, pool_, placements, cell_shift_);
-        for (std::size_t k = 0; k < batch.size(); ++k) {
-            const int b = batch[k];
-            brick_iterations_[b] = made.brick_iterations[k];
-            if (ranks_ > 1 && b >= own_first_ && b < own_end_ && own_copies_[std::size_t(b - own_first_)].empty())
-                own_copies_[std::size_t(b - own_first_)] = backend_.readBrick(pool_, placements[k].slot);
-        }
+        for (std::size_t k = 0; k < batch.size(); ++k) brick_iterations_[batch[k]] = made.brick_iterations[k];
         report_.produced += batch.size();
         rank_report_.produced += batch.size();
         rank_report_.produce_s += secondsSince(t0);
@@ -360,19 +354,17 @@ private:
         report_.served++;
         rank_report_.bricks_served++;
         int slot = cache_.slotOf(b);
-        if (slot >= 0) cache_.touch(b);
-        if (const std::vector<std::uint8_t>& copy = own_copies_[std::size_t(b - own_first_)]; !copy.empty()) {
-            link_.send(MessageKind::kBrickReply, from, std::uint32_t(b), copy);
-            rank_report_.serve_s += secondsSince(t0);
-            return;
-        }
-        if (slot < 0) {
+        if (slot >= 0) {
+            cache_.touch(b);
+        } else {
             const bool room = cache_.residentCount() < cache_.slots() || !everySlotPinned();
             const int scratch = slots_;
             produce({b}, false, room ? nullptr : &scratch);
             slot = room ? cache_.slotOf(b) : scratch;
         }
-        link_.send(MessageKind::kBrickReply, from, std::uint32_t(b), backend_.readBrick(pool_, slot));
+        std::vector<std::uint8_t> frame(distrib::kMessageHeaderBytes + brick_bytes_);
+        backend_.readBrickInto(pool_, slot, frame.data() + distrib::kMessageHeaderBytes);
+        link_.sendFrame(MessageKind::kBrickReply, from, std::uint32_t(b), std::move(frame));
         rank_report_.serve_s += secondsSince(t0);
     }
 
@@ -706,10 +698,6 @@ private:
     int pool_;
     int own_first_ = 0, own_end_ = 0;
     std::vector<std::uint64_t> brick_iterations_;
-    // Host copies of the bricks of its block, taken as they are produced (more than one rank):
-    // an owner answers a request from these at once, without waiting for its device to finish
-    // the tile it is rendering (a CPU device's one worker thread would make it wait a tile).
-    std::vector<std::vector<std::uint8_t>> own_copies_;
     distrib::NodeReport report_;
     distrib::RankReport rank_report_;
     // what messages bring

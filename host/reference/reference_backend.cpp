@@ -257,16 +257,14 @@ void ReferenceBackend::copyBrick(int from_pool, int from_slot, int to_pool, int 
     b.slot_periodic[to_slot] = a.slot_periodic[from_slot];
 }
 
-std::vector<std::uint8_t> ReferenceBackend::readBrick(int pool_id, int slot) {
+void ReferenceBackend::readBrickInto(int pool_id, int slot, std::uint8_t* bytes) {
     const HostBrickPool& p = pool(pool_id);
     if (slot < 0 || slot >= p.slots) throw RuntimeError("readBrick: slot outside its pool");
     const std::size_t v = p.layout.slotVoxels();
-    std::vector<std::uint8_t> bytes(v * kPoolBytesPerVoxel + 1);
-    std::memcpy(bytes.data(), p.values.data() + slot * v, v * sizeof(float));
-    std::memcpy(bytes.data() + v * 4, p.gradients.data() + slot * v, v * sizeof(std::uint32_t));
-    std::memcpy(bytes.data() + v * 8, p.periods.data() + slot * v, v);
+    std::memcpy(bytes, p.values.data() + slot * v, v * sizeof(float));
+    std::memcpy(bytes + v * 4, p.gradients.data() + slot * v, v * sizeof(std::uint32_t));
+    std::memcpy(bytes + v * 8, p.periods.data() + slot * v, v);
     bytes[v * 9] = p.slot_periodic[slot];
-    return bytes;
 }
 
 void ReferenceBackend::writeBrick(int pool_id, int slot, std::vector<std::uint8_t> data, std::size_t offset) {

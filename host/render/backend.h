@@ -139,13 +139,14 @@ public:
     virtual void releasePool(int pool) = 0;
     // A brick's slot copied to a slot of another pool (a brick migrating between nodes).
     virtual void copyBrick(int from_pool, int from_slot, int to_pool, int to_slot) = 0;
-    // A brick's slot as bytes, for a message to another process, and back: its values (float), packed
+    // A brick's slot as bytes, for a message to another process (readBrickInto), and back: its values (float), packed
     // gradients (uint32), periods (uint8), one per slot voxel, then its periodic flag (one byte);
     // slotVoxels() x kPoolBytesPerVoxel + 1 in all. readBrick does not wait for tiles being
     // rendered (they only read pools), only for a writeBrick to the same slot. writeBrick takes the
     // brick from `offset` on in `bytes` (a message, its header first) and returns at once, the
     // write ordered after the tiles enqueued before it and before those after.
-    virtual std::vector<std::uint8_t> readBrick(int pool, int slot) = 0;
+    // Into `out` (slotVoxels() x kPoolBytesPerVoxel + 1 bytes).
+    virtual void readBrickInto(int pool, int slot, std::uint8_t* out) = 0;
     virtual void writeBrick(int pool, int slot, std::vector<std::uint8_t> bytes, std::size_t offset = 0) = 0;
     // The min/max grid of the flat lattice (pool 0's bricks), for render().
     virtual MacroGrid& latticeMacroGrid(int shift) = 0;

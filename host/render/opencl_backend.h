@@ -34,7 +34,7 @@ public:
     ProducedBricks produceFractalBricks(const FvFractalParams& params, int pool,
                                         const std::vector<BrickPlacement>& placements, int cell_shift) override;
     void copyBrick(int from_pool, int from_slot, int to_pool, int to_slot) override;
-    std::vector<std::uint8_t> readBrick(int pool, int slot) override;
+    void readBrickInto(int pool, int slot, std::uint8_t* out) override;
     void writeBrick(int pool, int slot, std::vector<std::uint8_t> bytes, std::size_t offset = 0) override;
     MacroGrid& latticeMacroGrid(int shift) override;
     void prepareKernels(const FvRenderParams& params) override;

@@ -17,11 +17,22 @@ int OpenClBackend::createPool(const BrickLayout& layout, int slots) {
     pool.layout = layout;
     pool.slots = slots;
     const std::size_t n = std::size_t(slots) * layout.slotVoxels();
+    const bool in_host_memory = s_->info.type == "CPU";
+    // a buffer of `bytes`, in host memory of ours on a CPU device (page-aligned, as PoCL wants it
+    // to use the memory itself)
+    const auto buffer = [&](std::size_t bytes, std::shared_ptr<DevicePool::HostMemory>& host) {
+        if (!in_host_memory) return cl::Buffer(s_->context, CL_MEM_READ_WRITE, bytes);
+        constexpr std::size_t kPage = 4096;
+        host = std::make_shared<DevicePool::HostMemory>();
+        host->p = std::aligned_alloc(kPage, (bytes + kPage - 1) / kPage * kPage);
+        if (!host->p) throw RuntimeError("out of host memory for a brick pool (" + formatGiB(bytes) + ")");
+        return cl::Buffer(s_->context, CL_MEM_READ_WRITE | CL_MEM_USE_HOST_PTR, bytes, host->p);
+    };
     try {
-        pool.values = cl::Buffer(s_->context, CL_MEM_READ_WRITE, n * sizeof(float));
-        pool.gradients = cl::Buffer(s_->context, CL_MEM_READ_WRITE, n * sizeof(std::uint32_t));
-        pool.periods = cl::Buffer(s_->context, CL_MEM_READ_WRITE, n + FV_BYTE_GATHER_PAD);
-        pool.slot_periodic = cl::Buffer(s_->context, CL_MEM_READ_WRITE, std::size_t(slots) + FV_BYTE_GATHER_PAD);
+        pool.values = buffer(n * sizeof(float), pool.host_values);
+        pool.gradients = buffer(n * sizeof(std::uint32_t), pool.host_gradients);
+        pool.periods = buffer(n + FV_BYTE_GATHER_PAD, pool.host_periods);
+        pool.slot_periodic = buffer(std::size_t(slots) + FV_BYTE_GATHER_PAD, pool.host_flags);
         const cl_uchar zero = 0;
         s_->queue.enqueueFillBuffer(pool.slot_periodic, zero, 0, std::size_t(slots) + FV_BYTE_GATHER_PAD);
         s_->queue.enqueueFillBuffer(pool.periods, zero, n, FV_BYTE_GATHER_PAD);
@@ -124,28 +135,36 @@ void OpenClBackend::copyBrick(int from_pool, int from_slot, int to_pool, int to_
     }
 }
 
-std::vector<std::uint8_t> OpenClBackend::readBrick(int pool, int slot) {
+void OpenClBackend::readBrickInto(int pool, int slot, std::uint8_t* out) {
     DevicePool& p = s_->pool(pool);
     if (slot < 0 || slot >= p.slots) throw RuntimeError("readBrick: slot outside its pool");
-    const std::size_t v = p.layout.slotVoxels();
-    std::vector<std::uint8_t> bytes(v * kPoolBytesPerVoxel + 1);
+    const std::size_t v = p.layout.slotVoxels(), s0 = std::size_t(slot);
     try {
         std::vector<cl::Event> after;  // a write to this slot still on its way
         for (const auto& w : s_->writes)
             if (w.pool == pool && w.slot == slot) after.push_back(w.done);
+        if (p.host_values) {
+            // straight from the host memory the buffers use: tiles being rendered only read it
+            if (!after.empty()) cl::Event::waitForEvents(after);
+            std::memcpy(out, static_cast<const float*>(p.host_values->p) + s0 * v, v * sizeof(float));
+            std::memcpy(out + v * 4, static_cast<const std::uint32_t*>(p.host_gradients->p) + s0 * v,
+                        v * sizeof(std::uint32_t));
+            std::memcpy(out + v * 8, static_cast<const std::uint8_t*>(p.host_periods->p) + s0 * v, v);
+            out[v * 9] = static_cast<const std::uint8_t*>(p.host_flags->p)[s0];
+            return;
+        }
         if (!s_->transfer_queue) s_->transfer_queue.emplace(s_->context, s_->info.device);
         auto& q = *s_->transfer_queue;
         const std::vector<cl::Event>* wait = after.empty() ? nullptr : &after;
-        q.enqueueReadBuffer(p.values, CL_FALSE, slot * v * sizeof(float), v * sizeof(float), bytes.data(), wait);
-        q.enqueueReadBuffer(p.gradients, CL_FALSE, slot * v * sizeof(std::uint32_t), v * sizeof(std::uint32_t),
-                            bytes.data() + v * sizeof(float), wait);
-        q.enqueueReadBuffer(p.periods, CL_FALSE, slot * v, v, bytes.data() + v * 8, wait);
-        q.enqueueReadBuffer(p.slot_periodic, CL_FALSE, slot, 1, bytes.data() + v * 9, wait);
+        q.enqueueReadBuffer(p.values, CL_FALSE, s0 * v * sizeof(float), v * sizeof(float), out, wait);
+        q.enqueueReadBuffer(p.gradients, CL_FALSE, s0 * v * sizeof(std::uint32_t), v * sizeof(std::uint32_t),
+                            out + v * 4, wait);
+        q.enqueueReadBuffer(p.periods, CL_FALSE, s0 * v, v, out + v * 8, wait);
+        q.enqueueReadBuffer(p.slot_periodic, CL_FALSE, s0, 1, out + v * 9, wait);
         q.finish();
     } catch (const cl::Error& e) {
         cl_util::rethrow(e, "reading a brick from its pool");
     }
-    return bytes;
 }
 
 void OpenClBackend::writeBrick(int pool, int slot, std::vector<std::uint8_t> bytes, std::size_t offset) {

@@ -54,6 +54,14 @@ struct DevicePool {
     BrickLayout layout;
     int slots = 0;
     cl::Buffer values, gradients, periods, slot_periodic;
+    // On a CPU device the buffers live in host memory of ours (CL_MEM_USE_HOST_PTR), so that
+    // readBrick copies a slot straight out of it, without a command that would wait for the
+    // device's worker threads to finish the tile they render; empty on other devices.
+    struct HostMemory {
+        void* p = nullptr;
+        ~HostMemory() { std::free(p); }
+    };
+    std::shared_ptr<HostMemory> host_values, host_gradients, host_periods, host_flags;
 };
 
 // What every tile of the frame being rendered reads, and its image buffers.
