@@ -16,6 +16,7 @@
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
+#include <cstring>
 #include <numeric>
 #include <random>
 #include <string>
@@ -476,6 +477,67 @@ TEST(BrickSourceTest, OpenClBadArgumentsThrow) {
 TEST(BrickSourceTest, TwinBadArgumentsThrow) {
     ReferenceBackend ref(2);
     badArgumentsThrow(ref);
+}
+
+
+// A brick moved between processes (host/mpi): readBrickInto gives the slot's bytes in the layout
+// RenderBackend documents, writeBrick puts them back from an offset (a message's header first),
+// on both backends, and a pool written so equals the pool read, bit for bit. On a CPU device the
+// OpenCL pools live in host memory and readBrickInto copies straight from it: the same bytes.
+template <typename Backend>
+void expectBricksMoveIntact(Backend& b, const Case& c) {
+    const FvFractalParams p = paramsOf(c);
+    const BrickLayout layout = brickLayout(c.dims, c.brick);
+    const int n = layout.count();
+    b.configureBricks(c.brick);
+    std::vector<BrickPlacement> all(n);
+    for (int i = 0; i < n; ++i) all[i] = {i, i};
+    const int from = b.createPool(layout, n), to = b.createPool(layout, n + 2);
+    b.produceFractalBricks(p, from, all, layout.shift);
+    const std::size_t v = layout.slotVoxels(), bytes = v * kPoolBytesPerVoxel + 1;
+    const HostBrickPool a = readPool(b, from);
+    constexpr std::size_t kHeader = 16;
+    for (int i = 0; i < n; ++i) {
+        std::vector<std::uint8_t> frame(kHeader + bytes, 0xAB);
+        b.readBrickInto(from, i, frame.data() + kHeader);
+        // the documented layout: values, gradient words, periods, the slot's flag
+        float value0;
+        std::uint32_t gradient0;
+        std::memcpy(&value0, frame.data() + kHeader, sizeof value0);
+        std::memcpy(&gradient0, frame.data() + kHeader + v * 4, sizeof gradient0);
+        ASSERT_EQ(bits(value0), bits(a.values[i * v]));
+        ASSERT_EQ(gradient0, a.gradients[i * v]);
+        ASSERT_EQ(frame[kHeader + v * 8], a.periods[i * v]);
+        ASSERT_EQ(frame[kHeader + v * 9], a.slot_periodic[i]);
+        b.writeBrick(to, n + 1 - i, std::move(frame), kHeader);  // reversed, two slots up
+    }
+    const HostBrickPool t = readPool(b, to);
+    std::size_t differ = 0;
+    for (int i = 0; i < n; ++i) {
+        const std::size_t s = std::size_t(n + 1 - i) * v, f = std::size_t(i) * v;
+        for (std::size_t k = 0; k < v; ++k)
+            differ += bits(t.values[s + k]) != bits(a.values[f + k]) || t.gradients[s + k] != a.gradients[f + k] ||
+                      t.periods[s + k] != a.periods[f + k];
+        differ += t.slot_periodic[n + 1 - i] != a.slot_periodic[i];
+    }
+    EXPECT_EQ(differ, 0u);
+    // a wrong size is refused, not written
+    EXPECT_THROW(b.writeBrick(to, 0, std::vector<std::uint8_t>(bytes - 1), 0), RuntimeError);
+    EXPECT_THROW(b.writeBrick(to, n + 2, std::vector<std::uint8_t>(bytes), 0), RuntimeError);
+    std::vector<std::uint8_t> out(bytes);
+    EXPECT_THROW(b.readBrickInto(from, n, out.data()), RuntimeError);
+    b.releasePool(from);
+    b.releasePool(to);
+}
+
+TEST(BrickSourceTest, BricksReadAndWrittenAsBytesMoveIntactOnBothBackends) {
+    OpenClBackend cl("");
+    ReferenceBackend ref(2);
+    for (const Case& c : kCases) {
+        SCOPED_TRACE(describe(c));
+        expectBricksMoveIntact(cl, c);
+        expectBricksMoveIntact(ref, c);
+    }
 }
 
 }  // namespace

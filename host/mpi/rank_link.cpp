@@ -166,9 +166,10 @@ void RankLink::wait(const std::function<bool()>& done, const Handler& handle, co
                 throw RuntimeError("rank " + std::to_string(r) + " stopped answering: rank " + std::to_string(rank_) +
                                    " heard nothing from it for " + std::to_string(int(timeout_s_)) +
                                    " s while waiting for " + what + " (--mpi-timeout)");
-        // spin briefly, then yield the core: the rank's device threads (its previous tile, bound
-        // to the same core by mpirun) need it more than a poll does
-        if (++idle > 16) std::this_thread::yield();
+        // spin briefly, then sleep: the rank's device threads (rendering its tile on the same core,
+        // where mpirun bound it) need the core more than a poll does, and a sleeping poller is
+        // woken by its timer sooner than a yielding one gets the core back (bench/README.md)
+        if (++idle > 16) std::this_thread::sleep_for(std::chrono::microseconds(200));
     }
     counters_.wait_s += std::chrono::duration<double>(Clock::now() - t0).count();
 }

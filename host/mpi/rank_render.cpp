@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cstring>
+#include <deque>
 #include <map>
 #include <optional>
 #include <set>
@@ -35,6 +36,8 @@ constexpr std::size_t kPixelBytes = 5 * sizeof(float);
 // The reports after the frame go outside the counted messages (Session::control).
 constexpr int kReportTag = 100;
 constexpr std::uint32_t kNoTile = 0xffffffffu;
+// Tiles whose bricks a rank asks for ahead of the one it renders (with a cache of the whole volume).
+constexpr std::size_t kTilesAhead = 4;
 
 template <typename T>
 std::vector<std::uint8_t> bytesOf(const std::vector<T>& v) {
@@ -140,15 +143,36 @@ public:
         const int tiles_y = (params_.height + config_.tile - 1) / config_.tile;
         if (rank_ == 0) scheduler_.emplace(config_.schedule, tiles_x, tiles_y, ranks_);
         progress_ = progress;
+        // Tiles known and their bricks asked for, ahead of the one being rendered, so that the
+        // bricks of a burst arrive while the device renders the tiles before. More than one only
+        // when the cache holds the whole volume: nothing is ever evicted then, so bricks asked
+        // for early cannot push out those of the tile before (unpinAll unpins them too), and every
+        // rank still asks for each brick once, as the in-process node does.
+        const std::size_t ahead = slots_ >= bricks_ ? kTilesAhead : 1;
+        std::deque<int> known;
+        bool no_more = false;
+        const auto refill = [&] {
+            while (!no_more && known.size() < ahead) {
+                const int index = nextTile();
+                if (index < 0) {
+                    no_more = true;
+                    break;
+                }
+                requestBricks(plan.tile_bricks[index]);
+                known.push_back(index);
+            }
+        };
         int pending = -1;  // the tile on the device, not yet taken
-        for (;;) {
-            const int index = nextTile();
-            if (index < 0) break;
-            fetch(plan.tile_bricks[index]);
+        refill();
+        while (!known.empty()) {
+            const int index = known.front();
+            known.pop_front();
+            awaitBricks(plan.tile_bricks[index]);
             if (pending >= 0) take(pending);
             backend_.enqueueTile(plan.tiles[index], pool_, cache_.pageTable());
             cache_.unpinAll();
             pending = index;
+            refill();
         }
         if (pending >= 0) take(pending);
         // the end: once every rank has asked for a tile and got none, no brick request is left
@@ -279,7 +303,7 @@ private:
     void handle(Envelope&& e) {
         switch (e.kind) {
             case MessageKind::kBrickRequest: serve(e.from, static_cast<int>(e.id)); break;
-            case MessageKind::kBrickReply: replies_[static_cast<int>(e.id)] = std::move(e.frame); break;
+            case MessageKind::kBrickReply: takeReply(static_cast<int>(e.id), std::move(e.frame)); break;
             case MessageKind::kTileRequest: assign(e.from); break;
             case MessageKind::kTileAssignment: assignment_ = e.id == kNoTile ? -1 : static_cast<int>(e.id); break;
             case MessageKind::kCellMinMax: gathered_[e.from] = valuesOf<float>(e.payload(), e.payloadSize()); break;
@@ -410,15 +434,15 @@ private:
         return index;
     }
 
-    // Every brick of a tile resident and pinned: requests to the owners first, then this rank's
-    // own bricks produced meanwhile, then the replies written into their slots; the cache changes
-    // in the in-process nodes' order (vsm.cpp), so static schedules count the same messages.
-    void fetch(const std::vector<int>& bricks) {
+    // A tile's bricks asked for: requests to the owners of those it lacks, and this rank's own
+    // produced again when it no longer holds them; each goes into a slot at once (pinned), and a
+    // reply is written into its slot as it arrives (handle). The cache changes in the in-process
+    // nodes' order (vsm.cpp), so static schedules count the same messages.
+    void requestBricks(const std::vector<int>& bricks) {
         std::vector<int> own;
-        std::map<int, int> awaited;  // brick -> slot
         for (int b : bricks) {
             report_.bricks_requested++;
-            if (cache_.slotOf(b) >= 0) {
+            if (cache_.slotOf(b) >= 0) {  // resident, or on its way (asked for a tile before)
                 report_.hits++;
                 cache_.touch(b);
                 cache_.pin(b);
@@ -433,30 +457,33 @@ private:
             const distrib::LruSlots::Placement p = cache_.insert(b);
             if (p.evicted >= 0) report_.evictions++;
             cache_.pin(b);
-            awaited[b] = p.slot;
+            awaited_[b] = p.slot;
             link_.send(MessageKind::kBrickRequest, owner, std::uint32_t(b), {});
         }
         for (std::size_t first = 0; first < own.size(); first += kProduceBatch)
             produce(std::vector<int>(own.begin() + first, own.begin() + std::min(own.size(), first + kProduceBatch)),
                     true, nullptr);
-        while (!awaited.empty()) {
-            waitIn(rank_report_.wait_brick_s, [&] { return !replies_.empty(); }, handler(), "a brick",
-                       [&] {
-                           std::vector<int> owners;
-                           for (const auto& [b, slot] : awaited) owners.push_back(distrib::ownerOf(b, bricks_, ranks_));
-                           return owners;
-                       });
-            for (auto it = replies_.begin(); it != replies_.end();) {
-                const auto slot = awaited.find(it->first);
-                if (slot == awaited.end())
-                    throw RuntimeError("rank " + std::to_string(rank_) + " got brick " + std::to_string(it->first) +
-                                       ", which it did not ask for");
-                backend_.writeBrick(pool_, slot->second, std::move(it->second), distrib::kMessageHeaderBytes);
-                rank_report_.bricks_fetched++;
-                awaited.erase(slot);
-                it = replies_.erase(it);
-            }
-        }
+    }
+
+    // Until every brick of the tile is in.
+    void awaitBricks(const std::vector<int>& bricks) {
+        const auto missing = [&] {
+            std::vector<int> owners;
+            for (int b : bricks)
+                if (awaited_.count(b)) owners.push_back(distrib::ownerOf(b, bricks_, ranks_));
+            return owners;
+        };
+        waitIn(rank_report_.wait_brick_s, [&] { return missing().empty(); }, handler(), "a brick", missing);
+    }
+
+    void takeReply(int b, std::vector<std::uint8_t>&& frame) {
+        const auto slot = awaited_.find(b);
+        if (slot == awaited_.end())
+            throw RuntimeError("rank " + std::to_string(rank_) + " got brick " + std::to_string(b) +
+                               ", which it did not ask for");
+        backend_.writeBrick(pool_, slot->second, std::move(frame), distrib::kMessageHeaderBytes);
+        rank_report_.bricks_fetched++;
+        awaited_.erase(slot);
     }
 
     // The oldest tile's counts, answering messages while the device renders it.
@@ -701,7 +728,7 @@ private:
     distrib::NodeReport report_;
     distrib::RankReport rank_report_;
     // what messages bring
-    std::map<int, std::vector<std::uint8_t>> replies_;
+    std::map<int, int> awaited_;  // bricks asked for, not yet in: brick -> slot
     std::optional<int> assignment_;
     bool asked_ = false;  // a tile request is out
     std::map<int, std::vector<float>> gathered_;

@@ -1,6 +1,8 @@
 // Pools of brick slots on the device, bricks produced by id into them, copies between them.
 #include "host/render/opencl_state.h"
 
+#include <sys/mman.h>
+
 namespace fracvol {
 
 using namespace opencl_detail;
@@ -22,10 +24,14 @@ int OpenClBackend::createPool(const BrickLayout& layout, int slots) {
     // to use the memory itself)
     const auto buffer = [&](std::size_t bytes, std::shared_ptr<DevicePool::HostMemory>& host) {
         if (!in_host_memory) return cl::Buffer(s_->context, CL_MEM_READ_WRITE, bytes);
-        constexpr std::size_t kPage = 4096;
+        // 2 MiB aligned and advised as huge pages: a pool is touched slot by slot as bricks arrive,
+        // and in a virtual machine each first touch of a 4 KiB page costs microseconds
+        constexpr std::size_t kPage = 2 << 20;
         host = std::make_shared<DevicePool::HostMemory>();
-        host->p = std::aligned_alloc(kPage, (bytes + kPage - 1) / kPage * kPage);
+        const std::size_t rounded = (bytes + kPage - 1) / kPage * kPage;
+        host->p = std::aligned_alloc(kPage, rounded);
         if (!host->p) throw RuntimeError("out of host memory for a brick pool (" + formatGiB(bytes) + ")");
+        madvise(host->p, rounded, MADV_HUGEPAGE);
         return cl::Buffer(s_->context, CL_MEM_READ_WRITE | CL_MEM_USE_HOST_PTR, bytes, host->p);
     };
     try {

@@ -68,8 +68,10 @@ void OpenClBackend::enqueueTile(const Tile& tile, int pool_id, const std::vector
             f.uploaded_table.clear();
         }
         if (f.uploaded_table != page_table) {
-            // blocking: the next change must not overwrite what the queue has yet to read
-            q.enqueueWriteBuffer(f.page_table, CL_TRUE, 0, std::size_t(count) * sizeof(cl_int), page_table.data());
+            // from the tile's own copy, kept until it is taken, so that the host does not wait for
+            // the tiles before it (the queue writes the table after they have read theirs)
+            t->page_table = page_table;
+            q.enqueueWriteBuffer(f.page_table, CL_FALSE, 0, std::size_t(count) * sizeof(cl_int), t->page_table.data());
             f.uploaded_table = page_table;
         }
         if (record_touched) q.enqueueFillBuffer(f.tile_touched, zero_byte, 0, std::size_t(count));

@@ -81,6 +81,7 @@ struct DeviceFrame {
         Tile tile;
         std::vector<cl_uint> counts;
         std::vector<cl_uchar> touched;
+        std::vector<int> page_table;  // the table uploaded for it, when it changed
         bool record = false;
         cl::Event kernel, read;
     };
