@@ -14,6 +14,8 @@
 #include <string>
 #include <vector>
 
+#include "tests/test_support.h"
+
 namespace fs = std::filesystem;
 
 namespace {
@@ -24,10 +26,7 @@ struct RunResult {
     std::string err;  // stderr
 };
 
-std::string readFile(const fs::path& path) {
-    std::ifstream in(path, std::ios::binary);
-    return {std::istreambuf_iterator<char>(in), {}};
-}
+using fracvol::test::readFile;
 
 std::vector<std::string> split(const std::string& text, char sep) {
     std::vector<std::string> parts;
@@ -57,17 +56,9 @@ protected:
 
     // `fracvol ARGS` with stdout and stderr kept apart.
     RunResult run(const std::string& args) const {
-        const std::string err = path("stderr.txt");
-        const std::string cmd = "'" + std::string(FRACVOL_BINARY) + "' " + args + " 2>'" + err + "'";
-        RunResult r;
-        FILE* p = popen(cmd.c_str(), "r");
-        if (p == nullptr) return r;
-        char buf[4096];
-        while (std::size_t n = fread(buf, 1, sizeof buf, p)) r.out.append(buf, n);
-        const int status = pclose(p);
-        r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-        r.err = readFile(err);
-        return r;
+        const fracvol::test::CommandResult c =
+            fracvol::test::runCommand("'" + std::string(FRACVOL_BINARY) + "' " + args, path("stderr.txt"));
+        return {c.code, c.out, c.err};
     }
 
     // Refused with exit code 2, before any render, by one message naming `culprit`.

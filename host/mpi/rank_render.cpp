@@ -9,7 +9,6 @@
 #include <set>
 #include <stdexcept>
 
-#include <nlohmann/json.hpp>
 #include <unistd.h>
 
 #include "host/common/error.h"
@@ -18,6 +17,7 @@
 #include "host/distrib/owner.h"
 #include "host/distrib/scheduler.h"
 #include "host/mpi/rank_link.h"
+#include "host/mpi/rank_report.h"
 #include "host/render/brick_pool.h"
 #include "topology/generators.h"
 
@@ -93,6 +93,7 @@ public:
         rank_report_.rank = rank_;
         rank_report_.host = hostName();
         rank_report_.cores = options.cores;
+        route_over_topology_ = options.route_over_topology;
     }
     ~RankNode() {
         try {
@@ -119,6 +120,7 @@ public:
             link_.send(MessageKind::kCellMinMax, 0, std::uint32_t(own_end_ - own_first_), bytesOf(minmax));
             waitIn(rank_report_.wait_start_s, [&] { return tables_.has_value(); }, handler(), "the skipping tables",
                    [] { return std::vector<int>{0}; });
+            skip_table_bytes_ = distrib::skipTableBytes(*tables_);
             return std::move(*tables_);
         }
         BrickCellMinMax cells = distrib::frameCellMinMax(params_, layout_);
@@ -128,6 +130,7 @@ public:
         for (auto& [from, values] : gathered_) addCells(cells, from, values);
         gathered_.clear();
         FrameSkipping skipping = distrib::frameSkipping(params_, layout_, cells, lut);
+        skip_table_bytes_ = distrib::skipTableBytes(skipping);
         std::vector<std::uint8_t> tables = skipping.occupancy;
         const std::vector<std::uint8_t> masks = bytesOf(skipping.sub_masks);
         tables.insert(tables.end(), masks.begin(), masks.end());
@@ -185,7 +188,7 @@ public:
     // second barrier, which rank 0 enters once it has them all: until it completes every rank
     // goes on passing messages on (--route-over-topology), so none is lost in a rank that ended.
     void gatherImage(Image& out) {
-        touched_count_ = backend_.finishFrame(out, &touched_);
+        backend_.finishFrame(out, &touched_);
         if (rank_ != 0) {
             const int width = out.width;
             for (int index : my_tiles_) {
@@ -239,14 +242,21 @@ public:
         rank_report_.busy_s = rank_report_.kernel_s + rank_report_.produce_s;
         rank_report_.real_s = real_s;
         report_.real_s = real_s;
-        nlohmann::json mine = reportJson();
+        RankFinal mine;
+        mine.node = report_;
+        mine.rank = rank_report_;
+        mine.sent = link_.sent();
+        mine.tiles = tile_counts_;
+        for (int b = 0; b < bricks_; ++b)
+            if (brick_iterations_[b]) mine.iterations.push_back({b, brick_iterations_[b]});
+        mine.touched = touched_;
         if (rank_ != 0) {
-            const std::vector<std::uint8_t> bytes = nlohmann::json::to_cbor(mine);
+            const std::vector<std::uint8_t> bytes = encodeRankFinal(mine);
             MPI_Request request;
             check(MPI_Isend(bytes.data(), static_cast<int>(bytes.size()), MPI_BYTE, 0, kReportTag, session_.control(),
                             &request),
                   "MPI_Isend (the report)");
-            waitIn(rank_report_.wait_end_s, 
+            link_.wait(
                 [&] {
                     int done = 0;
                     check(MPI_Test(&request, &done, MPI_STATUS_IGNORE), "MPI_Test (the report)");
@@ -259,12 +269,14 @@ public:
             r.ranks.push_back(rank_report_);
             return r;
         }
-        std::vector<nlohmann::json> all(static_cast<std::size_t>(ranks_));
+        std::vector<RankFinal> all(static_cast<std::size_t>(ranks_));
+        std::vector<std::uint8_t> got(static_cast<std::size_t>(ranks_), 0);
         all[0] = std::move(mine);
-        for (int got = 1; got < ranks_; ++got) {
+        got[0] = 1;
+        for (int n = 1; n < ranks_; ++n) {
             int flag = 0;
             MPI_Status status;
-            waitIn(rank_report_.wait_end_s, 
+            link_.wait(
                 [&] {
                     check(MPI_Iprobe(MPI_ANY_SOURCE, kReportTag, session_.control(), &flag, &status), "MPI_Iprobe");
                     return flag != 0;
@@ -272,7 +284,7 @@ public:
                 handler(), "the ranks' reports", [&] {
                     std::vector<int> out;
                     for (int r = 1; r < ranks_; ++r)
-                        if (all[std::size_t(r)].is_null()) out.push_back(r);
+                        if (!got[std::size_t(r)]) out.push_back(r);
                     return out;
                 });
             int count = 0;
@@ -281,10 +293,22 @@ public:
             check(MPI_Recv(bytes.data(), count, MPI_BYTE, status.MPI_SOURCE, kReportTag, session_.control(),
                            MPI_STATUS_IGNORE),
                   "MPI_Recv (a report)");
-            all[std::size_t(status.MPI_SOURCE)] = nlohmann::json::from_cbor(bytes);
+            all[std::size_t(status.MPI_SOURCE)] = decodeRankFinal(bytes, status.MPI_SOURCE);
+            got[std::size_t(status.MPI_SOURCE)] = 1;
         }
         link_.flush(handler());
-        return combine(all, plan, start_s, frame_s);
+        RankFrame frame;
+        frame.config = config_;
+        frame.config.nodes = ranks_;
+        frame.bricks = bricks_;
+        frame.slots = slots_;
+        frame.brick_bytes = brick_bytes_;
+        frame.cell_minmax_bytes = distrib::cellMinMaxBytes(params_, layout_);
+        frame.skip_table_bytes = skip_table_bytes_;
+        frame.width = params_.width;
+        frame.height = params_.height;
+        frame.route_over_topology = route_over_topology_;
+        return combineRankFinals(all, frame, plan, graph_, start_s, frame_s);
     }
 
 private:
@@ -545,170 +569,6 @@ private:
         return {missing.begin(), missing.end()};
     }
 
-    nlohmann::json reportJson() const {
-        nlohmann::json j;
-        const distrib::NodeReport& n = report_;
-        j["node"] = {n.tiles, n.work.rays, n.work.samples, n.work.skipped, n.work.cells, n.bricks_owned,
-                     n.bricks_requested, n.hits, n.misses, n.evictions, n.produced, n.start_produced, n.served,
-                     n.real_s};
-        const distrib::RankReport& r = rank_report_;
-        j["rank"] = {r.host, r.cores, r.tiles, r.samples, r.bricks_fetched, r.bricks_served, r.produced,
-                     r.messages_sent, r.bytes_sent, r.messages_received, r.bytes_received, r.messages_forwarded,
-                     r.kernel_s, r.produce_s, r.busy_s, r.wait_s, r.real_s, r.wait_start_s, r.wait_tile_s,
-                     r.wait_brick_s, r.wait_device_s, r.wait_end_s, r.serve_s};
-        nlohmann::json sent = nlohmann::json::array();
-        for (const SentRecord& s : link_.sent()) sent.push_back({s.kind, s.to, s.payload_bytes});
-        j["sent"] = std::move(sent);
-        nlohmann::json tiles = nlohmann::json::array();
-        for (const TileRecord& t : tile_counts_)
-            tiles.push_back({t.index, t.work.samples, t.work.skipped, t.work.cells, t.seconds});
-        j["tiles"] = std::move(tiles);
-        nlohmann::json its = nlohmann::json::array();
-        for (int b = 0; b < bricks_; ++b)
-            if (brick_iterations_[b]) its.push_back({b, brick_iterations_[b]});
-        j["iterations"] = std::move(its);
-        j["touched"] = nlohmann::json::binary(touched_);
-        return j;
-    }
-
-    distrib::ClusterReport combine(const std::vector<nlohmann::json>& all, const distrib::TilePlan& plan,
-                                   double start_s, double frame_s) {
-        distrib::ClusterReport r;
-        r.config = config_;
-        r.config.nodes = ranks_;
-        r.bricks = bricks_;
-        r.brick_bytes = brick_bytes_;
-        r.slots = slots_;
-        r.tiles = static_cast<int>(plan.tiles.size());
-        r.route_over_topology = link_route_;
-        distrib::FrameTrace& trace = r.trace;
-        trace.width = params_.width;
-        trace.height = params_.height;
-        trace.tile = config_.tile;
-        trace.bricks = bricks_;
-        trace.brick_bytes = brick_bytes_;
-        trace.tiles.assign(plan.tiles.size(), {});
-        trace.tile_bricks = plan.tile_bricks;
-        trace.brick_iterations.assign(std::size_t(bricks_), 0);
-        trace.cell_minmax_bytes = distrib::cellMinMaxBytes(params_, layout_);
-        trace.skip_table_bytes = skip_table_bytes_;
-        distrib::countNeeds(r, plan.tile_bricks, bricks_);
-        distrib::Traffic traffic(graph_);
-        std::vector<std::uint8_t> touched(std::size_t(bricks_), 0);
-        for (int rank = 0; rank < ranks_; ++rank) {
-            const nlohmann::json& j = all[std::size_t(rank)];
-            const auto& n = j.at("node");
-            distrib::NodeReport node;
-            node.id = rank;
-            node.tiles = n[0];
-            node.work.rays = n[1];
-            node.work.samples = n[2];
-            node.work.skipped = n[3];
-            node.work.cells = n[4];
-            node.bricks_owned = n[5];
-            node.bricks_requested = n[6];
-            node.hits = n[7];
-            node.misses = n[8];
-            node.evictions = n[9];
-            node.produced = n[10];
-            node.start_produced = n[11];
-            node.served = n[12];
-            node.real_s = n[13];
-            r.nodes.push_back(node);
-            const auto& k = j.at("rank");
-            distrib::RankReport rr;
-            rr.rank = rank;
-            rr.host = k[0];
-            rr.cores = k[1];
-            rr.tiles = k[2];
-            rr.samples = k[3];
-            rr.bricks_fetched = k[4];
-            rr.bricks_served = k[5];
-            rr.produced = k[6];
-            rr.messages_sent = k[7];
-            rr.bytes_sent = k[8];
-            rr.messages_received = k[9];
-            rr.bytes_received = k[10];
-            rr.messages_forwarded = k[11];
-            rr.kernel_s = k[12];
-            rr.produce_s = k[13];
-            rr.busy_s = k[14];
-            rr.wait_s = k[15];
-            rr.real_s = k[16];
-            rr.wait_start_s = k[17];
-            rr.wait_tile_s = k[18];
-            rr.wait_brick_s = k[19];
-            rr.wait_device_s = k[20];
-            rr.wait_end_s = k[21];
-            rr.serve_s = k[22];
-            r.ranks.push_back(rr);
-            r.kernel_real_s += rr.kernel_s;
-            for (const auto& s : j.at("sent"))
-                traffic.send({static_cast<MessageKind>(s[0].get<std::uint32_t>()), rank, s[1].get<int>(),
-                              s[2].get<std::uint64_t>()});
-            for (const auto& t : j.at("tiles")) {
-                const int index = t[0];
-                distrib::WorkCounts w;
-                w.rays = std::uint64_t(plan.tiles[index].width) * plan.tiles[index].height;
-                w.samples = t[1];
-                w.skipped = t[2];
-                w.cells = t[3];
-                trace.tiles[std::size_t(index)] = w;
-                r.tile_counts.push_back(w);
-                r.tile_seconds.push_back(t[4]);
-            }
-            for (const auto& it : j.at("iterations")) {
-                const std::uint64_t its = it[1];
-                trace.brick_iterations[it[0].get<std::size_t>()] = its;
-                r.iterations += its;
-            }
-            const auto& flags = j.at("touched").get_binary();
-            for (std::size_t b = 0; b < std::min(flags.size(), touched.size()); ++b) touched[b] |= flags[b];
-        }
-        r.bricks_touched = std::uint64_t(std::count(touched.begin(), touched.end(), 1));
-        for (distrib::NodeReport& node : r.nodes) node.traffic = traffic.nodes()[std::size_t(node.id)];
-        r.messages = traffic.totalMessages();
-        r.bytes = traffic.totalBytes();
-        r.hop_bytes = traffic.totalHopBytes();
-        r.kinds = traffic.kinds();
-        r.links = traffic.links();
-        r.produce_real_s = start_s;
-        r.frame_real_s = frame_s;
-        // what the in-process nodes predict for the same run: simulated times, and the traffic to
-        // compare with the real one
-        const distrib::ClusterReport predicted = distrib::simulateOnNodes(r.config, trace);
-        r.predicted_messages = predicted.messages;
-        r.predicted_bytes = predicted.bytes;
-        r.predicted_kinds = predicted.kinds;
-        r.makespan_s = predicted.makespan_s;
-        r.efficiency = predicted.efficiency;
-        r.imbalance = predicted.imbalance;
-        r.comm_share = predicted.comm_share;
-        r.tiles_start_s = predicted.tiles_start_s;
-        r.tile_efficiency = predicted.tile_efficiency;
-        r.tile_imbalance = predicted.tile_imbalance;
-        r.start_imbalance = predicted.start_imbalance;
-        for (std::size_t n = 0; n < r.nodes.size(); ++n) {
-            r.nodes[n].render_s = predicted.nodes[n].render_s;
-            r.nodes[n].produce_s = predicted.nodes[n].produce_s;
-            r.nodes[n].start_produce_s = predicted.nodes[n].start_produce_s;
-            r.nodes[n].wait_s = predicted.nodes[n].wait_s;
-            r.nodes[n].finish_s = predicted.nodes[n].finish_s;
-        }
-        return r;
-    }
-
-public:
-    void setSkipTableBytes(std::uint64_t bytes) { skip_table_bytes_ = bytes; }
-    void setRoute(bool route) { link_route_ = route; }
-
-private:
-    struct TileRecord {
-        int index;
-        distrib::WorkCounts work;
-        double seconds;
-    };
-
     const Session& session_;
     RenderBackend& backend_;
     const distrib::ClusterConfig& config_;
@@ -740,15 +600,14 @@ private:
     int assigned_ = 0;
     std::map<int, int> assigned_to_;  // rank 0: tile -> the rank it went to
     std::vector<int> my_tiles_;
-    std::vector<TileRecord> tile_counts_;
+    std::vector<RankFinal::Tile> tile_counts_;
     Image* image_ = nullptr;
     std::vector<std::pair<int, std::vector<std::uint8_t>>> early_results_;
     int results_ = 0;
     std::vector<int> result_from_;
     std::vector<std::uint8_t> touched_;
-    std::uint64_t touched_count_ = 0;
     std::uint64_t skip_table_bytes_ = 0;
-    bool link_route_ = false;
+    bool route_over_topology_ = false;
 };
 
 }  // namespace
@@ -767,12 +626,10 @@ distrib::ClusterReport renderOnRanks(const Session& session, RenderBackend& back
     const int slots = distrib::cacheSlots(config, layout, backend.memory());
     backend.prepareKernels(params);
     RankNode node(session, backend, config, fractal, params, layout, slots, options);
-    node.setRoute(options.route_over_topology);
 
     const auto t_start = Clock::now();
     const FrameSkipping skipping = node.start(lut, produce_progress);
     const double start_s = secondsSince(t_start);
-    node.setSkipTableBytes(distrib::skipTableBytes(skipping));
 
     const auto t_frame = Clock::now();
     const distrib::TilePlan plan = distrib::planTiles(params, layout, skipping, config.tile);
