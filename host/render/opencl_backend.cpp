@@ -19,12 +19,11 @@ OpenClBackend::OpenClBackend(const std::string& device_selector, const std::stri
 }
 
 OpenClBackend::~OpenClBackend() {
-    // writeBrick's bytes must outlive the writes still on the queue
-    if (!s_->writes.empty()) {
-        try {
-            s_->queue.finish();
-        } catch (const cl::Error&) {
-        }
+    // writeBrick's bytes and the pools' host memory must outlive the commands still on the queues
+    try {
+        if (s_->queue()) s_->queue.finish();
+        if (s_->transfer_queue) s_->transfer_queue->finish();
+    } catch (const cl::Error&) {
     }
 }
 

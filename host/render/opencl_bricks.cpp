@@ -53,14 +53,14 @@ int OpenClBackend::createPool(const BrickLayout& layout, int slots) {
 void OpenClBackend::releasePool(int id) {
     if (id == 0) throw RuntimeError("releasePool: pool 0 is the lattice's");
     DevicePool& pool = s_->pool(id);
-    if (!s_->writes.empty()) {  // writes into it may be on their way
-        try {
-            s_->queue.finish();
-        } catch (const cl::Error& e) {
-            cl_util::rethrow(e, "releasing a pool");
-        }
-        s_->writes.clear();
+    // nothing on the queues may still use its buffers (or the host memory under them) once gone
+    try {
+        s_->queue.finish();
+        if (s_->transfer_queue) s_->transfer_queue->finish();
+    } catch (const cl::Error& e) {
+        cl_util::rethrow(e, "releasing a pool");
     }
+    s_->writes.clear();
     pool = DevicePool{};
 }
 

@@ -53,15 +53,16 @@ using opencl_detail::secondsSince;
 struct DevicePool {
     BrickLayout layout;
     int slots = 0;
-    cl::Buffer values, gradients, periods, slot_periodic;
     // On a CPU device the buffers live in host memory of ours (CL_MEM_USE_HOST_PTR), so that
-    // readBrick copies a slot straight out of it, without a command that would wait for the
-    // device's worker threads to finish the tile they render; empty on other devices.
+    // readBrickInto copies a slot straight out of it, without a command that would wait for the
+    // device's worker threads to finish the tile they render; empty on other devices. Declared
+    // before the buffers so that it is freed after them (releasePool also drains the queues).
     struct HostMemory {
         void* p = nullptr;
         ~HostMemory() { std::free(p); }
     };
     std::shared_ptr<HostMemory> host_values, host_gradients, host_periods, host_flags;
+    cl::Buffer values, gradients, periods, slot_periodic;
 };
 
 // What every tile of the frame being rendered reads, and its image buffers.
