@@ -233,13 +233,23 @@ FaultRun runWithFault(const MpiRenderTest& t, const std::string& dir, int signal
         _exit(127);
     }
     FaultRun run;
-    // wait until all three ranks run, and a little more: into the set-up, the bricks or the tiles
+    // wait until all three ranks run and rank 1 has loaded PoCL (its device is being made: MPI is
+    // up, the options agreed), then a little more: into the bricks or the tiles. A stop inside
+    // MPI_Init is caught too (a watchdog), but cannot name the rank; under the sanitizers MPI_Init
+    // alone takes more than a second.
     std::vector<std::pair<int, pid_t>> found;
-    for (int i = 0; i < 200 && found.size() < 3; ++i) {
+    for (int i = 0; i < 400 && found.size() < 3; ++i) {
         std::this_thread::sleep_for(std::chrono::milliseconds(50));
         found = ranksTagged(tag);
     }
-    std::this_thread::sleep_for(std::chrono::milliseconds(1000));
+    for (const auto& [rank, pid] : found) {
+        if (rank != 1) continue;
+        for (int i = 0; i < 400; ++i) {
+            if (readFile("/proc/" + std::to_string(pid) + "/maps").find("libpocl") != std::string::npos) break;
+            std::this_thread::sleep_for(std::chrono::milliseconds(50));
+        }
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(300));
     for (const auto& [rank, pid] : found) {
         run.pids.push_back(pid);
         if (rank == 1) kill(pid, signal);
