@@ -59,6 +59,20 @@ std::string hostName() {
     return name;
 }
 
+// A tile's pixels as a tile-result payload: its RGBA rows, then its depth rows (kPixelBytes each).
+void packTilePixels(const Image& image, const Tile& t, std::uint8_t* out) {
+    for (int y = t.y; y < t.y + t.height; ++y, out += std::size_t(t.width) * 16)
+        std::memcpy(out, &image.rgba[(std::size_t(y) * image.width + t.x) * 4], std::size_t(t.width) * 16);
+    for (int y = t.y; y < t.y + t.height; ++y, out += std::size_t(t.width) * 4)
+        std::memcpy(out, &image.depth[std::size_t(y) * image.width + t.x], std::size_t(t.width) * 4);
+}
+void unpackTilePixels(const std::uint8_t* in, const Tile& t, Image& image) {
+    for (int y = t.y; y < t.y + t.height; ++y, in += std::size_t(t.width) * 16)
+        std::memcpy(&image.rgba[(std::size_t(y) * image.width + t.x) * 4], in, std::size_t(t.width) * 16);
+    for (int y = t.y; y < t.y + t.height; ++y, in += std::size_t(t.width) * 4)
+        std::memcpy(&image.depth[std::size_t(y) * image.width + t.x], in, std::size_t(t.width) * 4);
+}
+
 // One rank's node: its cache in a pool of its device, the tiles it renders and the messages it
 // answers. Rank 0 also runs the scheduler, makes the skipping tables and assembles the image.
 class RankNode {
@@ -190,27 +204,19 @@ public:
     void gatherImage(Image& out) {
         backend_.finishFrame(out, &touched_);
         if (rank_ != 0) {
-            const int width = out.width;
             for (int index : my_tiles_) {
                 const Tile& t = plan_->tiles[index];
-                std::vector<std::uint8_t> pixels(std::size_t(t.width) * t.height * kPixelBytes);
-                std::uint8_t* p = pixels.data();
-                for (int y = t.y; y < t.y + t.height; ++y) {
-                    std::memcpy(p, &out.rgba[(std::size_t(y) * width + t.x) * 4], std::size_t(t.width) * 16);
-                    p += std::size_t(t.width) * 16;
-                }
-                for (int y = t.y; y < t.y + t.height; ++y) {
-                    std::memcpy(p, &out.depth[std::size_t(y) * width + t.x], std::size_t(t.width) * 4);
-                    p += std::size_t(t.width) * 4;
-                }
-                link_.send(MessageKind::kTileResult, 0, std::uint32_t(index), std::move(pixels));
+                std::vector<std::uint8_t> frame(distrib::kMessageHeaderBytes +
+                                                std::size_t(t.width) * t.height * kPixelBytes);
+                packTilePixels(out, t, frame.data() + distrib::kMessageHeaderBytes);
+                link_.sendFrame(MessageKind::kTileResult, 0, std::uint32_t(index), std::move(frame));
             }
         } else {
             image_ = &out;
             for (auto& [index, pixels] : early_results_) placeTile(index, std::move(pixels));
             early_results_.clear();
             const int expected = static_cast<int>(plan_->tiles.size() - my_tiles_.size());
-            waitIn(rank_report_.wait_end_s, [&] { return results_ == expected; }, handler(), "the tiles' pixels",
+            waitIn(rank_report_.wait_end_s, [&] { return int(result_from_.size()) == expected; }, handler(), "the tiles' pixels",
                    [&] { return ranksMissingResults(); });
         }
         barrier("rank 0 to have every tile's pixels");
@@ -545,17 +551,7 @@ private:
         const Tile& t = plan_->tiles[index];
         if (bytes != std::size_t(t.width) * t.height * kPixelBytes)
             throw RuntimeError("rank 0 got " + std::to_string(bytes) + " bytes for tile " + std::to_string(index));
-        const int width = image_->width;
-        const std::uint8_t* p = frame.data() + distrib::kMessageHeaderBytes;
-        for (int y = t.y; y < t.y + t.height; ++y) {
-            std::memcpy(&image_->rgba[(std::size_t(y) * width + t.x) * 4], p, std::size_t(t.width) * 16);
-            p += std::size_t(t.width) * 16;
-        }
-        for (int y = t.y; y < t.y + t.height; ++y) {
-            std::memcpy(&image_->depth[std::size_t(y) * width + t.x], p, std::size_t(t.width) * 4);
-            p += std::size_t(t.width) * 4;
-        }
-        results_++;
+        unpackTilePixels(frame.data() + distrib::kMessageHeaderBytes, t, *image_);
         result_from_.push_back(index);
     }
 
@@ -603,8 +599,7 @@ private:
     std::vector<RankFinal::Tile> tile_counts_;
     Image* image_ = nullptr;
     std::vector<std::pair<int, std::vector<std::uint8_t>>> early_results_;
-    int results_ = 0;
-    std::vector<int> result_from_;
+    std::vector<int> result_from_;  // rank 0: the tiles whose pixels have arrived
     std::vector<std::uint8_t> touched_;
     std::uint64_t skip_table_bytes_ = 0;
     bool route_over_topology_ = false;

@@ -173,6 +173,20 @@ std::string nodeTable(const RenderResult& r) {
     return out;
 }
 
+namespace {
+// Messages and bytes per kind, by the kind's name (and hop-bytes where counted).
+nlohmann::ordered_json kindsJson(const std::array<distrib::KindTraffic, distrib::kMessageKindCount>& kinds,
+                                 bool hop_bytes) {
+    nlohmann::ordered_json out;
+    for (std::size_t k = 0; k < kinds.size(); ++k) {
+        auto& entry = out[std::string(distrib::messageKindName(static_cast<distrib::MessageKind>(k)))];
+        entry = {{"messages", kinds[k].messages}, {"bytes", kinds[k].bytes}};
+        if (hop_bytes) entry["hop_bytes"] = kinds[k].hop_bytes;
+    }
+    return out;
+}
+}  // namespace
+
 std::string statsJson(const RenderResult& r) {
     const auto& c = r.cluster;
     nlohmann::ordered_json j;
@@ -226,11 +240,7 @@ std::string statsJson(const RenderResult& r) {
     j["messages"] = c.messages;
     j["message_bytes"] = c.bytes;
     j["hop_bytes"] = c.hop_bytes;
-    nlohmann::ordered_json kinds;
-    for (std::size_t k = 0; k < c.kinds.size(); ++k)
-        kinds[std::string(distrib::messageKindName(static_cast<distrib::MessageKind>(k)))] = {
-            {"messages", c.kinds[k].messages}, {"bytes", c.kinds[k].bytes}, {"hop_bytes", c.kinds[k].hop_bytes}};
-    j["message_kinds"] = kinds;
+    j["message_kinds"] = kindsJson(c.kinds, true);
     nlohmann::ordered_json nodes = nlohmann::ordered_json::array();
     for (const auto& n : c.nodes)
         nodes.push_back({{"id", n.id},
@@ -266,11 +276,7 @@ std::string statsJson(const RenderResult& r) {
                     {"route_over_topology", c.route_over_topology},
                     {"predicted_messages", c.predicted_messages},
                     {"predicted_message_bytes", c.predicted_bytes}};
-        nlohmann::ordered_json predicted;
-        for (std::size_t k = 0; k < c.predicted_kinds.size(); ++k)
-            predicted[std::string(distrib::messageKindName(static_cast<distrib::MessageKind>(k)))] = {
-                {"messages", c.predicted_kinds[k].messages}, {"bytes", c.predicted_kinds[k].bytes}};
-        j["mpi"]["predicted_message_kinds"] = predicted;
+        j["mpi"]["predicted_message_kinds"] = kindsJson(c.predicted_kinds, false);
         nlohmann::ordered_json ranks = nlohmann::ordered_json::array();
         for (const auto& k : c.ranks)
             ranks.push_back({{"rank", k.rank},
