@@ -46,6 +46,11 @@ find_package(Imath CONFIG REQUIRED)
 find_package(PNG REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
 find_package(CLI11 CONFIG REQUIRED)
+# Scientific volumes (host/volume, docs/formats.md): ITK's ImageIO for NIfTI, MetaImage, VTK and
+# DICOM series (through GDCM); libtiff for TIFF stacks; zlib for gzip-encoded NRRD.
+find_package(ZLIB REQUIRED)
+find_package(TIFF REQUIRED)
+find_package(ITK 5.2 REQUIRED COMPONENTS ITKIOImageBase ITKIONIFTI ITKIOMeta ITKIOVTK ITKIOGDCM)
 # MPI for render --mpi (host/mpi); a build without it still works, and says so when asked for --mpi
 set(FRACVOL_HAVE_MPI OFF)
 if(NOT FRACVOL_MPI STREQUAL "OFF")

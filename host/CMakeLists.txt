@@ -6,6 +6,7 @@ target_include_directories(fracvol_common PUBLIC ${PROJECT_SOURCE_DIR})
 target_compile_options(fracvol_common PRIVATE ${FRACVOL_WARNINGS})
 
 add_subdirectory(image)
+add_subdirectory(volume)
 add_subdirectory(scene)
 
 add_library(fracvol_cl STATIC cl/cl_error.cpp cl/device.cpp cl/kernel_path.cpp cl/program.cpp cl/program_cache.cpp)
@@ -34,7 +35,7 @@ add_subdirectory(distrib)
 # One render of a scene, on one node or many (host/distrib/cluster_render.h).
 add_library(fracvol_job STATIC render/render_job.cpp distrib/cluster_render.cpp distrib/frame_plan.cpp)
 target_include_directories(fracvol_job PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(fracvol_job PUBLIC fracvol_render fracvol_distrib)
+target_link_libraries(fracvol_job PUBLIC fracvol_render fracvol_distrib fracvol_volume_render)
 target_compile_options(fracvol_job PRIVATE ${FRACVOL_WARNINGS})
 
 if(FRACVOL_HAVE_MPI)

@@ -21,4 +21,5 @@ __kernel void fv_layout_probe(__global uint* out) {
     out[i++] = FV_OFF(FvRenderParams, gradient_reference);
     out[i++] = FV_OFF(FvRenderParams, skip_empty);
     out[i++] = FV_OFF(FvRenderParams, macro_shift);
+    out[i++] = FV_OFF(FvRenderParams, world_per_step);
 }

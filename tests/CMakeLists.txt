@@ -1,5 +1,9 @@
 include(GoogleTest)
 
+# The real scanner and simulation volumes the readers are tested on: ../shared/data beside the
+# checkout (in CI too); read from there, never copied into the repository.
+set(FRACVOL_SHARED_DATA "${PROJECT_SOURCE_DIR}/../shared/data" CACHE PATH "the shared data sets (../shared/data)")
+
 add_library(fracvol_test_support STATIC test_support.cpp)
 target_include_directories(fracvol_test_support PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(fracvol_test_support PUBLIC fracvol_job GTest::gtest)
@@ -14,7 +18,8 @@ function(fracvol_test name)
   target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR})
   target_compile_options(${name} PRIVATE ${FRACVOL_WARNINGS})
   target_compile_definitions(${name} PRIVATE FRACVOL_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
-                             FRACVOL_BINARY="$<TARGET_FILE:fracvol>")
+                             FRACVOL_BINARY="$<TARGET_FILE:fracvol>"
+                             FRACVOL_SHARED_DATA="${FRACVOL_SHARED_DATA}")
   set(labels cpu)
   if(T_OPENCL)
     set(labels opencl)
@@ -50,6 +55,13 @@ fracvol_test(volume_kernels_test OPENCL LIBS fracvol_test_support)
 fracvol_test(brick_source_test OPENCL LIBS fracvol_test_support)
 fracvol_test(cluster_render_test OPENCL LIBS fracvol_test_support)
 fracvol_test(distrib_test LIBS fracvol_distrib)
+# Scientific volumes: the readers on the shared data sets and on small files the tests craft.
+fracvol_test(volume_nrrd_test LIBS fracvol_volume)
+fracvol_test(volume_itk_test LIBS fracvol_volume)
+fracvol_test(volume_formats_test LIBS fracvol_volume)
+fracvol_test(volume_render_test OPENCL LIBS fracvol_test_support)
+fracvol_test(volume_cli_test OPENCL LIBS fracvol_test_support nlohmann_json::nlohmann_json)
+add_dependencies(volume_cli_test fracvol)
 fracvol_test(topology_cli_test LIBS fracvol_topology nlohmann_json::nlohmann_json)
 add_dependencies(topology_cli_test fracvol)
 fracvol_test(simulate_cli_test OPENCL LIBS fracvol_test_support nlohmann_json::nlohmann_json)

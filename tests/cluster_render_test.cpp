@@ -98,7 +98,7 @@ std::string firstDifference(const Image& a, const Image& b) {
 }
 
 ClusterReport renderWith(RenderBackend& backend, const ClusterConfig& c, const Frame& f, Image& out) {
-    return distrib::renderOnNodes(backend, c, f.fractal, f.params, f.lut, f.palette, out);
+    return distrib::renderOnNodes(backend, c, FractalBrickSource(f.fractal), f.params, f.lut, f.palette, out);
 }
 
 std::unique_ptr<RenderBackend> clusterBackend() {
@@ -697,7 +697,7 @@ TEST(ClusterRender, BadConfigurationsNameTheOption) {
                 if (which == 0)
                     distrib::checkClusterConfig(b.config, layout, ref.memory());
                 else
-                    distrib::renderOnNodes(ref, b.config, f.fractal, f.params, f.lut, f.palette, img);
+                    distrib::renderOnNodes(ref, b.config, FractalBrickSource(f.fractal), f.params, f.lut, f.palette, img);
                 ADD_FAILURE() << (which ? "renderOnNodes" : "checkClusterConfig") << " accepted " << describe(b.config);
             } catch (const InputError& e) {
                 EXPECT_NE(std::string(e.what()).find(b.option), std::string::npos)

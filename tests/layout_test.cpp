@@ -27,6 +27,7 @@ TEST(LayoutTest, SharedStructsHaveTheSameLayoutOnHostAndDevice) {
         offsetof(FvRenderParams, gradient_reference),
         offsetof(FvRenderParams, skip_empty),
         offsetof(FvRenderParams, macro_shift),
+        offsetof(FvRenderParams, world_per_step),
     };
     for (std::size_t i = 0; i < host.size(); ++i) EXPECT_EQ(d[i], host[i]) << "probe entry " << i;
 }

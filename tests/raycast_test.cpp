@@ -77,7 +77,9 @@ std::array<double, 3> perspectiveDir(const Scene& s, int px, int py) {
 // [t - step/2, t + step/2] takes the opacity past 0.5, so the tolerance is half
 // a step (in world units along the ray) plus the table's half-precision
 // extinction (relative 2^-11 in L; 1e-3 L allowed). Both orders, several
-// steps, a slab whose voxels are 2 world units deep, and oblique rays.
+// steps, a slab whose voxels are 2 world units deep, and oblique rays. Path is
+// counted in the smallest voxel spacing in the world (docs/scene.md,
+// render.step), so the deep voxels change nothing: x and y keep spacing 1.
 TEST_P(RaycastTest, CompositeDepthIsWhereOpacityFirstReachesHalf) {
     auto b = backend();
     const int L = 20;
@@ -91,7 +93,8 @@ TEST_P(RaycastTest, CompositeDepthIsWhereOpacityFirstReachesHalf) {
                 s.render.order = order;
                 s.render.step = step;
                 // 0: orthographic along +z, eye plane at z = -10, slab entry at z = 0
-                // 1: the same with voxels 2 world units deep (voxel t = world z / 2)
+                // 1: the same with voxels 2 world units deep (the smallest spacing, of x and y,
+                //    stays 1: the same depth in the world)
                 // 2: perspective from (3.5, 3.5, -10), fov 10 degrees: every ray enters
                 //    through z = 0 and stays in the box past L (within 1.4 voxels of the axis)
                 double spacing_z = 1;
@@ -107,8 +110,8 @@ TEST_P(RaycastTest, CompositeDepthIsWhereOpacityFirstReachesHalf) {
                     for (int px = 0; px < img.width; ++px) {
                         double want, tol;
                         if (camera < 2) {
-                            want = 10 + spacing_z * half;
-                            tol = spacing_z * (step / 2 + 1e-3 * half);
+                            want = 10 + half;
+                            tol = step / 2 + 1e-3 * half;
                         } else {
                             const double dz = perspectiveDir(s, px, py)[2];
                             want = 10 / dz + half;  // world = voxel units

@@ -106,8 +106,9 @@ TEST(SceneJson, WritesEveryKeyInReadableOrderWithEnumsAsStrings) {
     const auto j = sceneToJson(defaultScene());
     std::vector<std::string> sections;
     for (const auto& [key, value] : j.items()) sections.push_back(key);
-    EXPECT_EQ(sections, (std::vector<std::string>{"fractal", "lattice", "camera", "transfer",
+    EXPECT_EQ(sections, (std::vector<std::string>{"volume", "fractal", "lattice", "camera", "transfer",
                                                   "shading", "render"}));
+    EXPECT_EQ(j["volume"]["source"], "fractal");
     EXPECT_EQ(j["fractal"]["formula"], "julia");
     EXPECT_EQ(j["fractal"]["field"], "escape");
     EXPECT_EQ(j["camera"]["projection"], "perspective");

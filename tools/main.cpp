@@ -7,6 +7,7 @@
 
 #include "host/common/error.h"
 #include "tools/devices_command.h"
+#include "tools/info_command.h"
 #include "tools/render_command.h"
 #include "tools/scene_command.h"
 #include "tools/simulate_command.h"
@@ -14,7 +15,7 @@
 
 int main(int argc, char** argv) {
     CLI::App app{
-        "fracvol: ray-cast quaternion Julia and Mandelbrot sets (and, later, scanner volumes) with OpenCL.\n"
+        "fracvol: ray-cast quaternion Julia and Mandelbrot sets, and scanner and simulation volumes, with OpenCL.\n"
         "Run 'fracvol render' to draw the default scene to fracvol.png; 'fracvol SUBCOMMAND --help' for more."};
     app.require_subcommand(1);
     app.set_version_flag("--version", "fracvol 0.1.0");
@@ -24,6 +25,7 @@ int main(int argc, char** argv) {
     auto devices = fracvol::cli::addDevicesCommand(app);
     auto topology = fracvol::cli::addTopologyCommand(app);
     auto simulate = fracvol::cli::addSimulateCommand(app);
+    auto info = fracvol::cli::addInfoCommand(app);
 
     try {
         app.parse(argc, argv);
@@ -37,6 +39,7 @@ int main(int argc, char** argv) {
             if (name == "render") return render();
             if (name == "scene") return scene();
             if (name == "devices") return devices();
+            if (name == "info") return info();
             if (name == "topology") return topology();
             if (name == "simulate") return simulate();
         }

@@ -85,7 +85,7 @@ int runRenderOnRanks(const RenderOptions& o) {
             options.timeout_s = parseTimeout(o.mpi_timeout);
             options.route_over_topology = o.route_over_topology;
             const int cores = parseCores(o.cores_per_rank);
-            setup = prepareRender(o, root);
+            setup = prepareRender(o, root, !root);
             setup->cluster.nodes = session.size();
             options.cores = mpi::pinDeviceThreads(session, cores);
         });
@@ -102,7 +102,7 @@ int runRenderOnRanks(const RenderOptions& o) {
     if (code) return code;
 
     const bool progress = root && !o.quiet && stderrIsTerminal();
-    const auto on_ranks = [&](RenderBackend& b, const distrib::ClusterConfig& c, const FvFractalParams& f,
+    const auto on_ranks = [&](RenderBackend& b, const distrib::ClusterConfig& c, const BrickSource& f,
                               const FvRenderParams& p, const std::vector<FvLutEntry>& lut,
                               const std::vector<float4>& palette, Image& out, const distrib::PhaseProgress& pp,
                               const distrib::PhaseProgress& fp) {
@@ -110,7 +110,7 @@ int runRenderOnRanks(const RenderOptions& o) {
     };
     RenderResult result;
     try {
-        result = renderScene(setup->scene, *backend, progress, setup->cluster, on_ranks);
+        result = renderSetup(*setup, *backend, progress, on_ranks);
     } catch (const InputError& e) {
         // found alike by every rank (a configuration or cache that cannot work): reported once
         if (root) throw;

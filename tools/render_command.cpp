@@ -1,6 +1,7 @@
 #include "tools/render_command.h"
 
 #include <CLI/CLI.hpp>
+#include <nlohmann/json.hpp>
 
 #include <algorithm>
 #include <cctype>
@@ -20,6 +21,7 @@
 #include "host/image/image_io.h"
 #include "host/render/render_job.h"
 #include "host/scene/scene_json.h"
+#include "host/volume/volume_scene.h"
 #include "tools/cluster_options.h"
 #include "tools/render_steps.h"
 #include "tools/scene_options.h"
@@ -41,15 +43,33 @@ void checkDistinctOutputs(const std::string& output, const std::string& stats_js
 
 }  // namespace
 
-RenderSetup prepareRender(const RenderOptions& o, bool check_outputs) {
-    RenderSetup setup{sceneFromOptions(o.scene_file, o.sets, o.width, o.height), clusterConfig(o)};
-    if (!check_outputs) return setup;
-    // everything that can be refused is refused before the long work starts: the outputs here,
-    // the frame and lattice sizes by renderScene before it makes anything
-    checkDistinctOutputs(o.output, o.stats_json);
-    checkOutputWritable(o.output);
-    if (!o.stats_json.empty()) checkCanCreateBeside(o.stats_json, "--stats-json");
+RenderSetup prepareRender(const RenderOptions& o, bool check_outputs, bool quiet) {
+    std::vector<std::string> sets = o.sets;
+    // --volume first, so that a --set of volume.* still applies on top of it
+    if (!o.volume.empty()) {
+        sets.insert(sets.begin(), {"volume.source=file", "volume.path=" + nlohmann::json(o.volume).dump()});
+    }
+    RenderSetup setup{sceneFromOptions(o.scene_file, sets, o.width, o.height), clusterConfig(o), nullptr};
+    if (check_outputs) {
+        // everything that can be refused is refused before the long work starts: the outputs here,
+        // the frame and lattice sizes by renderScene before it makes anything
+        checkDistinctOutputs(o.output, o.stats_json);
+        checkOutputWritable(o.output);
+        if (!o.stats_json.empty()) checkCanCreateBeside(o.stats_json, "--stats-json");
+    }
+    if (setup.scene.volume.source == VolumeSource::File) {
+        const volume::LoadedVolume loaded = volume::loadSceneVolume(setup.scene);
+        setup.scene = loaded.scene.scene;
+        setup.source = loaded.source;
+        if (!quiet && !o.quiet) std::fprintf(stderr, "fracvol: %s\n", volume::describeLoaded(loaded).c_str());
+    }
     return setup;
+}
+
+RenderResult renderSetup(const RenderSetup& setup, RenderBackend& backend, bool show_progress,
+                         const NodesRenderer& renderer) {
+    if (setup.source) return renderScene(setup.scene, *setup.source, backend, show_progress, setup.cluster, renderer);
+    return renderScene(setup.scene, backend, show_progress, setup.cluster, renderer);
 }
 
 std::unique_ptr<RenderBackend> makeRenderBackend(const RenderOptions& o) {
@@ -91,7 +111,7 @@ int run(const RenderOptions& o) {
     const RenderSetup setup = prepareRender(o);
     auto backend = makeRenderBackend(o);
     const bool progress = !o.quiet && stderrIsTerminal();
-    RenderResult result = renderScene(setup.scene, *backend, progress, setup.cluster);
+    RenderResult result = renderSetup(setup, *backend, progress);
     writeRenderOutputs(o, setup.scene, result, t0);
     return 0;
 }
@@ -102,6 +122,9 @@ std::function<int()> addRenderCommand(CLI::App& app) {
     auto o = std::make_shared<RenderOptions>();
     auto* sub = app.add_subcommand("render", "Render a scene (the built-in default scene without SCENE) to an image");
     sub->add_option("scene", o->scene_file, "Scene file (JSON, see docs/scene.md); keys it omits keep their defaults");
+    sub->add_option("--volume", o->volume, "Render this scanner or simulation volume instead of the fractal: NRRD, "
+                                           "NIfTI, MetaImage, DICOM directory, TIFF stack, VTK, SLC, VolPack or raw "
+                                           "NAME_WxHxD_TYPE.raw (docs/formats.md); sets volume.source and volume.path");
     sub->add_option("-o,--output", o->output, "Output image: .png (8-bit sRGB over the background) or .exr "
                                                "(float RGBA premultiplied + Z depth)")
         ->capture_default_str();

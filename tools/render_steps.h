@@ -14,6 +14,7 @@ namespace fracvol::cli {
 
 struct RenderOptions {
     std::string scene_file;
+    std::string volume;  // --volume PATH: volume.source = "file", volume.path = PATH
     std::string output = "fracvol.png";
     std::optional<std::string> width;  // text, parsed here: CLI11 takes 0x20 and clamps 10^20
     std::optional<std::string> height;
@@ -36,13 +37,19 @@ struct RenderOptions {
 };
 
 struct RenderSetup {
-    Scene scene;
+    Scene scene;  // for a file's volume: the scene made for it (host/volume/volume_scene.h)
     distrib::ClusterConfig cluster;
+    std::shared_ptr<const BrickSource> source;  // a file's volume; null: the scene's fractal
 };
 
-// The scene and the nodes' configuration, and (check_outputs) the outputs checked: every refusal
-// that needs no device.
-RenderSetup prepareRender(const RenderOptions& o, bool check_outputs = true);
+// renderScene with the setup's source.
+RenderResult renderSetup(const RenderSetup& setup, RenderBackend& backend, bool show_progress,
+                         const NodesRenderer& renderer = {});
+
+// The scene and the nodes' configuration, the volume read when the scene renders a file (a line
+// on stderr says what was read, unless `quiet`), and (check_outputs) the outputs checked: every
+// refusal that needs no device.
+RenderSetup prepareRender(const RenderOptions& o, bool check_outputs = true, bool quiet = false);
 // The backend --backend and --device name.
 std::unique_ptr<RenderBackend> makeRenderBackend(const RenderOptions& o);
 // Writes the image and the stats, prints the summary (and --calibrate's fit); `t0`: when the

@@ -39,15 +39,15 @@ int nextNode(const std::vector<Node>& nodes) {
     return best;
 }
 
-// A render's bricks: made by the backend's fractal kernels in the nodes' pools (one pool per
+// A render's bricks: made by the source (the fractal's kernels, a file) in the nodes' pools (one pool per
 // node, released with this) and copied between them; while the start lasts their cell min/max
 // is gathered for the skipping tables; what producing each took is recorded in the trace.
 class DeviceBricks final : public BrickMover {
 public:
-    DeviceBricks(RenderBackend& backend, const FvFractalParams& fractal, const FvRenderParams& params,
+    DeviceBricks(RenderBackend& backend, const BrickSource& source, const FvRenderParams& params,
                  const BrickLayout& layout, int nodes, int slots, FrameTrace& trace)
         : backend_(backend),
-          fractal_(fractal),
+          source_(source),
           cell_shift_(skippingCellShift(params, layout)),
           trace_(trace),
           cells_(frameCellMinMax(params, layout)) {
@@ -67,7 +67,7 @@ public:
     std::vector<std::uint64_t> produce(int node, const std::vector<SlotPlacement>& placements) override {
         std::vector<BrickPlacement> on_device;
         for (const SlotPlacement& p : placements) on_device.push_back({p.brick, p.slot});
-        const ProducedBricks made = backend_.produceFractalBricks(fractal_, pools_[node], on_device, cell_shift_);
+        const ProducedBricks made = source_.produce(backend_, pools_[node], on_device, cell_shift_);
         const std::size_t per = made.cell_minmax.size() / placements.size();
         for (std::size_t k = 0; k < placements.size(); ++k) {
             if (gathering_) cells_.add(placements[k].brick, made.cell_minmax.data() + k * per);
@@ -81,7 +81,7 @@ public:
 
 private:
     RenderBackend& backend_;
-    const FvFractalParams& fractal_;
+    const BrickSource& source_;
     int cell_shift_;
     FrameTrace& trace_;
     BrickCellMinMax cells_;
@@ -366,7 +366,7 @@ void checkClusterConfig(const ClusterConfig& c, const BrickLayout& layout, const
     checkSlotIndexing(layout, slots);
 }
 
-ClusterReport renderOnNodes(RenderBackend& backend, const ClusterConfig& config, const FvFractalParams& fractal,
+ClusterReport renderOnNodes(RenderBackend& backend, const ClusterConfig& config, const BrickSource& source,
                             const FvRenderParams& params, const std::vector<FvLutEntry>& lut,
                             const std::vector<float4>& palette, Image& out, const PhaseProgress& produce_progress,
                             const PhaseProgress& frame_progress) {
@@ -384,7 +384,7 @@ ClusterReport renderOnNodes(RenderBackend& backend, const ClusterConfig& config,
     trace.bricks = r.bricks;
     trace.brick_bytes = r.brick_bytes;
     trace.brick_iterations.assign(std::size_t(r.bricks), 0);
-    DeviceBricks bricks(backend, fractal, params, layout, config.nodes, r.slots, trace);
+    DeviceBricks bricks(backend, source, params, layout, config.nodes, r.slots, trace);
     NodeRun run(config, r.bricks, r.brick_bytes, r.slots, bricks, bricks.pools(), &backend);
     backend.prepareKernels(params);
 

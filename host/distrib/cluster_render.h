@@ -20,6 +20,7 @@
 #include "host/distrib/traffic.h"
 #include "host/distrib/work_cost.h"
 #include "host/render/backend.h"
+#include "host/render/brick_source.h"
 #include "topology/generators.h"
 
 namespace fracvol::distrib {
@@ -99,9 +100,9 @@ void checkClusterConfig(const ClusterConfig& config, const BrickLayout& layout, 
 
 using PhaseProgress = std::function<void(double fraction)>;
 
-// Renders one frame of the fractal on config.nodes virtual nodes. Throws InputError (before any
+// Renders one frame of the source's volume on config.nodes virtual nodes. Throws InputError (before any
 // tile) when a tile needs more bricks than a node's cache holds, naming the budget it needs.
-ClusterReport renderOnNodes(RenderBackend& backend, const ClusterConfig& config, const FvFractalParams& fractal,
+ClusterReport renderOnNodes(RenderBackend& backend, const ClusterConfig& config, const BrickSource& source,
                             const FvRenderParams& params, const std::vector<FvLutEntry>& lut,
                             const std::vector<float4>& palette, Image& out, const PhaseProgress& produce_progress = {},
                             const PhaseProgress& frame_progress = {});

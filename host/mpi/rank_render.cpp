@@ -78,12 +78,12 @@ void unpackTilePixels(const std::uint8_t* in, const Tile& t, Image& image) {
 class RankNode {
 public:
     RankNode(const Session& session, RenderBackend& backend, const distrib::ClusterConfig& config,
-             const FvFractalParams& fractal, const FvRenderParams& params, const BrickLayout& layout, int slots,
+             const BrickSource& source, const FvRenderParams& params, const BrickLayout& layout, int slots,
              const RankOptions& options)
         : session_(session),
           backend_(backend),
           config_(config),
-          fractal_(fractal),
+          source_(source),
           params_(params),
           layout_(layout),
           rank_(session.rank()),
@@ -351,7 +351,7 @@ private:
         }
     }
 
-    // Makes bricks in this rank's cache from the fractal; `pin`: the current tile's. `scratch`
+    // Makes bricks in this rank's cache from the source; `pin`: the current tile's. `scratch`
     // not null: the bricks into that slot instead, outside the cache (one at a time).
     ProducedBricks produce(const std::vector<int>& batch, bool pin, const int* scratch) {
         const auto t0 = Clock::now();
@@ -366,7 +366,7 @@ private:
             if (pin) cache_.pin(b);
             placements.push_back({b, p.slot});
         }
-        ProducedBricks made = backend_.produceFractalBricks(fractal_, pool_, placements, cell_shift_);
+        ProducedBricks made = source_.produce(backend_, pool_, placements, cell_shift_);
         for (std::size_t k = 0; k < batch.size(); ++k) brick_iterations_[batch[k]] = made.brick_iterations[k];
         report_.produced += batch.size();
         rank_report_.produced += batch.size();
@@ -568,7 +568,7 @@ private:
     const Session& session_;
     RenderBackend& backend_;
     const distrib::ClusterConfig& config_;
-    const FvFractalParams& fractal_;
+    const BrickSource& source_;
     const FvRenderParams& params_;
     const BrickLayout& layout_;
     int rank_, ranks_, bricks_;
@@ -608,7 +608,7 @@ private:
 }  // namespace
 
 distrib::ClusterReport renderOnRanks(const Session& session, RenderBackend& backend,
-                                     const distrib::ClusterConfig& config_in, const FvFractalParams& fractal,
+                                     const distrib::ClusterConfig& config_in, const BrickSource& source,
                                      const FvRenderParams& params, const std::vector<FvLutEntry>& lut,
                                      const std::vector<float4>& palette, Image& out, const RankOptions& options,
                                      const distrib::PhaseProgress& produce_progress,
@@ -620,7 +620,7 @@ distrib::ClusterReport renderOnRanks(const Session& session, RenderBackend& back
     distrib::checkClusterConfig(config, layout, backend.memory());
     const int slots = distrib::cacheSlots(config, layout, backend.memory());
     backend.prepareKernels(params);
-    RankNode node(session, backend, config, fractal, params, layout, slots, options);
+    RankNode node(session, backend, config, source, params, layout, slots, options);
 
     const auto t_start = Clock::now();
     const FrameSkipping skipping = node.start(lut, produce_progress);

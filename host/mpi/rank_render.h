@@ -29,7 +29,7 @@ struct RankOptions {
 // renderOnNodes for configurations and caches that cannot work; RuntimeError naming the rank
 // that stopped answering.
 distrib::ClusterReport renderOnRanks(const Session& session, RenderBackend& backend,
-                                     const distrib::ClusterConfig& config, const FvFractalParams& fractal,
+                                     const distrib::ClusterConfig& config, const BrickSource& source,
                                      const FvRenderParams& params, const std::vector<FvLutEntry>& lut,
                                      const std::vector<float4>& palette, Image& out, const RankOptions& options,
                                      const distrib::PhaseProgress& produce_progress = {},

@@ -91,23 +91,34 @@ FvRenderParams makeRenderParams(const Scene& scene) {
     const double half_h = cam.projection == Projection::Perspective
                               ? std::tan(cam.fov_deg * std::numbers::pi / 360.0)
                               : cam.ortho_height / 2.0;
-    p.eye = toFloat4(cam.eye);
-    p.forward = toFloat4(forward);
-    p.right = toFloat4(scale(right, half_h * aspect));
-    p.up = toFloat4(scale(up, half_h));
+    // the camera in the lattice's own frame (the transpose of its orthonormal axes), so that a
+    // volume's orientation costs the ray caster nothing
+    const auto& ax = lat.axes;
+    const bool unrotated = ax == LatticeSettings{}.axes;
+    const auto toLattice = [&](const Vec3& v) {
+        if (unrotated) return v;
+        Vec3 out;
+        for (int a = 0; a < 3; ++a) out[a] = ax[a][0] * v[0] + ax[a][1] * v[1] + ax[a][2] * v[2];
+        return out;
+    };
+    p.eye = toFloat4(toLattice(cam.eye));
+    p.forward = toFloat4(toLattice(forward));
+    p.right = toFloat4(toLattice(scale(right, half_h * aspect)));
+    p.up = toFloat4(toLattice(scale(up, half_h)));
     p.projection = cam.projection == Projection::Perspective ? FV_PROJECTION_PERSPECTIVE : FV_PROJECTION_ORTHOGRAPHIC;
 
     p.world_min = toFloat4(lat.box_min);
     Vec3 vpw;
     for (int a = 0; a < 3; ++a) vpw[a] = (lat.dims[a] - 1) / (lat.box_max[a] - lat.box_min[a]);
     p.voxel_per_world = toFloat4(vpw);
+    p.world_per_step = static_cast<float>(1.0 / std::max({vpw[0], vpw[1], vpw[2]}));
     p.dims_x = lat.dims[0];
     p.dims_y = lat.dims[1];
     p.dims_z = lat.dims[2];
 
     p.num_lights = static_cast<int>(std::min<std::size_t>(sh.lights.size(), FV_MAX_LIGHTS));
     for (int i = 0; i < p.num_lights; ++i) {
-        p.light_dir[i] = toFloat4(normalized(sh.lights[i].direction));
+        p.light_dir[i] = toFloat4(toLattice(normalized(sh.lights[i].direction)));
         p.light_color[i] = toFloat4(scale(sh.lights[i].color, sh.lights[i].intensity));
     }
     p.headlight = sh.headlight ? 1 : 0;

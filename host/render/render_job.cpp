@@ -32,6 +32,12 @@ void checkFrameFitsMemory(int width, int height, std::uint64_t host_bytes) {
 
 RenderResult renderScene(const Scene& scene, RenderBackend& backend, bool show_progress,
                          const distrib::ClusterConfig& config, const NodesRenderer& renderer) {
+    const FractalBrickSource fractal(makeFractalParams(scene.fractal, scene.lattice));
+    return renderScene(scene, fractal, backend, show_progress, config, renderer);
+}
+
+RenderResult renderScene(const Scene& scene, const BrickSource& source, RenderBackend& backend, bool show_progress,
+                         const distrib::ClusterConfig& config, const NodesRenderer& renderer) {
     const auto t0 = std::chrono::steady_clock::now();
     backend.configureBricks(scene.lattice.brick_size);
     checkFrameFitsMemory(scene.render.width, scene.render.height, hostMemoryBytes());
@@ -48,7 +54,7 @@ RenderResult renderScene(const Scene& scene, RenderBackend& backend, bool show_p
         ProgressBar produce_bar("bricks", show_progress);
         ProgressBar frame_bar("render", show_progress);
         const NodesRenderer& render_on = renderer ? renderer : NodesRenderer(distrib::renderOnNodes);
-        r.cluster = render_on(backend, config, makeFractalParams(scene.fractal, scene.lattice), params,
+        r.cluster = render_on(backend, config, source, params,
                               bakeTransferFunction(scene.transfer), periodPalette(scene.transfer), r.image,
                               [&](double f) { produce_bar.update(f); }, [&](double f) { frame_bar.update(f); });
     }

@@ -38,7 +38,7 @@ void checkFrameFitsMemory(int width, int height, std::uint64_t host_bytes);
 // What renders the frame on the nodes: distrib::renderOnNodes (virtual nodes) by default, or the
 // MPI ranks (host/mpi/rank_render.h), with renderOnNodes' arguments.
 using NodesRenderer = std::function<distrib::ClusterReport(
-    RenderBackend&, const distrib::ClusterConfig&, const FvFractalParams&, const FvRenderParams&,
+    RenderBackend&, const distrib::ClusterConfig&, const BrickSource&, const FvRenderParams&,
     const std::vector<FvLutEntry>&, const std::vector<float4>&, Image&, const distrib::PhaseProgress&,
     const distrib::PhaseProgress&)>;
 
@@ -46,6 +46,10 @@ using NodesRenderer = std::function<distrib::ClusterReport(
 // before making anything, then renders on config.nodes nodes (`renderer`, renderOnNodes when
 // empty); show_progress: draw progress bars on stderr.
 RenderResult renderScene(const Scene& scene, RenderBackend& backend, bool show_progress,
+                         const distrib::ClusterConfig& config = {}, const NodesRenderer& renderer = {});
+// The same with the bricks from `source` (a file's volume) instead of the scene's fractal; the
+// scene's lattice must be the source's (host/volume/volume_scene.h makes such a scene).
+RenderResult renderScene(const Scene& scene, const BrickSource& source, RenderBackend& backend, bool show_progress,
                          const distrib::ClusterConfig& config = {}, const NodesRenderer& renderer = {});
 
 // "768x768 in 1.97 s (set-up 0.71 s of which kernel builds 0.05 s, bricks 0.50 s, frame 0.58 s, output

@@ -62,6 +62,15 @@ bool Reader::boolean(const Node& n) const {
     return n.value.get<bool>();
 }
 
+std::string Reader::string(const Node& n, std::size_t max_length) const {
+    if (!n.value.is_string()) fail(n.path, "expected a string, got " + describe(n.value));
+    const std::string& s = n.value.get_ref<const std::string&>();
+    if (s.size() > max_length)
+        fail(n.path, "expected at most " + std::to_string(max_length) + " characters, got " + std::to_string(s.size()));
+    if (s.find('\0') != std::string::npos) fail(n.path, "a NUL character is not allowed here");
+    return s;
+}
+
 void Reader::arrayOfSize(const Node& n, std::size_t size, const char* what) const {
     if (!n.value.is_array() || n.value.size() != size) {
         fail(n.path, "expected an array of " + std::to_string(size) + " " + what + ", got " + describe(n.value));

@@ -81,6 +81,8 @@ public:
     double number(const Node& n, const Interval& range = kAnyFinite) const;
     int integer(const Node& n, int lo, int hi) const;
     bool boolean(const Node& n) const;
+    // A string of at most max_length bytes, without NUL.
+    std::string string(const Node& n, std::size_t max_length) const;
 
     template <class E, std::size_t N>
     E enumeration(const Node& n, const EnumName<E> (&names)[N]) const {

@@ -21,6 +21,7 @@ enum class Projection { Perspective, Orthographic };
 enum class RenderMode { Composite, Mip, Isosurface };
 enum class CompositeOrder { FrontToBack, BackToFront };
 enum class ShadingModel { None, Phong, BlinnPhong };
+enum class VolumeSource { Fractal, File };
 
 // The 3D lattice is a slice of 4D space: lattice point p maps to
 // x = origin + p.x u + p.y v + p.z w. Without explicit axes, u, v, w are the
@@ -55,6 +56,9 @@ struct LatticeSettings {
     Vec3 box_min{-1.5, -1.5, -1.5};
     Vec3 box_max{1.5, 1.5, 1.5};
     int brick_size = 32;  // brick edge B in cells (storage layout; the image does not depend on it)
+    // The scene-space direction of each lattice axis (orthonormal; the box rotates about the scene's
+    // origin). Not a scene key: a volume file's orientation sets it (host/volume/volume_scene.h).
+    std::array<Vec3, 3> axes{{{1, 0, 0}, {0, 1, 0}, {0, 0, 1}}};
 };
 
 struct CameraSettings {
@@ -108,7 +112,29 @@ struct RenderSettings {
     Vec3 background{0.02, 0.02, 0.035};
 };
 
+// A raw file's layout (volume.raw); without it a raw file's name must say (NAME_WxHxD_TYPE.raw).
+struct RawVolumeSettings {
+    std::array<int, 3> dims{2, 2, 2};
+    std::string type = "uint8";        // uint8, int8, uint16, int16, uint32, int32, float32, float64
+    std::string byte_order = "little";  // little or big
+    Vec3 spacing{1, 1, 1};
+    double header_bytes = 0;            // bytes before the voxels (a whole number)
+};
+
+// What is rendered: the fractal (the "Fractal Volumes" paper's test problem), or a scanner or
+// simulation volume read from a file (docs/formats.md). For a file, the lattice, the transfer
+// function and the placement in the scene's box come from the file and volume.* (docs/scene.md).
+struct VolumeSettings {
+    VolumeSource source = VolumeSource::Fractal;
+    std::string path;                       // a file or a DICOM directory; relative to the scene file
+    std::optional<RawVolumeSettings> raw;   // a raw file's layout
+    std::optional<std::array<double, 2>> window;  // [level, width] in the data's units (HU for CT)
+    std::string preset = "auto";            // host/volume/presets.h; "none": transfer.points as given
+    std::string colormap;                   // empty: the preset's colours; a name or a ParaView JSON file
+};
+
 struct Scene {
+    VolumeSettings volume;
     FractalSettings fractal;
     LatticeSettings lattice;
     CameraSettings camera;

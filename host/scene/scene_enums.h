@@ -13,6 +13,8 @@ struct EnumName {
     const char* name;
 };
 
+constexpr EnumName<VolumeSource> kVolumeSourceNames[] = {{VolumeSource::Fractal, "fractal"},
+                                                         {VolumeSource::File, "file"}};
 constexpr EnumName<Formula> kFormulaNames[] = {{Formula::Julia, "julia"},
                                                {Formula::Mandelbrot, "mandelbrot"}};
 constexpr EnumName<FieldKind> kFieldNames[] = {{FieldKind::Escape, "escape"},
@@ -27,6 +29,12 @@ constexpr EnumName<CompositeOrder> kOrderNames[] = {{CompositeOrder::FrontToBack
 constexpr EnumName<ShadingModel> kShadingNames[] = {{ShadingModel::None, "none"},
                                                     {ShadingModel::Phong, "phong"},
                                                     {ShadingModel::BlinnPhong, "blinn-phong"}};
+
+// volume.preset and volume.colormap names (host/volume/presets.cpp defines each; its test checks
+// that every name here has a definition). A colormap may also be a ParaView JSON file (*.json).
+constexpr const char* kPresetNames[] = {"auto", "none", "ct-bone", "ct-soft-tissue", "ct-angio",
+                                        "mri-t1-head", "grayscale-ramp"};
+constexpr const char* kColormapNames[] = {"grayscale", "viridis", "magma", "inferno", "cool-warm"};
 
 template <class E, std::size_t N>
 inline const char* nameOf(const EnumName<E> (&names)[N], E value) {

@@ -62,7 +62,14 @@ Scene loadSceneFile(const std::filesystem::path& path, const Scene& base) {
     if (!doc.is_object()) {
         throw InputError(name + ": the top level must be a JSON object, got " + describe(doc));
     }
-    return sceneFromJson(doc, base, name);
+    Scene scene = sceneFromJson(doc, base, name);
+    // a volume the file names is found beside the file, wherever the command runs
+    const auto volume = doc.find("volume");
+    if (volume != doc.end() && volume->is_object() && volume->contains("path")) {
+        const std::filesystem::path p(scene.volume.path);
+        if (!p.empty() && p.is_relative()) scene.volume.path = (path.parent_path() / p).lexically_normal().string();
+    }
+    return scene;
 }
 
 }  // namespace fracvol

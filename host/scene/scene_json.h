@@ -30,7 +30,8 @@ std::string sceneJsonText(const Scene& scene);
 // The result is fully validated (light directions normalised).
 Scene sceneFromJson(const nlohmann::json& j, const Scene& base, const std::string& source);
 
-// Reads and overlays a scene file on base. Unreadable files and malformed JSON
+// Reads and overlays a scene file on base; a relative volume.path it gives is taken relative to
+// the file's directory. Unreadable files and malformed JSON
 // ("<path>:<line>:<column>: malformed JSON: ...") are InputErrors.
 Scene loadSceneFile(const std::filesystem::path& path, const Scene& base);
 

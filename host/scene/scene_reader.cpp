@@ -70,6 +70,77 @@ void readSlice(const Reader& r, const Node& node, SliceSettings& s) {
     });
 }
 
+template <std::size_t N>
+std::string nameFrom(const Reader& r, const Node& n, const char* const (&names)[N], bool json_file_allowed) {
+    const std::string s = r.string(n, 4096);
+    for (const char* name : names)
+        if (s == name) return s;
+    if (json_file_allowed && s.size() > 5 && s.compare(s.size() - 5, 5, ".json") == 0) return s;
+    std::string expected = "expected one of";
+    for (std::size_t i = 0; i < N; ++i) expected += std::string(i ? ", \"" : " \"") + names[i] + "\"";
+    if (json_file_allowed) expected += ", or a ParaView colormap file (*.json)";
+    r.fail(n.path, expected + ", got " + describe(n.value));
+}
+
+void readRaw(const Reader& r, const Node& node, RawVolumeSettings& raw) {
+    r.object(node, {
+        {"dims", [&](auto& n) {
+             r.arrayOfSize(n, 3, "integers");
+             for (std::size_t i = 0; i < 3; ++i) raw.dims[i] = r.integer(n.at(i), 1, 1 << 20);
+         }},
+        {"type", [&](auto& n) {
+             const std::string t = r.string(n, 16);
+             static constexpr const char* kTypes[] = {"uint8", "int8", "uint16", "int16",
+                                                      "uint32", "int32", "float32", "float64"};
+             if (std::find(std::begin(kTypes), std::end(kTypes), t) == std::end(kTypes))
+                 r.fail(n.path, "expected uint8, int8, uint16, int16, uint32, int32, float32 or float64, got " +
+                                    describe(n.value));
+             raw.type = t;
+         }},
+        {"byte_order", [&](auto& n) {
+             const std::string b = r.string(n, 16);
+             if (b != "little" && b != "big") r.fail(n.path, "expected \"little\" or \"big\", got " + describe(n.value));
+             raw.byte_order = b;
+         }},
+        {"spacing", [&](auto& n) { raw.spacing = r.vec<3>(n, kPositive); }},
+        {"header_bytes", [&](auto& n) {
+             const double h = r.number(n, {0, 1e15});
+             if (h != std::floor(h)) r.fail(n.path, "expected a whole number of bytes, got " + formatNumber(h));
+             raw.header_bytes = h;
+         }},
+    });
+}
+
+void readVolume(const Reader& r, const Node& node, VolumeSettings& v) {
+    r.object(node, {
+        {"source", [&](auto& n) { v.source = r.enumeration(n, kVolumeSourceNames); }},
+        {"path", [&](auto& n) { v.path = r.string(n, 4096); }},
+        {"raw", [&](auto& n) {
+             if (n.value.is_null()) {
+                 v.raw.reset();
+                 return;
+             }
+             RawVolumeSettings raw = v.raw.value_or(RawVolumeSettings{});
+             readRaw(r, n, raw);
+             v.raw = raw;
+         }},
+        {"window", [&](auto& n) {
+             if (n.value.is_null()) {
+                 v.window.reset();
+                 return;
+             }
+             const auto w = r.vec<2>(n);
+             if (!(w[1] > 0)) r.fail(indexPath(n.path, 1), "the window's width must be positive, got " + formatNumber(w[1]));
+             v.window = w;
+         }},
+        {"preset", [&](auto& n) { v.preset = nameFrom(r, n, kPresetNames, false); }},
+        {"colormap", [&](auto& n) {
+             v.colormap = n.value.is_string() && n.value.template get_ref<const std::string&>().empty()
+                              ? std::string() : nameFrom(r, n, kColormapNames, true);
+         }},
+    });
+}
+
 void readFractal(const Reader& r, const Node& node, FractalSettings& f) {
     r.object(node, {
         {"formula", [&](auto& n) { f.formula = r.enumeration(n, kFormulaNames); }},
@@ -235,6 +306,7 @@ Scene readScene(const json& j, const Scene& base, const Reader& r) {
     if (!j.is_object()) r.fail("", "expected a JSON object at the top level, got " + describe(j));
     Scene s = base;
     r.object({j, ""}, {
+        {"volume", [&](auto& n) { readVolume(r, n, s.volume); }},
         {"fractal", [&](auto& n) { readFractal(r, n, s.fractal); }},
         {"lattice", [&](auto& n) { readLattice(r, n, s.lattice); }},
         {"camera", [&](auto& n) { readCamera(r, n, s.camera); }},
@@ -249,6 +321,8 @@ Scene readScene(const json& j, const Scene& base, const Reader& r) {
 // Checks between keys: run on the merged scene, because either key may come
 // from the base (the defaults or an earlier file).
 void validateScene(const Scene& s, const Reader& r) {
+    if (s.volume.source == VolumeSource::File && s.volume.path.empty())
+        r.fail("volume.path", "volume.source \"file\" needs a path (a volume file or a DICOM directory)");
     const auto& l = s.lattice;
     long long voxels = 1;
     for (int d : l.dims) voxels *= d;

@@ -178,7 +178,27 @@ nlohmann::ordered_json sceneToJson(const Scene& s) {
     render["height"] = r.height;
     render["background"] = toJson(r.background);
 
+    const auto& v = s.volume;
+    ordered_json volume = ordered_json::object();
+    volume["source"] = nameOf(kVolumeSourceNames, v.source);
+    volume["path"] = v.path;
+    if (v.raw) {
+        ordered_json raw = ordered_json::object();
+        raw["dims"] = v.raw->dims;
+        raw["type"] = v.raw->type;
+        raw["byte_order"] = v.raw->byte_order;
+        raw["spacing"] = toJson(v.raw->spacing);
+        raw["header_bytes"] = v.raw->header_bytes;
+        volume["raw"] = raw;
+    } else {
+        volume["raw"] = nullptr;
+    }
+    volume["window"] = v.window ? toJson(*v.window) : ordered_json(nullptr);
+    volume["preset"] = v.preset;
+    volume["colormap"] = v.colormap;
+
     ordered_json out = ordered_json::object();
+    out["volume"] = volume;
     out["fractal"] = fractal;
     out["lattice"] = lattice;
     out["camera"] = camera;

@@ -74,11 +74,12 @@ FV_INLINE FvRay fv_camera_ray(FV_CONSTANT const FvRenderParams* P, int px, int p
     r.world_dir = dir;
     r.origin = (origin - P->world_min) * P->voxel_per_world;
     r.origin.w = 0.0f;
+    // t counts the smallest voxel spacing along the ray in world space, so samples are evenly
+    // spaced in the world whatever the direction on an anisotropic lattice
     float4 dv = dir * P->voxel_per_world;
     dv.w = 0.0f;
-    float len = length(dv);
-    r.dir = dv / len;
-    r.world_per_t = 1.0f / len;
+    r.dir = dv * P->world_per_step;
+    r.world_per_t = P->world_per_step;
     r.inv_dir = make_float4(r.dir.x != 0.0f ? 1.0f / r.dir.x : 0.0f, r.dir.y != 0.0f ? 1.0f / r.dir.y : 0.0f,
                             r.dir.z != 0.0f ? 1.0f / r.dir.z : 0.0f, 0.0f);
 

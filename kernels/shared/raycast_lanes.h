@@ -99,11 +99,11 @@ FV_INLINE FvRayLanes fv_camera_ray_lanes(FV_CONSTANT const FvRenderParams* P, fv
     r.oy = (oy - P->world_min.y) * P->voxel_per_world.y;
     r.oz = (oz - P->world_min.z) * P->voxel_per_world.z;
     const fv_lanef vx = wx * P->voxel_per_world.x, vy = wy * P->voxel_per_world.y, vz = wz * P->voxel_per_world.z;
-    const fv_lanef len = sqrt(vx * vx + vy * vy + vz * vz);
-    r.dx = vx / len;
-    r.dy = vy / len;
-    r.dz = vz / len;
-    r.world_per_t = 1.0f / len;
+    // t counts the smallest voxel spacing in world space (fv_camera_ray)
+    r.dx = vx * P->world_per_step;
+    r.dy = vy * P->world_per_step;
+    r.dz = vz * P->world_per_step;
+    r.world_per_t = FV_LANEF(P->world_per_step);
     r.ix = select(FV_LANEF(0.0f), 1.0f / r.dx, r.dx != 0.0f);
     r.iy = select(FV_LANEF(0.0f), 1.0f / r.dy, r.dy != 0.0f);
     r.iz = select(FV_LANEF(0.0f), 1.0f / r.dz, r.dz != 0.0f);

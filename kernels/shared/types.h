@@ -91,7 +91,7 @@ typedef struct {
     int palette_size; // 0 disables colouring interior voxels by period
     int skip_empty;   // 1: skip empty macro cells (composite mode; needs the occupancy table)
     int macro_shift;  // macro cells of 1 << macro_shift voxels per axis
-    float step;               // sample spacing, voxel units
+    float step;               // sample spacing, in units of the smallest voxel spacing
     float ert_threshold;      // stop when accumulated opacity reaches this; >= 1 never stops
     float iso_value;          // isosurface mode: the field value of the surface
     float lut_min;            // field value of LUT entry 0
@@ -101,7 +101,7 @@ typedef struct {
     float specular;
     float shininess;
     float gradient_reference; // |gradient| (field units per voxel) that gets full shading
-    float pad2;
+    float world_per_step;     // the smallest voxel spacing, world units: t counts it along every ray
     float pad3;
 } FvRenderParams;
 FV_STATIC_ASSERT(sizeof(FvRenderParams) == 96 + 128 + 64 + 48, "FvRenderParams layout");

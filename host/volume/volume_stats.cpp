@@ -1,0 +1,143 @@
+#include "host/volume/volume_stats.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+#include <limits>
+
+namespace fracvol::volume {
+namespace {
+
+template <typename T>
+void scan(const Volume& v, VolumeStats& s) {
+    const T* d = reinterpret_cast<const T*>(v.voxels.data());
+    const std::int64_t n = v.voxelCount();
+    double lo = std::numeric_limits<double>::infinity(), hi = -lo, sum = 0;
+    for (std::int64_t i = 0; i < n; ++i) {
+        const double x = static_cast<double>(d[i]);
+        if constexpr (std::is_floating_point_v<T>) {
+            if (!std::isfinite(x)) {
+                if (s.non_finite++ == 0) s.first_non_finite = i;
+                continue;
+            }
+        }
+        lo = std::min(lo, x);
+        hi = std::max(hi, x);
+        sum += x;
+    }
+    const std::int64_t finite = n - std::int64_t(s.non_finite);
+    if (finite == 0) return;
+    const double a = v.header.rescale_slope, b = v.header.rescale_intercept;
+    s.min = std::min(a * lo + b, a * hi + b);
+    s.max = std::max(a * lo + b, a * hi + b);
+    s.mean = a * (sum / double(finite)) + b;
+    s.histogram.assign(kHistogramBins, 0);
+    const double width = hi - lo;
+    const double per = width > 0 ? kHistogramBins / width : 0;
+    const bool flip = a < 0;  // the physical values run the other way
+    for (std::int64_t i = 0; i < n; ++i) {
+        const double x = static_cast<double>(d[i]);
+        if constexpr (std::is_floating_point_v<T>) {
+            if (!std::isfinite(x)) continue;
+        }
+        int bin = std::min(kHistogramBins - 1, int((x - lo) * per));
+        if (flip) bin = kHistogramBins - 1 - bin;
+        s.histogram[std::size_t(bin)]++;
+    }
+}
+
+}  // namespace
+
+VolumeStats volumeStats(const Volume& v) {
+    VolumeStats s;
+    switch (v.header.type) {
+        case VoxelType::UInt8: scan<std::uint8_t>(v, s); break;
+        case VoxelType::Int8: scan<std::int8_t>(v, s); break;
+        case VoxelType::UInt16: scan<std::uint16_t>(v, s); break;
+        case VoxelType::Int16: scan<std::int16_t>(v, s); break;
+        case VoxelType::UInt32: scan<std::uint32_t>(v, s); break;
+        case VoxelType::Int32: scan<std::int32_t>(v, s); break;
+        case VoxelType::Float32: scan<float>(v, s); break;
+        case VoxelType::Float64: scan<double>(v, s); break;
+    }
+    return s;
+}
+
+namespace {
+template <typename T>
+std::optional<std::array<std::array<std::int64_t, 3>, 2>> box(const Volume& v, double threshold) {
+    const T* d = reinterpret_cast<const T*>(v.voxels.data());
+    const auto& n = v.header.dims;
+    const double a = v.header.rescale_slope, b = v.header.rescale_intercept;
+    std::array<std::int64_t, 3> lo{n[0], n[1], n[2]}, hi{-1, -1, -1};
+    std::size_t i = 0;
+    for (std::int64_t z = 0; z < n[2]; ++z)
+        for (std::int64_t y = 0; y < n[1]; ++y)
+            for (std::int64_t x = 0; x < n[0]; ++x, ++i) {
+                if (!(a * static_cast<double>(d[i]) + b >= threshold)) continue;
+                const std::array<std::int64_t, 3> p{x, y, z};
+                for (int k = 0; k < 3; ++k) {
+                    lo[k] = std::min(lo[k], p[k]);
+                    hi[k] = std::max(hi[k], p[k]);
+                }
+            }
+    if (hi[0] < 0) return std::nullopt;
+    return std::array<std::array<std::int64_t, 3>, 2>{lo, hi};
+}
+}  // namespace
+
+std::optional<std::array<std::array<std::int64_t, 3>, 2>> contentBox(const Volume& v, double threshold) {
+    switch (v.header.type) {
+        case VoxelType::UInt8: return box<std::uint8_t>(v, threshold);
+        case VoxelType::Int8: return box<std::int8_t>(v, threshold);
+        case VoxelType::UInt16: return box<std::uint16_t>(v, threshold);
+        case VoxelType::Int16: return box<std::int16_t>(v, threshold);
+        case VoxelType::UInt32: return box<std::uint32_t>(v, threshold);
+        case VoxelType::Int32: return box<std::int32_t>(v, threshold);
+        case VoxelType::Float32: return box<float>(v, threshold);
+        case VoxelType::Float64: return box<double>(v, threshold);
+    }
+    return std::nullopt;
+}
+
+double VolumeStats::percentile(double fraction) const {
+    std::uint64_t total = 0;
+    for (auto c : histogram) total += c;
+    if (total == 0 || max <= min) return min;
+    const double want = std::clamp(fraction, 0.0, 1.0) * double(total);
+    double seen = 0;
+    const double bin_width = (max - min) / kHistogramBins;
+    for (int b = 0; b < kHistogramBins; ++b) {
+        const double c = double(histogram[std::size_t(b)]);
+        if (seen + c >= want && c > 0) return min + bin_width * (b + (want - seen) / c);
+        seen += c;
+    }
+    return max;
+}
+
+double VolumeStats::otsuThreshold() const {
+    std::uint64_t total = 0;
+    double sum_all = 0;
+    for (int b = 0; b < int(histogram.size()); ++b) {
+        total += histogram[std::size_t(b)];
+        sum_all += double(b) * double(histogram[std::size_t(b)]);
+    }
+    if (total == 0 || max <= min) return min;
+    double w0 = 0, sum0 = 0, best = -1;
+    int best_bin = 0;
+    for (int b = 0; b < int(histogram.size()) - 1; ++b) {
+        w0 += double(histogram[std::size_t(b)]);
+        sum0 += double(b) * double(histogram[std::size_t(b)]);
+        const double w1 = double(total) - w0;
+        if (w0 == 0 || w1 == 0) continue;
+        const double m0 = sum0 / w0, m1 = (sum_all - sum0) / w1;
+        const double between = w0 * w1 * (m0 - m1) * (m0 - m1);
+        if (between > best) {
+            best = between;
+            best_bin = b;
+        }
+    }
+    return min + (max - min) * (best_bin + 1) / double(histogram.size());
+}
+
+}  // namespace fracvol::volume
