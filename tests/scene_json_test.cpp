@@ -72,6 +72,26 @@ TEST(SceneJson, DefaultRoundTripsExactly) {
     EXPECT_EQ(sceneToJson(reparsed), first);
 }
 
+TEST(SceneJson, VolumeKeysAreCheckedAndARelativePathIsTheFilesNeighbour) {
+    EXPECT_MESSAGE_HAS(errorOfJson(R"({"volume": {"source": "file"}})"),
+                       "volume.path");
+    EXPECT_MESSAGE_HAS(errorOfJson(R"({"volume": {"preset": "bone"}})"),
+                       "expected one of \"auto\"");
+    EXPECT_MESSAGE_HAS(errorOfJson(R"({"volume": {"colormap": "jet"}})"),
+                       "ParaView colormap file");
+    EXPECT_MESSAGE_HAS(errorOfJson(R"({"volume": {"window": [40, 0]}})"),
+                       "volume.window[1]");
+    EXPECT_MESSAGE_HAS(errorOfJson(R"({"volume": {"raw": {"type": "uint12"}}})"),
+                       "volume.raw.type");
+    EXPECT_MESSAGE_HAS(errorOfJson(R"({"volume": {"raw": {"header_bytes": 1.5}}})"),
+                       "whole number");
+    const auto path = writeTemp("volume_scene.json", R"({"volume": {"source": "file", "path": "data/head.nrrd"}})");
+    const Scene s = loadSceneFile(path, defaultScene());
+    EXPECT_EQ(s.volume.path, (path.parent_path() / "data/head.nrrd").string());
+    const auto absolute = writeTemp("volume_abs.json", R"({"volume": {"source": "file", "path": "/abs/head.nrrd"}})");
+    EXPECT_EQ(loadSceneFile(absolute, defaultScene()).volume.path, "/abs/head.nrrd");
+}
+
 TEST(SceneJson, TextFormReadsBackAndKeepsShortArraysOnOneLine) {
     const Scene d = defaultScene();
     const std::string text = sceneJsonText(d);
@@ -97,6 +117,12 @@ TEST(SceneJson, NonDefaultRoundTripsExactly) {
     s.render.order = CompositeOrder::BackToFront;
     s.render.step = 0.1;
     s.lattice.brick_size = 16;
+    s.volume.source = VolumeSource::File;
+    s.volume.path = "/data/head_64x64x93_int16.raw";
+    s.volume.raw = RawVolumeSettings{{64, 64, 93}, "int16", "big", {3.2, 3.2, 1.5}, 12};
+    s.volume.window = std::array<double, 2>{40, 400};
+    s.volume.preset = "ct-soft-tissue";
+    s.volume.colormap = "magma";
     const auto first = sceneToJson(s);
     EXPECT_EQ(sceneToJson(sceneFromJson(json(first), defaultScene(), "rt")), first)
         << first.dump(2);

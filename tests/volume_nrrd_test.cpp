@@ -137,7 +137,8 @@ TEST(NrrdSharedData, HeadsqIs93SlicesByPrintfPattern) {
     EXPECT_EQ(v.header.type, VoxelType::Int16);
     EXPECT_EQ(v.header.spacing, (Vec3{3.2, 3.2, 1.5}));
     EXPECT_TRUE(v.header.spacing_known);
-    EXPECT_EQ(v.header.direction, kIdentity);  // spacings with a space but no directions
+    // spacings in a left-handed space: made right-handed by mirroring z
+    EXPECT_EQ(v.header.direction, (Mat3{{{1, 0, 0}, {0, 1, 0}, {0, 0, -1}}}));
     EXPECT_EQ(v.header.format, "NRRD (detached header, 93 data files, raw, little-endian)");
     ASSERT_EQ(v.header.files.size(), 93u);
     EXPECT_EQ(v.header.files.front(), dir / "quarter.1");

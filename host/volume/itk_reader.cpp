@@ -1,8 +1,9 @@
 // NIfTI-1, MetaImage and legacy VTK through ITK 5.2's ImageIO classes: ITK parses the header and
 // orientation (already LPS), then reads straight into our buffer once we have checked the size.
 // ITK says nothing when data is short (it zero-fills or leaves the rest unread), so each reader
-// first checks that the file holds the voxels its header promises. The IO class is chosen by the
-// function called, never by ITK's factory guessing from the contents.
+// first checks that the file holds the voxels its header promises; MetaImage voxels are read here
+// (metaio's reader is the least careful). The IO class is chosen by the function called, never by
+// ITK's factory guessing from the contents.
 #include <itkMacro.h>
 #include <itkMetaImageIO.h>
 #include <itkNiftiImageIO.h>
@@ -20,7 +21,9 @@
 #include <cstring>
 #include <fstream>
 #include <new>
+#include <limits>
 #include <optional>
+#include <type_traits>
 #include <vector>
 
 #include "host/common/error.h"
@@ -152,34 +155,57 @@ void checkHolds(const fs::path& path, const fs::path& data, std::uint64_t offset
                          std::to_string(size > offset ? size - offset : 0) + " after it");
 }
 
-// ITK's ASCII readers stop silently at the end or at a bad token; count the numbers first.
-void checkAsciiValues(const fs::path& path, const fs::path& data, std::uint64_t offset, std::uint64_t count) {
+// Calls `value(i, v)` for the first `count` numbers in `data` after byte `offset`; InputError for
+// a token that is not a number or for fewer numbers (ITK's ASCII readers stop silently at either).
+template <class F>
+void forEachAsciiValue(const fs::path& path, const fs::path& data, std::uint64_t offset, std::uint64_t count, F&& value) {
     std::ifstream in(data, std::ios::binary);
     in.seekg(std::streamoff(offset));
     std::uint64_t found = 0;
     std::string token;
-    auto number = [](const std::string& t) {
-        const char* b = t.data() + (!t.empty() && t[0] == '+');
-        double v;
-        const auto [end, ec] = std::from_chars(b, t.data() + t.size(), v);
-        return ec == std::errc{} && end == t.data() + t.size();
+    const auto take = [&] {
+        const char* b = token.data() + (token[0] == '+');
+        double v = 0;
+        const auto [end, ec] = std::from_chars(b, token.data() + token.size(), v);
+        if (ec != std::errc{} || end != token.data() + token.size())
+            throw InputError(path.string() + ": ASCII voxel value " + std::to_string(found + 1) + " is '" + token + "', not a number");
+        value(found++, v);
+        token.clear();
     };
     for (int c; found < count && (c = in.get()) != EOF;) {
         if (!std::isspace(c)) {
             if (token.size() < 64) token += char(c);
-            continue;
+        } else if (!token.empty()) {
+            take();
         }
-        if (token.empty()) continue;
-        if (!number(token)) throw InputError(path.string() + ": ASCII voxel value " + std::to_string(found + 1) + " is '" + token + "', not a number");
-        ++found;
-        token.clear();
     }
-    if (!token.empty() && found < count) {
-        if (!number(token)) throw InputError(path.string() + ": ASCII voxel value " + std::to_string(found + 1) + " is '" + token + "', not a number");
-        ++found;
-    }
+    if (!token.empty() && found < count) take();
     if (found < count)
         throw InputError(path.string() + ": truncated: the ASCII data holds " + std::to_string(found) + " values, the dims need " + std::to_string(count));
+}
+
+template <typename T>
+void storeAs(Volume& v, std::uint64_t i, double x, const fs::path& path) {
+    if constexpr (std::is_integral_v<T>) {
+        if (x != std::floor(x) || x < double(std::numeric_limits<T>::min()) || x > double(std::numeric_limits<T>::max()))
+            throw InputError(path.string() + ": ASCII voxel value " + std::to_string(i + 1) + " (" + std::to_string(x) +
+                             ") is not a " + std::string(voxelTypeName(v.header.type)));
+    }
+    const T t = static_cast<T>(x);
+    std::memcpy(v.voxels.data() + i * sizeof(T), &t, sizeof(T));
+}
+
+void storeValue(Volume& v, std::uint64_t i, double x, const fs::path& path) {
+    switch (v.header.type) {
+        case VoxelType::UInt8: return storeAs<std::uint8_t>(v, i, x, path);
+        case VoxelType::Int8: return storeAs<std::int8_t>(v, i, x, path);
+        case VoxelType::UInt16: return storeAs<std::uint16_t>(v, i, x, path);
+        case VoxelType::Int16: return storeAs<std::int16_t>(v, i, x, path);
+        case VoxelType::UInt32: return storeAs<std::uint32_t>(v, i, x, path);
+        case VoxelType::Int32: return storeAs<std::int32_t>(v, i, x, path);
+        case VoxelType::Float32: return storeAs<float>(v, i, x, path);
+        case VoxelType::Float64: return storeAs<double>(v, i, x, path);
+    }
 }
 
 // ---- NIfTI ---------------------------------------------------------------------------------
@@ -404,22 +430,24 @@ Volume readMeta(const fs::path& path, const ReadLimits& limits) {
                                                         : base;
     h.files = {path};
     if (!local) h.files.push_back(data_path);
-    if (meta.BinaryData() && meta.CompressedData()) {
-        // metaio ignores a short or corrupt zlib stream; inflate ourselves, which checks both
-        Volume v = allocateVolume(std::move(h), path, limits);
-        try {
-            inflateFileRange(data_path, offset, v.voxels.data(), bytes);
-        } catch (const InputError& e) {
-            if (local) throw;
-            throw InputError(path.string() + ": its data file: " + e.what());
-        }
-        if (multi && msb == hostIsLittleEndian()) swapBytes(v.voxels.data(), std::size_t(v.voxelCount()), voxelBytes(v.header.type));
-        return v;
-    }
-    if (meta.BinaryData()) checkHolds(path, data_path, offset, bytes);
-    else checkAsciiValues(path, data_path, offset, std::uint64_t(h.dims[0] * h.dims[1] * h.dims[2]));
+    // The voxels are read here, from where our scan says they start: metaio's own reader only
+    // prints to stderr when the data is short or its zlib stream corrupt, and leaves bytes unread.
+    if (meta.BinaryData() && !meta.CompressedData()) checkHolds(path, data_path, offset, bytes);  // before allocating
     Volume v = allocateVolume(std::move(h), path, limits);
-    readAll(*io, v, path);
+    try {
+        if (!meta.BinaryData())
+            forEachAsciiValue(path, data_path, offset, std::uint64_t(v.voxelCount()),
+                              [&](std::uint64_t i, double x) { storeValue(v, i, x, path); });
+        else if (meta.CompressedData())
+            inflateFileRange(data_path, offset, v.voxels.data(), bytes);
+        else
+            readFileRange(data_path, offset, v.voxels.data(), bytes);
+    } catch (const InputError& e) {
+        if (local) throw;
+        throw InputError(path.string() + ": its data file: " + e.what());
+    }
+    if (meta.BinaryData() && multi && msb == hostIsLittleEndian())
+        swapBytes(v.voxels.data(), std::size_t(v.voxelCount()), voxelBytes(v.header.type));
     return v;
 }
 
@@ -440,7 +468,7 @@ Volume readVtk(const fs::path& path, const ReadLimits& limits) {
     h.format = std::string("legacy VTK (STRUCTURED_POINTS, ") + (binary ? "binary, big-endian" : "ASCII") + ")";
     h.files = {path};
     if (binary) checkHolds(path, path, io->GetHeaderSize(), bytes);
-    else checkAsciiValues(path, path, io->GetHeaderSize(), std::uint64_t(h.dims[0] * h.dims[1] * h.dims[2]));
+    else forEachAsciiValue(path, path, io->GetHeaderSize(), std::uint64_t(h.dims[0] * h.dims[1] * h.dims[2]), [](auto, double) {});
     Volume v = allocateVolume(std::move(h), path, limits);
     readAll(*io, v, path);
     return v;

@@ -275,14 +275,15 @@ Encoding parseEncoding(const fs::path& path, std::string_view value) {
 }
 
 // What `space:` says about the world frame.
-enum class Space { None, Lps, Ras, Las, Other3D };
+enum class Space { None, Lps, Ras, Las, Other3D, LeftHanded3D };
 
 Space parseSpace(const fs::path& path, std::string_view value) {
     const std::string s = lower(value);
     if (s == "left-posterior-superior" || s == "lps") return Space::Lps;
     if (s == "right-anterior-superior" || s == "ras") return Space::Ras;
     if (s == "left-anterior-superior" || s == "las") return Space::Las;
-    if (s == "scanner-xyz" || s == "3d-right-handed" || s == "3d-left-handed") return Space::Other3D;
+    if (s == "scanner-xyz" || s == "3d-right-handed") return Space::Other3D;
+    if (s == "3d-left-handed") return Space::LeftHanded3D;
     if (s == "right-anterior-superior-time" || s == "rast" || s == "left-anterior-superior-time" || s == "last" ||
         s == "left-posterior-superior-time" || s == "lpst" || s == "scanner-xyz-time" || s == "3d-right-handed-time" ||
         s == "3d-left-handed-time")
@@ -707,8 +708,12 @@ Volume readNrrd(const fs::path& path, const ReadLimits& limits) {
         if (space != Space::None) fail(path, "space dimension and space are both given; NRRD allows one");
         space = Space::Other3D;
     }
-    // RAS and LAS to LPS: negate the axes that point the other way
-    const Vec3 to_lps = space == Space::Ras ? Vec3{-1, -1, 1} : space == Space::Las ? Vec3{1, -1, 1} : Vec3{1, 1, 1};
+    // RAS and LAS to LPS: negate the axes that point the other way; a left-handed space is made
+    // right-handed by mirroring its z (VTK's headsq head then stands upright, face forward)
+    const Vec3 to_lps = space == Space::Ras            ? Vec3{-1, -1, 1}
+                        : space == Space::Las          ? Vec3{1, -1, 1}
+                        : space == Space::LeftHanded3D ? Vec3{1, 1, -1}
+                                                       : Vec3{1, 1, 1};
     if (const Field* d = find(f, "spacedirections")) {
         if (space == Space::None) fail(path, "space directions without space: (or space dimension:)");
         const auto dirs = parseDirections(path, d->value);
@@ -748,6 +753,9 @@ Volume readNrrd(const fs::path& path, const ReadLimits& limits) {
             header.spacing[a] = std::abs(*v);
             if (*v < 0) header.direction[a][a] = -1;  // a negative spacing runs the axis backwards
         }
+        for (std::size_t a = 0; a < 3; ++a)
+            for (std::size_t c = 0; c < 3; ++c)
+                if (to_lps[c] < 0 && header.direction[a][c] != 0) header.direction[a][c] = -header.direction[a][c];
     } else {
         header.spacing_known = false;
     }
