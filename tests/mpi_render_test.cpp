@@ -62,15 +62,18 @@ std::size_t occurrences(const std::string& text, const std::string& what) {
 }
 
 TEST_F(MpiRenderTest, ImageIsByteIdenticalToOneProcessForEveryRankCountTopologyAndSchedule) {
-    for (const std::string tile : {"16", "24"}) {
-        const std::string scene = kScene + " --tile " + tile;
+    // every rank count, topology and schedule on the fractal in tiles of 16; a scanner volume (the
+    // shared CT tooth, its bricks made from the file on every rank) on 3 ranks in tiles of 24
+    const std::string tooth = " --volume '" + std::string(FRACVOL_SHARED_DATA) + "/ct_tooth_nrrd/tooth.nhdr'";
+    for (const auto& [scene, counts] : {std::pair{kScene + " --tile 16", std::vector<int>{1, 2, 3, 4}},
+                                        std::pair{kScene + tooth + " --tile 24", std::vector<int>{3}}}) {
         ASSERT_EQ(fracvol("render " + scene + " -o '" + path("one.exr") + "'").code, 0);
         const std::string one = readFile(path("one.exr"));
         ASSERT_FALSE(one.empty());
-        for (int p = 1; p <= 4; ++p)
+        for (int p : counts)
             for (const std::string topology : {"amp", "ring"})
                 for (const std::string schedule : {"static", "dynamic"}) {
-                    const std::string what = "P=" + std::to_string(p) + " " + topology + " " + schedule + " tile " + tile;
+                    const std::string what = "P=" + std::to_string(p) + " " + topology + " " + schedule + ": " + scene;
                     const CommandResult r = ranks(p, scene + " --topology " + topology + " --schedule " + schedule +
                                                          " -o '" + path("ranks.exr") + "'");
                     ASSERT_EQ(r.code, 0) << what << "\n" << r.err;

@@ -229,19 +229,21 @@ TEST(Nifti, GzipReadsTheSameAsUncompressed) {
     }
 }
 
-TEST(Nifti, SlopeAndInterceptAreAppliedByItkAsFloat) {
+TEST(Nifti, SlopeAndInterceptGoToTheHeaderWithTheStoredValues) {
     TempDir dir;
     std::vector<std::int16_t> stored(4 * 3 * 2);
     for (std::size_t i = 0; i < stored.size(); ++i) stored[i] = std::int16_t(i * 7 - 50);
     writeBytes(dir / "scaled.nii", niftiFile({4, 3, 2}, 4, 16, values(stored), 2.0f, -10.0f));
     writeBytes(dir / "scaled.nii.gz", gzip(niftiFile({4, 3, 2}, 4, 16, values(stored), 2.0f, -10.0f)));
-    for (const char* name : {"scaled.nii", "scaled.nii.gz"}) {
+    writeBytes(dir / "unscaled.nii", niftiFile({4, 3, 2}, 4, 16, values(stored), 0.0f, -10.0f));  // slope 0: none
+    for (const char* name : {"scaled.nii", "scaled.nii.gz", "unscaled.nii"}) {
+        const bool scaled = name[0] == 's';
         const Volume v = readNifti(dir / name, {});
-        EXPECT_EQ(v.header.type, VoxelType::Float32) << name;  // ITK promotes scaled integers to float
-        EXPECT_EQ(v.header.rescale_slope, 1.0);
-        EXPECT_EQ(v.header.rescale_intercept, 0.0);
-        EXPECT_NE(v.header.format.find("scl_slope 2, scl_inter -10"), std::string::npos) << v.header.format;
-        for (std::size_t i = 0; i < stored.size(); ++i) EXPECT_EQ(v.value(std::int64_t(i)), 2.0 * stored[i] - 10) << i;
+        EXPECT_EQ(v.header.type, VoxelType::Int16) << name;  // not ITK's float32
+        EXPECT_EQ(v.header.rescale_slope, scaled ? 2.0 : 1.0) << name;
+        EXPECT_EQ(v.header.rescale_intercept, scaled ? -10.0 : 0.0) << name;
+        for (std::size_t i = 0; i < stored.size(); ++i)
+            EXPECT_EQ(v.value(std::int64_t(i)), scaled ? 2.0 * stored[i] - 10 : stored[i]) << name << " " << i;
     }
 }
 
@@ -285,6 +287,12 @@ TEST(Nifti, BadInputIsAnInputErrorNamingTheProblem) {
     Bytes analyze = niftiFile({4, 3, 2}, 4, 16, Bytes(48));
     std::memset(analyze.data() + 344, 0, 4);
     check("analyze.nii", analyze, "no NIfTI magic");
+    // ITK hands a non-finite sform to VNL, which abort()s the process (found by the fuzzer)
+    Bytes nan_sform = niftiFile({4, 3, 2}, 4, 16, Bytes(48));
+    put(nan_sform, 254, std::int16_t(1));
+    put(nan_sform, 284, std::numeric_limits<float>::quiet_NaN());
+    check("nan_sform.nii", nan_sform, "the sform (srow_x, srow_y, srow_z) holds nan");
+    check("packed.nii", gzip(le), "gzip-compressed, but not named .nii.gz");
     expectInputError(read(dir / "absent.nii"), dir / "absent.nii", "no such file");
 }
 
@@ -371,6 +379,7 @@ TEST(MetaImage, BadInputIsAnInputErrorNamingTheProblem) {
     cut_z.insert(cut_z.end(), packed.begin(), packed.begin() + std::ptrdiff_t(packed.size() / 2));
     check("cut_z.mha", cut_z, "compressed data");  // metaio: "Uncompress failed", then zeros
     check("cut_a.mha", text(mhaHeader("MET_UCHAR", "BinaryData = False\n") + "1 2 3"), "ASCII data holds 3 values");
+    check("frac_a.mha", text(mhaHeader("MET_UCHAR", "BinaryData = False\n") + "1 2 3.5"), "ASCII voxel value 3 (3.500000) is not a uint8");
     check("noise.mhd", Bytes(3000, 0xA5), "not a MetaImage header: no NDims line");
     check("no_type.mha", text("NDims = 3\nDimSize = 3 2 2\nElementDataFile = LOCAL\n"), "no ElementType line");
     check("int64.mha", [&] { Bytes b = text(mhaHeader("MET_LONG_LONG")); b.resize(b.size() + 192); return b; }(), "8 bytes");

@@ -1,6 +1,6 @@
 # Thin command-line front ends.
 add_executable(fracvol main.cpp render_command.cpp scene_command.cpp devices_command.cpp topology_command.cpp
-  simulate_command.cpp cluster_options.cpp scene_options.cpp info_command.cpp)
+  simulate_command.cpp cluster_options.cpp scene_options.cpp info_command.cpp export_command.cpp)
 target_include_directories(fracvol PRIVATE ${PROJECT_SOURCE_DIR})
 target_link_libraries(fracvol PRIVATE fracvol_job fracvol_topology CLI11::CLI11 nlohmann_json::nlohmann_json)
 target_compile_options(fracvol PRIVATE ${FRACVOL_WARNINGS})

@@ -7,6 +7,7 @@
 
 #include "host/common/error.h"
 #include "tools/devices_command.h"
+#include "tools/export_command.h"
 #include "tools/info_command.h"
 #include "tools/render_command.h"
 #include "tools/scene_command.h"
@@ -26,6 +27,7 @@ int main(int argc, char** argv) {
     auto topology = fracvol::cli::addTopologyCommand(app);
     auto simulate = fracvol::cli::addSimulateCommand(app);
     auto info = fracvol::cli::addInfoCommand(app);
+    auto export_volume = fracvol::cli::addExportCommand(app);
 
     try {
         app.parse(argc, argv);
@@ -40,6 +42,7 @@ int main(int argc, char** argv) {
             if (name == "scene") return scene();
             if (name == "devices") return devices();
             if (name == "info") return info();
+            if (name == "export") return export_volume();
             if (name == "topology") return topology();
             if (name == "simulate") return simulate();
         }

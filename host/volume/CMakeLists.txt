@@ -7,12 +7,15 @@ add_library(fracvol_volume STATIC
   raw_reader.cpp
   nrrd_reader.cpp
   itk_reader.cpp
+  itk_support.cpp
+  nifti_reader.cpp
   dicom_reader.cpp
   tiff_reader.cpp
   slc_reader.cpp
   den_reader.cpp
   volume_stats.cpp
-  presets.cpp)
+  presets.cpp
+  volume_writers.cpp)
 target_include_directories(fracvol_volume PUBLIC ${PROJECT_SOURCE_DIR})
 target_include_directories(fracvol_volume SYSTEM PRIVATE ${ITK_INCLUDE_DIRS})
 target_link_libraries(fracvol_volume PUBLIC fracvol_common nlohmann_json::nlohmann_json PRIVATE ZLIB::ZLIB TIFF::TIFF ${ITK_LIBRARIES}
@@ -20,7 +23,7 @@ target_link_libraries(fracvol_volume PUBLIC fracvol_common nlohmann_json::nlohma
 target_compile_options(fracvol_volume PRIVATE ${FRACVOL_WARNINGS})
 
 # A file's volume rendered: its bricks for the nodes (through the backends' interface) and its scene.
-add_library(fracvol_volume_render STATIC file_brick_source.cpp volume_scene.cpp)
+add_library(fracvol_volume_render STATIC file_brick_source.cpp volume_scene.cpp fractal_slabs.cpp)
 target_include_directories(fracvol_volume_render PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(fracvol_volume_render PUBLIC fracvol_volume fracvol_render)
 # the twin's shared code (kernels/shared) compiled as the backends compile it

@@ -6,13 +6,15 @@
 // order, so a volume larger than memory streams through (`fracvol export`, tools/export_command.cpp).
 //
 // Every file of an export (both volumes, their headers and data files) is written to a temporary
-// beside it (host/common/atomic_file.h) and renamed into place only when all are complete: a
-// failure leaves no file, half-written or not, under a final name.
+// beside it (host/common/atomic_file.h: synced, renamed into place, removed on failure or signal),
+// and every one is written and flushed before the first is renamed: a failure while making or
+// writing the volume leaves no file, half-written or not, under a final name.
+#include <array>
 #include <cstdint>
 #include <cstdio>
 #include <filesystem>
 #include <functional>
-#include <memory>
+#include <optional>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -26,7 +28,7 @@ enum class ExportFormat : std::uint8_t { Nrrd, NrrdDetached, MetaImage, MetaImag
 // By the name's extension (any case): .nrrd .nhdr .mha .mhd .nii .nii.gz. InputError
 // "output 'OUT': ..." naming the extensions understood otherwise.
 ExportFormat exportFormatFor(const std::filesystem::path& out);
-// "NRRD (attached header)", ... for messages.
+// "NRRD, attached header, raw, little-endian", ... for messages.
 std::string_view exportFormatName(ExportFormat format);
 // The files an export to `out` writes: `out`, then its data file NAME.raw for a detached header.
 std::vector<std::filesystem::path> exportFiles(const std::filesystem::path& out, ExportFormat format);
@@ -43,7 +45,7 @@ struct ExportHeader {
     // false (the fractal): no patient frame, so NRRD says `space dimension: 3` instead of naming LPS
     bool patient_frame = true;
     // physical value = slope * stored + intercept: written by NIfTI only (scl_slope, scl_inter);
-    // the other formats are handed the physical values (exportedType, convertVoxels)
+    // the other formats are handed the physical values (fileExportHeader, convertVoxels)
     double rescale_slope = 1.0;
     double rescale_intercept = 0.0;
     std::string description;  // a comment line (NRRD, MetaImage) or descrip (NIfTI, 79 bytes kept)
@@ -59,10 +61,11 @@ std::vector<std::uint8_t> niftiHeader(const ExportHeader& header, const std::fil
 // --- voxel conversions ---
 
 // The fractal's field quantised onto `type`'s 0..max (uint8: 255, uint16: 65535) from [0, 1]:
-// round(clamp(v, 0, 1) * max), NaN as 0; float32: the values as they are.
+// round(clamp(v, 0, 1) * max), halves away from zero, NaN as 0; float32: the values as they are.
 void quantiseField(const float* values, std::size_t count, VoxelType type, std::uint8_t* out);
 // A file's voxels (`from`, host order) as `to`: the physical value slope * stored + intercept,
-// rounded to nearest and clamped to an integer type's range (NaN as 0), or cast to float.
+// rounded to nearest (halves away from zero) and clamped to an integer type's range (NaN as 0),
+// or cast to float.
 void convertVoxels(const std::uint8_t* in, VoxelType from, double slope, double intercept, std::size_t count,
                    VoxelType to, std::uint8_t* out);
 
@@ -97,6 +100,16 @@ private:
     std::int64_t planes_ = 0;
 };
 
+// A file's volume as an export writes it: its geometry (patient_frame), and its stored type, except
+// that `type` converts the physical values (convertVoxels) and a rescale (slope/intercept other
+// than 1/0) is applied into float32, save for NIfTI, which keeps the stored type and writes the
+// rescale as scl_slope / scl_inter.
+ExportHeader fileExportHeader(const VolumeHeader& volume, ExportFormat format, std::optional<VoxelType> type);
+// The voxels of `volume` into `writer` (made with fileExportHeader's header): as stored when the
+// header keeps the type and rescale, else converted, a few MiB of planes at a time.
+// `progress(fraction)` after each batch of planes.
+void writeFileVolume(const Volume& volume, VolumeWriter& writer, const std::function<void(double)>& progress = {});
+
 // One volume of an export: where it goes and what its header says.
 struct VolumeOutput {
     std::filesystem::path path;
@@ -108,8 +121,10 @@ struct VolumeOutput {
 void checkVolumeOutputs(const std::vector<VolumeOutput>& outputs);
 
 // Writes `outputs`: `produce(writers)` hands writers[i] (for outputs[i]) their planes; then each
-// writer is finished, every temporary synced, and the files are renamed into place, `outputs[0]`'s
-// own file last. On any failure every temporary is removed.
+// writer is finished and flushed, and the files are synced and renamed into place one by one,
+// `outputs[0]`'s own file last (so its presence says the export is whole). A failure before the
+// renames leaves none of the final names changed; one in them (a failing fsync or rename, after
+// all was written) can leave the files renamed before it, each complete. Temporaries never stay.
 using ProduceVolumes = std::function<void(const std::vector<VolumeWriter*>& writers)>;
 void writeVolumes(const std::vector<VolumeOutput>& outputs, const ProduceVolumes& produce);
 

@@ -1,5 +1,5 @@
 // libFuzzer target: bytes as a NRRD file (header and attached data, or a detached header whose
-// data files are mostly missing), through readNrrd with a 64 MiB limit. Seeds: seeds/nrrd/.
+// data files are mostly missing), through readNrrd with a 64 MiB limit. Seeds: seeds/nrrd_fuzz/.
 #include <unistd.h>
 
 #include <cstddef>
