@@ -296,6 +296,196 @@ TEST(Nifti, BadInputIsAnInputErrorNamingTheProblem) {
     expectInputError(read(dir / "absent.nii"), dir / "absent.nii", "no such file");
 }
 
+// ---- NIfTI-2 -------------------------------------------------------------------------------
+
+template <typename T>
+T get(const Bytes& b, std::size_t at, bool big) {
+    std::array<std::uint8_t, sizeof(T)> raw;
+    std::copy(b.begin() + std::ptrdiff_t(at), b.begin() + std::ptrdiff_t(at + sizeof(T)), raw.begin());
+    if (big != (std::endian::native == std::endian::big)) std::reverse(raw.begin(), raw.end());
+    return std::bit_cast<T>(raw);
+}
+
+// A NIfTI-1 single file (either byte order) rewritten as NIfTI-2 (nifti2.h's struct
+// nifti_2_header) in the order `big` says: the fields the readers use, widened, then the voxels,
+// swapped where the byte order changes.
+Bytes nifti2From(const Bytes& n1, bool big) {
+    const bool from_big = get<std::int32_t>(n1, 0, true) == 348;
+    const auto i16 = [&](std::size_t at) { return get<std::int16_t>(n1, at, from_big); };
+    const auto f32 = [&](std::size_t at) { return double(get<float>(n1, at, from_big)); };
+    Bytes h(544, 0);
+    put(h, 0, std::int32_t(540), big);
+    std::memcpy(h.data() + 4, "n+2\0\r\n\032\n", 8);
+    put(h, 12, i16(70), big);  // datatype
+    put(h, 14, i16(72), big);  // bitpix
+    for (std::size_t i = 0; i < 8; ++i) put(h, 16 + 8 * i, std::int64_t(i16(40 + 2 * i)), big);
+    for (std::size_t i = 0; i < 8; ++i) put(h, 104 + 8 * i, f32(76 + 4 * i), big);
+    put(h, 168, std::int64_t(544), big);
+    put(h, 176, f32(112), big);  // scl_slope, scl_inter
+    put(h, 184, f32(116), big);
+    put(h, 344, std::int32_t(i16(252)), big);  // qform_code, sform_code
+    put(h, 348, std::int32_t(i16(254)), big);
+    for (std::size_t i = 0; i < 6; ++i) put(h, 352 + 8 * i, f32(256 + 4 * i), big);
+    for (std::size_t i = 0; i < 12; ++i) put(h, 400 + 8 * i, f32(280 + 4 * i), big);
+    const auto width = std::size_t(std::max(1, i16(72) / 8));
+    for (std::size_t at = std::size_t(f32(108)); at + width <= n1.size(); at += width) {
+        Bytes voxel(n1.begin() + std::ptrdiff_t(at), n1.begin() + std::ptrdiff_t(at + width));
+        if (from_big != big) std::reverse(voxel.begin(), voxel.end());
+        h.insert(h.end(), voxel.begin(), voxel.end());
+    }
+    return h;
+}
+
+void expectSameVolume(const Volume& got, const Volume& want, double tolerance, const std::string& name) {
+    SCOPED_TRACE(name);
+    EXPECT_EQ(got.header.dims, want.header.dims);
+    EXPECT_EQ(got.header.type, want.header.type);
+    EXPECT_EQ(got.header.rescale_slope, want.header.rescale_slope);
+    EXPECT_EQ(got.header.rescale_intercept, want.header.rescale_intercept);
+    for (int a = 0; a < 3; ++a) {
+        EXPECT_NEAR(got.header.spacing[a], want.header.spacing[a], tolerance) << "spacing " << a;
+        EXPECT_NEAR(got.header.origin[a], want.header.origin[a], tolerance) << "origin " << a;
+        for (int r = 0; r < 3; ++r)
+            EXPECT_NEAR(got.header.direction[a][r], want.header.direction[a][r], tolerance) << "direction " << a << " " << r;
+    }
+    ASSERT_EQ(got.voxels.size(), want.voxels.size());
+    EXPECT_EQ(std::memcmp(got.voxels.data(), want.voxels.data(), got.voxels.size()), 0);
+}
+
+TEST(Nifti2, SharedBrainConvertedReadsTheSameAsTheNifti1Original) {
+    TempDir dir;
+    const Bytes original = readBytes(kNifti);  // sform and qform both set (codes 2)
+    const Volume want = readNifti(kNifti, {});
+    for (const bool big : {false, true})
+        for (const bool gz : {false, true}) {
+            const std::string name = std::string(big ? "big" : "little") + (gz ? ".nii.gz" : ".nii");
+            const Bytes file = nifti2From(original, big);
+            writeBytes(dir / name, gz ? gzip(file) : file);
+            const Volume v = readNifti(dir / name, {});
+            EXPECT_EQ(v.header.format, std::string("NIfTI-2 (") + (gz ? ".nii.gz" : ".nii") + ", " +
+                                           (big ? "big" : "little") + "-endian)");
+            expectSameVolume(v, want, 1e-12, name);
+            EXPECT_EQ(fnv1a(v), 0x9989293a00c99fe0ull) << name;
+            EXPECT_EQ(v.header.files, std::vector<fs::path>{dir / name});
+        }
+}
+
+// A NIfTI-1 file with the shared brain's dims replaced by a 4 x 3 x 2 int16 ramp, spacing
+// (0.5, 1.5, 2.5), and the transform `set` writes into it.
+Bytes niftiWithTransform(const std::function<void(Bytes&)>& set) {
+    std::vector<std::int16_t> stored(24);
+    for (std::size_t i = 0; i < stored.size(); ++i) stored[i] = std::int16_t(i * 111 - 900);
+    Bytes f = niftiFile({4, 3, 2}, 4, 16, values(stored));
+    put(f, 80, 0.5f);
+    put(f, 84, 1.5f);
+    put(f, 88, 2.5f);
+    put(f, 252, std::int16_t(0));
+    set(f);
+    return f;
+}
+
+TEST(Nifti2, QformSformAndNoTransformMatchNifti1) {
+    TempDir dir;
+    // a rotation about an oblique axis, qfac -1 (a left-handed index frame), a shift
+    const auto qform = [](Bytes& f) {
+        put(f, 76, -1.0f);
+        put(f, 252, std::int16_t(1));
+        const float q[6] = {0.1f, 0.3f, -0.2f, 12.5f, -7.25f, 30};
+        for (std::size_t i = 0; i < 6; ++i) put(f, 256 + 4 * i, q[i]);
+    };
+    // the same kind of geometry as an sform: rows (RAS) of a rotation times the spacing, plus a shift
+    const auto sform = [](Bytes& f) {
+        put(f, 254, std::int16_t(2));
+        const float c = 0.8f, s = 0.6f;  // 36.87 degrees about z
+        const float rows[12] = {c * 0.5f, -s * 1.5f, 0, -4, s * 0.5f, c * 1.5f, 0, 5, 0, 0, 2.5f, 6};
+        for (std::size_t i = 0; i < 12; ++i) put(f, 280 + 4 * i, rows[i]);
+    };
+    const auto none = [](Bytes&) {};
+    const std::vector<std::pair<std::string, std::function<void(Bytes&)>>> cases{{"qform", qform}, {"sform", sform}, {"none", none}};
+    for (const auto& [name, set] : cases) {
+        const Bytes n1 = niftiWithTransform(set);
+        writeBytes(dir / (name + "1.nii"), n1);
+        const Volume want = readNifti(dir / (name + "1.nii"), {});
+        for (const bool big : {false, true}) {
+            const std::string n2 = name + (big ? "_be" : "_le") + ".nii.gz";
+            writeBytes(dir / n2, gzip(nifti2From(n1, big)));
+            // niftilib computes NIfTI-1's transforms in float, we NIfTI-2's in double
+            expectSameVolume(readNifti(dir / n2, {}), want, 1e-5, n2);
+        }
+    }
+    // the qform's rotation, checked by hand too: LPS columns are unit vectors, the origin negated in x and y
+    writeBytes(dir / "q.nii", nifti2From(niftiWithTransform(qform), false));
+    const Volume q = readNifti(dir / "q.nii", {});
+    expectVec(q.header.spacing, {0.5, 1.5, 2.5});
+    expectVec(q.header.origin, {-12.5, 7.25, 30});
+    for (int a = 0; a < 3; ++a) EXPECT_NEAR(std::hypot(q.header.direction[a][0], q.header.direction[a][1], q.header.direction[a][2]), 1, 1e-12);
+}
+
+TEST(Nifti2, ScalingAndTwoDimensionsAsInNifti1) {
+    TempDir dir;
+    std::vector<std::int16_t> stored(24);
+    for (std::size_t i = 0; i < stored.size(); ++i) stored[i] = std::int16_t(i * 7 - 50);
+    writeBytes(dir / "scaled.nii", nifti2From(niftiFile({4, 3, 2}, 4, 16, values(stored), 2.0f, -10.0f), true));
+    const Volume v = readNifti(dir / "scaled.nii", {});
+    EXPECT_EQ(v.header.type, VoxelType::Int16);
+    EXPECT_EQ(v.header.rescale_slope, 2.0);
+    EXPECT_EQ(v.header.rescale_intercept, -10.0);
+    for (std::size_t i = 0; i < stored.size(); ++i) EXPECT_EQ(v.value(std::int64_t(i)), 2.0 * stored[i] - 10) << i;
+    const Bytes flat = niftiFile({4, 3}, 2, 8, Bytes{1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12});
+    writeBytes(dir / "flat1.nii", flat);
+    writeBytes(dir / "flat2.nii", nifti2From(flat, false));
+    expectSameVolume(readNifti(dir / "flat2.nii", {}), readNifti(dir / "flat1.nii", {}), 1e-12, "flat");
+}
+
+TEST(Nifti2, BadInputIsAnInputErrorNamingTheProblem) {
+    TempDir dir;
+    const Bytes le = nifti2From(readBytes(kNifti), false);
+    const Bytes small = nifti2From(niftiFile({4, 3, 2}, 4, 16, Bytes(48)), true);
+    const auto read = [](const fs::path& p) { return [p] { return readNifti(p, kLimits); }; };
+    const auto check = [&](const std::string& name, const Bytes& bytes, const std::string& what) {
+        writeBytes(dir / name, bytes);
+        expectInputError(read(dir / name), dir / name, what);
+    };
+    const auto patched = [](Bytes b, const std::function<void(Bytes&)>& change) {
+        change(b);
+        return b;
+    };
+    check("cut.nii", Bytes(le.begin(), le.begin() + 30000), "truncated");
+    check("cut.nii.gz", [&] { Bytes g = gzip(le); g.resize(g.size() / 2); return g; }(), "truncated");
+    check("cut_header.nii", Bytes(le.begin(), le.begin() + 400), "not a NIfTI-2 file: 400 bytes, fewer than its 540-byte header");
+    check("cut_header.nii.gz", gzip(Bytes(le.begin(), le.begin() + 400)), "truncated");
+    const Bytes more_slices = patched(le, [](Bytes& b) { put(b, 40, std::int64_t(50)); });  // dim[3] 25 -> 50
+    check("dims.nii", more_slices, "truncated");
+    check("dims.nii.gz", gzip(more_slices), "truncated");
+    check("dim0.nii", patched(small, [](Bytes& b) { put(b, 16, std::int64_t(9), true); }), "dim[0] is 9, not a dimension count 1..7");
+    check("dim0_zero.nii", patched(small, [](Bytes& b) { put(b, 16, std::int64_t(0), true); }), "dim[0] is 0");
+    check("zero_dim.nii", patched(small, [](Bytes& b) { put(b, 32, std::int64_t(0), true); }), "dims 4 x 3 x 0: every size must be at least 1");
+    check("t5.nii", patched(small, [](Bytes& b) {
+              put(b, 16, std::int64_t(4), true);
+              put(b, 48, std::int64_t(5), true);
+          }),
+          "a 4-D image (4 x 3 x 2 x 5)");
+    check("huge.nii", patched(small, [](Bytes& b) { for (std::size_t i = 1; i <= 3; ++i) put(b, 16 + 8 * i, std::int64_t(3000000), true); }),
+          "3000000 x 3000000 x 3000000");
+    check("absurd.nii", patched(small, [](Bytes& b) { put(b, 24, std::int64_t(1) << 50, true); }), "are absurd");
+    check("negative_offset.nii", patched(small, [](Bytes& b) { put(b, 168, std::int64_t(-8), true); }),
+          "vox_offset -8 is not a byte offset after the 540-byte header");
+    check("nan_srow.nii", patched(small, [](Bytes& b) {
+              put(b, 348, std::int32_t(1), true);
+              put(b, 408, std::numeric_limits<double>::quiet_NaN(), true);
+          }),
+          "the sform (srow_x, srow_y, srow_z) holds nan");
+    check("inf_qform.nii", patched(small, [](Bytes& b) { put(b, 376, std::numeric_limits<double>::infinity(), true); }),
+          "the qform (quatern_*, qoffset_*) holds inf");
+    check("zero_sform.nii", patched(small, [](Bytes& b) { put(b, 348, std::int32_t(1), true); }), "column 0 of the sform is zero");
+    check("rgb.nii", patched(small, [](Bytes& b) { put(b, 12, std::int16_t(128), true); }), "NIfTI datatype 128 is RGB");
+    check("int64.nii", patched(small, [](Bytes& b) { put(b, 12, std::int16_t(1024), true); }), "64-bit integer");
+    check("unknown_type.nii", patched(small, [](Bytes& b) { put(b, 12, std::int16_t(3), true); }), "not a NIfTI-2 datatype");
+    check("magic.nii", patched(small, [](Bytes& b) { std::memcpy(b.data() + 4, "n+1\0", 4); }), "without the NIfTI-2 magic 'n+2'");
+    check("pair.nii", patched(small, [](Bytes& b) { std::memcpy(b.data() + 4, "ni2\0", 4); }), "magic 'ni2'");
+    check("packed.nii", gzip(le), "gzip-compressed, but not named .nii.gz");
+}
+
 // ---- MetaImage -----------------------------------------------------------------------------
 
 TEST(MetaImageShared, HeadMatchesItsReadme) {

@@ -94,6 +94,7 @@ int run(const InfoOptions& o) {
         j["bytes"] = bytes;
         j["render"] = {{"preset", l.scene.preset}, {"window", {l.scene.window.lo, l.scene.window.hi}}};
         j["read_seconds"] = l.read_seconds;
+        j["stats_seconds"] = l.stats_seconds;
         std::fputs((j.dump(2) + "\n").c_str(), stdout);
         return 0;
     }

@@ -22,14 +22,16 @@ std::optional<RawLayout> rawLayoutFromName(const std::filesystem::path& path);
 // single, list and printf pattern forms, spacings, space directions and space origin.
 Volume readNrrd(const std::filesystem::path& path, const ReadLimits& limits);
 
-// Through ITK's ImageIO (host/volume/itk_reader.cpp):
-// NIfTI-1 and NIfTI-2 (.nii, .nii.gz), both byte orders, scl_slope/scl_inter, qform/sform.
+// Headers and geometry through ITK 5.2 (host/volume/itk_reader.cpp, nifti_reader.cpp), voxels
+// read by us after our own size checks (docs/formats.md says why):
+// NIfTI-1 (.nii, .nii.gz), both byte orders, scl_slope/scl_inter kept as the rescale, qform/sform.
 Volume readNifti(const std::filesystem::path& path, const ReadLimits& limits);
 // MetaImage (.mhd with its data file, .mha).
 Volume readMetaImage(const std::filesystem::path& path, const ReadLimits& limits);
 // Legacy VTK STRUCTURED_POINTS, binary and ASCII (.vtk).
 Volume readVtkLegacy(const std::filesystem::path& path, const ReadLimits& limits);
-// A DICOM series: `path` is a directory (its one series) or one of its files. Slices ordered by
+// A DICOM series through GDCM (host/volume/dicom_reader.cpp): `path` is a directory (its one
+// series) or one of its files. Slices ordered by
 // position along the slice normal, rescale slope/intercept applied, spacing from the geometry.
 // InputError for mixed series, missing or duplicate slices, uneven slice spacing.
 Volume readDicomSeries(const std::filesystem::path& path, const ReadLimits& limits);

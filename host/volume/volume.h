@@ -6,7 +6,7 @@
 //
 // World frame: LPS (x towards the patient's left, y posterior, z superior),
 // the frame of DICOM and ITK. Formats without a patient frame (TIFF, VTK, raw,
-// SLC, VolPack) get the identity direction and origin 0.
+// SLC, VolPack) get the identity direction, and origin 0 unless they store one (VTK's ORIGIN).
 #include <array>
 #include <bit>
 #include <cstddef>

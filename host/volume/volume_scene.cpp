@@ -123,9 +123,9 @@ std::string describeLoaded(const LoadedVolume& l) {
     const VolumeHeader& h = l.volume->header;
     char line[1024];
     std::snprintf(line, sizeof line,
-                  "read %s in %.2f s: %s, %lld x %lld x %lld %s, spacing %g x %g x %g%s, values %g .. %g; preset %s "
-                  "over [%g, %g]",
-                  l.scene.scene.volume.path.c_str(), l.read_seconds, h.format.c_str(), static_cast<long long>(h.dims[0]),
+                  "read %s in %.2f s (+ %.2f s for its statistics): %s, %lld x %lld x %lld %s, spacing %g x %g x %g%s, "
+                  "values %g .. %g; preset %s over [%g, %g]",
+                  l.scene.scene.volume.path.c_str(), l.read_seconds, l.stats_seconds, h.format.c_str(), static_cast<long long>(h.dims[0]),
                   static_cast<long long>(h.dims[1]), static_cast<long long>(h.dims[2]),
                   std::string(voxelTypeName(h.type)).c_str(), h.spacing[0], h.spacing[1], h.spacing[2],
                   h.spacing_known ? "" : " (not stored: 1 assumed)", l.stats.min, l.stats.max, l.scene.preset.c_str(),
@@ -148,11 +148,13 @@ LoadedVolume loadSceneVolume(const Scene& scene) {
     }
     LoadedVolume out;
     auto volume = std::make_shared<Volume>(readVolume(v.path, raw, ReadLimits{}));
+    const auto t1 = std::chrono::steady_clock::now();
+    out.read_seconds = std::chrono::duration<double>(t1 - t0).count();
     out.stats = volumeStats(*volume);
     out.scene = sceneForVolume(scene, *volume, out.stats);
     out.volume = volume;
     out.source = std::make_shared<FileBrickSource>(out.volume, out.scene.window);
-    out.read_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    out.stats_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t1).count();
     return out;
 }
 

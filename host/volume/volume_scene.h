@@ -36,11 +36,12 @@ struct LoadedVolume {
     VolumeStats stats;
     VolumeScene scene;
     std::shared_ptr<const FileBrickSource> source;
-    double read_seconds = 0;
+    double read_seconds = 0;   // the reader: the file(s) into the volume
+    double stats_seconds = 0;  // the values' statistics and the scene made from them
 };
 LoadedVolume loadSceneVolume(const Scene& scene);
-// "read PATH in 0.02 s: NRRD (...), 103 x 94 x 161 uint16, spacing 1 x 1 x 1, values 0 .. 3000;
-// preset grayscale-ramp over [lo, hi]"
+// "read PATH in 0.02 s (+ 0.01 s for its statistics): NRRD (...), 103 x 94 x 161 uint16, spacing
+// 1 x 1 x 1, values 0 .. 3000; preset grayscale-ramp over [lo, hi]"
 std::string describeLoaded(const LoadedVolume& loaded);
 
 }  // namespace fracvol::volume
