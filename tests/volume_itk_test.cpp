@@ -400,7 +400,7 @@ TEST(Nifti2, QformSformAndNoTransformMatchNifti1) {
         const float rows[12] = {c * 0.5f, -s * 1.5f, 0, -4, s * 0.5f, c * 1.5f, 0, 5, 0, 0, 2.5f, 6};
         for (std::size_t i = 0; i < 12; ++i) put(f, 280 + 4 * i, rows[i]);
     };
-    const auto none = [](Bytes&) {};
+    const auto none = [](Bytes&) {};  // ITK: the identity in LPS, origin 0
     const std::vector<std::pair<std::string, std::function<void(Bytes&)>>> cases{{"qform", qform}, {"sform", sform}, {"none", none}};
     for (const auto& [name, set] : cases) {
         const Bytes n1 = niftiWithTransform(set);
@@ -453,13 +453,13 @@ TEST(Nifti2, BadInputIsAnInputErrorNamingTheProblem) {
     check("cut.nii", Bytes(le.begin(), le.begin() + 30000), "truncated");
     check("cut.nii.gz", [&] { Bytes g = gzip(le); g.resize(g.size() / 2); return g; }(), "truncated");
     check("cut_header.nii", Bytes(le.begin(), le.begin() + 400), "not a NIfTI-2 file: 400 bytes, fewer than its 540-byte header");
-    check("cut_header.nii.gz", gzip(Bytes(le.begin(), le.begin() + 400)), "truncated");
+    check("cut_header.nii.gz", gzip(Bytes(le.begin(), le.begin() + 400)), "holds only 400 of the 540 bytes");
     const Bytes more_slices = patched(le, [](Bytes& b) { put(b, 40, std::int64_t(50)); });  // dim[3] 25 -> 50
     check("dims.nii", more_slices, "truncated");
     check("dims.nii.gz", gzip(more_slices), "truncated");
     check("dim0.nii", patched(small, [](Bytes& b) { put(b, 16, std::int64_t(9), true); }), "dim[0] is 9, not a dimension count 1..7");
     check("dim0_zero.nii", patched(small, [](Bytes& b) { put(b, 16, std::int64_t(0), true); }), "dim[0] is 0");
-    check("zero_dim.nii", patched(small, [](Bytes& b) { put(b, 32, std::int64_t(0), true); }), "dims 4 x 3 x 0: every size must be at least 1");
+    check("zero_dim.nii", patched(small, [](Bytes& b) { put(b, 32, std::int64_t(0), true); }), "dims 4 x 0 x 2: every size must be at least 1");
     check("t5.nii", patched(small, [](Bytes& b) {
               put(b, 16, std::int64_t(4), true);
               put(b, 48, std::int64_t(5), true);
@@ -873,6 +873,25 @@ TEST(Dicom, BadInputIsAnInputErrorNamingTheProblem) {
     writeBytes(dir / "big" / "a.dcm", syntheticDicom({"MR", "1.2.3.4", 0, std::nullopt, pixels(0)}, 1));
     writeBytes(dir / "big" / "b.dcm", syntheticDicom({"MR", "1.2.3.4", 1, std::nullopt, pixels(0)}, 2));
     expectInputError([&] { return readDicomSeries(dir / "big", ReadLimits{40}); }, dir / "big", "4 x 3 x 2");
+}
+
+}  // namespace
+}  // namespace fracvol::volume
+
+namespace fracvol::volume {
+namespace {
+
+// What tests/fuzz/dicom_fuzz found: files on which Debian's GDCM asserts (and so would end the
+// process). Each is refused, naming the file, and the process goes on.
+TEST(Dicom, FilesGdcmCannotSurviveAreRefusedNamingThem) {
+    const fs::path regressions = fs::path(FRACVOL_SOURCE_DIR) / "tests/fuzz/regressions/dicom_fuzz";
+    for (const auto& [name, what] : {std::pair{"meta_value_past_end.dcm", "file meta information"},
+                                     std::pair{"meta_invalid_vr.dcm", "no valid value representation"},
+                                     std::pair{"read_compat_assert.dcm", "GDCM, the DICOM library, ended on it"}}) {
+        TempDir dir;
+        fs::copy_file(regressions / name, dir / name);
+        expectInputError([&] { return readDicomSeries(dir.path(), kLimits); }, dir / name, what);
+    }
 }
 
 }  // namespace

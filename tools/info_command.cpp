@@ -62,7 +62,14 @@ int run(const InfoOptions& o) {
         scene.volume.source = VolumeSource::File;
         scene.volume.path = o.path;
     }
-    const volume::LoadedVolume l = volume::loadSceneVolume(scene);
+    volume::LoadedVolume l = volume::readSceneVolume(scene);
+    // a volume that cannot be rendered (a single slice, NaN values) is still described
+    std::string not_renderable;
+    try {
+        l.scene = volume::sceneForVolume(scene, *l.volume, l.stats);
+    } catch (const InputError& e) {
+        not_renderable = e.what();
+    }
     const volume::VolumeHeader& h = l.volume->header;
     const volume::VolumeStats& s = l.stats;
     const std::uint64_t bytes = l.volume->voxels.size();
@@ -92,7 +99,10 @@ int run(const InfoOptions& o) {
                           {"otsu", s.otsuThreshold()},
                           {"bins", s.histogram}};
         j["bytes"] = bytes;
-        j["render"] = {{"preset", l.scene.preset}, {"window", {l.scene.window.lo, l.scene.window.hi}}};
+        if (not_renderable.empty())
+            j["render"] = {{"preset", l.scene.preset}, {"window", {l.scene.window.lo, l.scene.window.hi}}};
+        else
+            j["render"] = {{"error", not_renderable}};
         j["read_seconds"] = l.read_seconds;
         j["stats_seconds"] = l.stats_seconds;
         std::fputs((j.dump(2) + "\n").c_str(), stdout);
@@ -123,8 +133,11 @@ int run(const InfoOptions& o) {
                 s.percentile(0.01), s.percentile(0.5), s.percentile(0.99), s.otsuThreshold());
     std::printf("  memory       %.1f MiB (%llu bytes of voxels)\n", double(bytes) / (1 << 20),
                 static_cast<unsigned long long>(bytes));
-    std::printf("  render       preset %s over [%g, %g] (fracvol render --volume %s)\n", l.scene.preset.c_str(),
-                l.scene.window.lo, l.scene.window.hi, scene.volume.path.c_str());
+    if (not_renderable.empty())
+        std::printf("  render       preset %s over [%g, %g] (fracvol render --volume %s)\n", l.scene.preset.c_str(),
+                    l.scene.window.lo, l.scene.window.hi, scene.volume.path.c_str());
+    else
+        std::printf("  render       cannot be rendered: %s\n", not_renderable.c_str());
     return 0;
 }
 

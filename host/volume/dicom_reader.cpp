@@ -3,11 +3,15 @@
 // slice, while we keep the stored values and record the rescale in the header. gdcm::Scanner
 // reads only the tags we ask for (it stops before the pixel data), so the series is found, sorted
 // and checked before any voxel is read; then each slice is decoded into its place in our buffer.
+#include <sys/wait.h>
+#include <unistd.h>
+
 #include <gdcmImageReader.h>
 #include <gdcmScanner.h>
 #include <gdcmTrace.h>
 
 #include <algorithm>
+#include <cerrno>
 #include <charconv>
 #include <cmath>
 #include <cstdio>
@@ -273,6 +277,136 @@ double orderSlices(std::vector<Slice>& slices, const Vec3& normal, const fs::pat
     return step;
 }
 
+// Debian's GDCM is built with assertions, and its reader of the File Meta Information (group
+// 0002) asserts, killing the process, where it should fail: at the end of the file, on a 32-bit
+// length it cannot read, on a sequence or an undefined length, on a value past the end (found by
+// tests/fuzz/dicom_fuzz). So each file's group 0002 is walked here first, as GDCM will walk it
+// (explicit VR little-endian after the preamble, or implicit without one), and a file GDCM would
+// stumble on is refused. A file without group 0002 at its start is left to GDCM, which refuses it.
+void checkFileMetaInformation(const std::string& file) {
+    std::FILE* f = std::fopen(file.c_str(), "rb");
+    if (!f) return;  // the scanner reports what it cannot open
+    std::vector<std::uint8_t> head(1 << 16);
+    const std::size_t n = std::fread(head.data(), 1, head.size(), f);
+    std::fseek(f, 0, SEEK_END);
+    const long file_size = std::ftell(f);
+    std::fclose(f);
+    head.resize(n);
+    const auto u16 = [&](std::size_t at) { return std::uint32_t(head[at]) | std::uint32_t(head[at + 1]) << 8; };
+    const auto u32 = [&](std::size_t at) { return u16(at) | u16(at + 2) << 16; };
+    const bool preamble = n >= 132 && std::memcmp(head.data() + 128, "DICM", 4) == 0;
+    std::size_t at = preamble ? 132 : 0;
+    if (!preamble && (n < 4 || u16(0) != 0x0002)) return;
+    const auto bad = [&](const std::string& what) {
+        throw InputError(file + ": a broken DICOM file meta information header (group 0002): " + what);
+    };
+    static constexpr const char* kVrs[] = {"AE", "AS", "AT", "CS", "DA", "DS", "DT", "FL", "FD", "IS", "LO", "LT", "OB",
+                                           "OD", "OF", "OL", "OV", "OW", "PN", "SH", "SL", "SQ", "SS", "ST", "SV", "TM",
+                                           "UC", "UI", "UL", "UN", "UR", "US", "UT", "UV"};
+    const auto vrAt = [&](std::size_t p) -> const char* {
+        for (const char* vr : kVrs)
+            if (head[p] == std::uint8_t(vr[0]) && head[p + 1] == std::uint8_t(vr[1])) return vr;
+        return nullptr;
+    };
+    // explicit VR unless the first element's VR is not one (GDCM's ReadCompat reads it implicit)
+    const bool explicit_vr = preamble || (n >= 6 && vrAt(4));
+    for (int elements = 0;; ++elements) {
+        if (at + 4 > std::size_t(file_size)) bad("the file ends inside it");
+        if (at + 4 > n) bad("longer than the first 64 KiB");
+        if (u16(at) != 0x0002) return;  // the dataset begins
+        std::uint64_t length = 0;
+        std::size_t value = 0;
+        if (explicit_vr) {
+            if (at + 6 > n) bad("the file ends inside an element");
+            const char* vr = vrAt(at + 4);
+            if (!vr) bad("an element with no valid value representation");  // GDCM would read on with a guessed length
+            const std::string v(vr);
+            if (v == "SQ") bad("a sequence in group 0002");
+            const bool long_length = v == "OB" || v == "OD" || v == "OF" || v == "OL" || v == "OV" || v == "OW" ||
+                                     v == "UC" || v == "UN" || v == "UR" || v == "UT" || v == "SV" || v == "UV";
+            if (long_length) {
+                if (at + 12 > n) bad("the file ends inside an element's length");
+                length = u32(at + 8);
+                value = at + 12;
+            } else {
+                length = u16(at + 6);
+                value = at + 8;
+            }
+        } else {
+            if (at + 8 > n) bad("the file ends inside an element");
+            length = u32(at + 4);
+            value = at + 8;
+        }
+        if (length == 0xffffffffu) bad("an element of undefined length");
+        if (value + length > std::uint64_t(file_size)) bad("an element runs past the end of the file");
+        at = value + std::size_t(length);
+        if (elements > 4096) bad("more than 4096 elements");
+    }
+}
+
+// Debian's GDCM asserts on more malformed input than the meta header (checkFileMetaInformation):
+// the fuzzer found its ReadCompat asserting on a stream gone bad, and an assertion ends the
+// process. So every file is first parsed (the tags the scan reads, then the whole file with
+// its pixels) in a child process, which reports each file's index before it starts on it; a
+// child killed by a signal names the file GDCM could not survive, as an InputError, and the
+// parent never parses that file. It costs a second parse of each file, which is read from the
+// page cache; nothing of the child's is kept.
+void parseInChild(const std::vector<std::string>& files, const std::vector<gdcm::Tag>& tags) {
+    int fds[2];
+    if (::pipe(fds) != 0) return;  // no isolation possible: parse in this process, as without it
+    const pid_t pid = ::fork();
+    if (pid < 0) {
+        ::close(fds[0]);
+        ::close(fds[1]);
+        return;
+    }
+    if (pid == 0) {
+        ::close(fds[0]);
+        for (std::size_t i = 0; i < files.size(); ++i) {
+            const std::uint32_t index = std::uint32_t(i);
+            if (::write(fds[1], &index, sizeof index) != sizeof index) ::_exit(0);
+            try {
+                gdcm::Scanner scanner;
+                for (const gdcm::Tag& t : tags) scanner.AddTag(t);
+                scanner.Scan({files[i]});
+                if (scanner.IsKey(files[i].c_str())) {
+                    gdcm::ImageReader reader;
+                    reader.SetFileName(files[i].c_str());
+                    if (reader.Read()) {
+                        const gdcm::Image& image = reader.GetImage();
+                        const unsigned long long length = image.GetBufferLength();
+                        if (length > 0 && length < (1ull << 31)) {
+                            std::vector<char> pixels(static_cast<std::size_t>(length));
+                            image.GetBuffer(pixels.data());
+                        }
+                    }
+                }
+            } catch (...) {
+                // exceptions are the parent's to report, from its own parse
+            }
+        }
+        ::_exit(0);
+    }
+    ::close(fds[1]);
+    std::uint32_t index = 0, last = 0;
+    bool any = false;
+    while (::read(fds[0], &index, sizeof index) == sizeof index) {
+        last = index;
+        any = true;
+    }
+    ::close(fds[0]);
+    int status = 0;
+    while (::waitpid(pid, &status, 0) < 0 && errno == EINTR) {
+    }
+    // killed by a signal (an assertion's abort), or ended by a handler of one (a sanitizer's)
+    const bool failed = WIFSIGNALED(status) || (WIFEXITED(status) && WEXITSTATUS(status) != 0);
+    if (failed && any && last < files.size())
+        throw InputError(files[last] + ": not a DICOM file fracvol can read: GDCM, the DICOM library, ended on it (" +
+                         (WIFSIGNALED(status) ? std::string(::strsignal(WTERMSIG(status)))
+                                              : "exit code " + std::to_string(WEXITSTATUS(status))) +
+                         ")");
+}
+
 Volume readSeries(const fs::path& path, const ReadLimits& limits) {
     std::error_code ec;
     if (!fs::exists(path, ec)) throw InputError(path.string() + ": no such file or directory");
@@ -284,6 +418,9 @@ Volume readSeries(const fs::path& path, const ReadLimits& limits) {
                                kPhotometric, kFrames, kBitsAllocated, kPixelRepresentation, kIntercept, kSlope,
                                kModality, kSliceThickness})
         scanner.AddTag(t);
+    for (const std::string& file : files) checkFileMetaInformation(file);
+    parseInChild(files, {kSeriesUid, kPosition, kOrientation, kRows, kColumns, kPixelSpacing, kSamples, kPhotometric,
+                         kFrames, kBitsAllocated, kPixelRepresentation, kIntercept, kSlope, kModality, kSliceThickness});
     scanner.Scan(files);
     const std::vector<std::string> chosen = chooseSeries(path, is_dir, files, scanner);
     const std::string& first = chosen.front();

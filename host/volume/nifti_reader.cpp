@@ -174,11 +174,12 @@ Affine sformAffine(const std::uint8_t* h, bool swap) {
 
 // Dims and geometry in LPS: spacing from pixdim (as ITK reads NIfTI-1; 0 means 1, as niftilib
 // says), direction from the transform's columns (sform if sform_code > 0, else the qform if
-// qform_code > 0, else none), RAS -> LPS by negating x and y; axes past dim[0] as ITK leaves them.
+// qform_code > 0), RAS -> LPS by negating x and y; without either the identity in LPS and origin
+// 0, and axes past dim[0] as ITK leaves them, so that NIfTI-2 reads as its NIfTI-1 twin.
 VolumeHeader nifti2Geometry(const fs::path& path, const std::uint8_t* h, bool swap, const NiftiPeek& p) {
     const bool sform = field<std::int32_t>(h, n2::kSformCode, swap) > 0;
     const bool qform = field<std::int32_t>(h, n2::kQformCode, swap) > 0;
-    Affine m{{{1, 0, 0, 0}, {0, 1, 0, 0}, {0, 0, 1, 0}}};
+    Affine m{{{-1, 0, 0, 0}, {0, -1, 0, 0}, {0, 0, 1, 0}}};  // RAS of LPS's identity
     if (sform) m = sformAffine(h, swap);
     else if (qform) m = quaternionAffine(h, swap);
     const auto n = std::size_t(p.dim[0]);

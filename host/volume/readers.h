@@ -24,7 +24,8 @@ Volume readNrrd(const std::filesystem::path& path, const ReadLimits& limits);
 
 // Headers and geometry through ITK 5.2 (host/volume/itk_reader.cpp, nifti_reader.cpp), voxels
 // read by us after our own size checks (docs/formats.md says why):
-// NIfTI-1 (.nii, .nii.gz), both byte orders, scl_slope/scl_inter kept as the rescale, qform/sform.
+// NIfTI-1 and NIfTI-2 (.nii, .nii.gz), both byte orders, scl_slope/scl_inter kept as the rescale,
+// qform/sform (NIfTI-2's 540-byte header parsed by us: ITK 5.2 reads NIfTI-1 only).
 Volume readNifti(const std::filesystem::path& path, const ReadLimits& limits);
 // MetaImage (.mhd with its data file, .mha).
 Volume readMetaImage(const std::filesystem::path& path, const ReadLimits& limits);

@@ -133,7 +133,7 @@ std::string describeLoaded(const LoadedVolume& l) {
     return line;
 }
 
-LoadedVolume loadSceneVolume(const Scene& scene) {
+LoadedVolume readSceneVolume(const Scene& scene) {
     const auto t0 = std::chrono::steady_clock::now();
     const auto& v = scene.volume;
     std::optional<RawLayout> raw;
@@ -151,10 +151,17 @@ LoadedVolume loadSceneVolume(const Scene& scene) {
     const auto t1 = std::chrono::steady_clock::now();
     out.read_seconds = std::chrono::duration<double>(t1 - t0).count();
     out.stats = volumeStats(*volume);
-    out.scene = sceneForVolume(scene, *volume, out.stats);
     out.volume = volume;
-    out.source = std::make_shared<FileBrickSource>(out.volume, out.scene.window);
     out.stats_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t1).count();
+    return out;
+}
+
+LoadedVolume loadSceneVolume(const Scene& scene) {
+    LoadedVolume out = readSceneVolume(scene);
+    const auto t0 = std::chrono::steady_clock::now();
+    out.scene = sceneForVolume(scene, *out.volume, out.stats);
+    out.source = std::make_shared<FileBrickSource>(out.volume, out.scene.window);
+    out.stats_seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     return out;
 }
 

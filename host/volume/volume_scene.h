@@ -40,6 +40,9 @@ struct LoadedVolume {
     double stats_seconds = 0;  // the values' statistics and the scene made from them
 };
 LoadedVolume loadSceneVolume(const Scene& scene);
+// Its first half: the volume read and its statistics, `scene` and `source` left empty (what
+// `fracvol info` needs of a volume that may not be renderable, e.g. a single slice).
+LoadedVolume readSceneVolume(const Scene& scene);
 // "read PATH in 0.02 s (+ 0.01 s for its statistics): NRRD (...), 103 x 94 x 161 uint16, spacing
 // 1 x 1 x 1, values 0 .. 3000; preset grayscale-ramp over [lo, hi]"
 std::string describeLoaded(const LoadedVolume& loaded);

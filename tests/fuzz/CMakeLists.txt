@@ -1,7 +1,7 @@
 # libFuzzer targets (clang, -DFRACVOL_FUZZ=ON; see tests/fuzz/README.md). The
 # whole build gets -fsanitize=fuzzer-no-link,address,undefined from the top
 # CMakeLists; only these link libFuzzer's main.
-foreach(target scene_file_fuzz scene_set_fuzz scene_render_fuzz nrrd_fuzz tiff_fuzz slc_fuzz den_fuzz nifti_fuzz metaimage_fuzz vtk_fuzz)
+foreach(target scene_file_fuzz scene_set_fuzz scene_render_fuzz nrrd_fuzz tiff_fuzz slc_fuzz den_fuzz nifti_fuzz metaimage_fuzz vtk_fuzz dicom_fuzz)
   add_executable(${target} ${target}.cpp)
   target_include_directories(${target} PRIVATE ${PROJECT_SOURCE_DIR})
   target_compile_options(${target} PRIVATE ${FRACVOL_WARNINGS})
@@ -17,3 +17,4 @@ target_link_libraries(den_fuzz PRIVATE fracvol_volume)
 target_link_libraries(nifti_fuzz PRIVATE fracvol_volume)
 target_link_libraries(metaimage_fuzz PRIVATE fracvol_volume)
 target_link_libraries(vtk_fuzz PRIVATE fracvol_volume)
+target_link_libraries(dicom_fuzz PRIVATE fracvol_volume)
