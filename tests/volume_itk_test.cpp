@@ -883,6 +883,13 @@ namespace {
 
 // What tests/fuzz/dicom_fuzz found: files on which Debian's GDCM asserts (and so would end the
 // process). Each is refused, naming the file, and the process goes on.
+// What tests/fuzz/metaimage_fuzz found: a key metaio copies unchecked into a fixed buffer (the
+// process ended in _FORTIFY_SOURCE's overflow check).
+TEST(MetaImage, AGarbledKeyIsRefusedBeforeMetaioSeesIt) {
+    const fs::path file = fs::path(FRACVOL_SOURCE_DIR) / "tests/fuzz/regressions/metaimage_fuzz/garbled_key.mha";
+    expectInputError([&] { return readMetaImage(file, kLimits); }, file, "does not start with a key");
+}
+
 TEST(Dicom, FilesGdcmCannotSurviveAreRefusedNamingThem) {
     const fs::path regressions = fs::path(FRACVOL_SOURCE_DIR) / "tests/fuzz/regressions/dicom_fuzz";
     for (const auto& [name, what] : {std::pair{"meta_value_past_end.dcm", "file meta information"},
@@ -891,6 +898,12 @@ TEST(Dicom, FilesGdcmCannotSurviveAreRefusedNamingThem) {
         TempDir dir;
         fs::copy_file(regressions / name, dir / name);
         expectInputError([&] { return readDicomSeries(dir.path(), kLimits); }, dir / name, what);
+    }
+    // corrupt lengths GDCM allocated gigabytes for (seconds, 3.5 GB) before the address-space bound
+    for (const char* name : {"huge_length_slow.dcm", "huge_length_timeout.dcm"}) {
+        TempDir dir;
+        fs::copy_file(regressions / name, dir / name);
+        expectInputError([&] { return readDicomSeries(dir.path(), kLimits); }, dir.path(), "no DICOM image files");
     }
 }
 

@@ -3,6 +3,7 @@
 // slice, while we keep the stored values and record the rescale in the header. gdcm::Scanner
 // reads only the tags we ask for (it stops before the pixel data), so the series is found, sorted
 // and checked before any voxel is read; then each slice is decoded into its place in our buffer.
+#include <sys/resource.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -407,6 +408,47 @@ void parseInChild(const std::vector<std::string>& files, const std::vector<gdcm:
                          ")");
 }
 
+// GDCM allocates what a corrupt 32-bit length claims before it finds the data missing (an
+// 814-byte file took 3.5 GB and 25 s in tests/fuzz/dicom_fuzz): while it parses, the process's
+// address space is held to what it uses now plus `extra`, so such an allocation fails at once
+// (std::bad_alloc, refused as bad input). What is mapped already (AddressSanitizer's shadow
+// memory too) is counted in, so the bound holds only what comes next.
+class AddressSpaceBound {
+public:
+    explicit AddressSpaceBound(std::uint64_t extra) {
+        std::FILE* f = std::fopen("/proc/self/statm", "r");
+        unsigned long long pages = 0;
+        const bool read = f && std::fscanf(f, "%llu", &pages) == 1;
+        if (f) std::fclose(f);
+        if (!read || ::getrlimit(RLIMIT_AS, &old_) != 0) return;
+        const rlim_t want = rlim_t(pages * std::uint64_t(::sysconf(_SC_PAGESIZE)) + extra);
+        if (old_.rlim_cur != RLIM_INFINITY && old_.rlim_cur <= want) return;
+        const rlimit bound{want, old_.rlim_max};
+        set_ = ::setrlimit(RLIMIT_AS, &bound) == 0;
+    }
+    ~AddressSpaceBound() {
+        if (set_) ::setrlimit(RLIMIT_AS, &old_);
+    }
+    AddressSpaceBound(const AddressSpaceBound&) = delete;
+    AddressSpaceBound& operator=(const AddressSpaceBound&) = delete;
+
+private:
+    rlimit old_{};
+    bool set_ = false;
+};
+
+// What parsing one of these files may take: its size many times over (decoded pixels, copies)
+// and a margin.
+std::uint64_t parseMemory(const std::vector<std::string>& files) {
+    std::uint64_t largest = 0;
+    for (const std::string& file : files) {
+        std::error_code ec;
+        const auto size = fs::file_size(file, ec);
+        if (!ec) largest = std::max<std::uint64_t>(largest, size);
+    }
+    return (std::uint64_t(512) << 20) + 32 * largest;
+}
+
 Volume readSeries(const fs::path& path, const ReadLimits& limits) {
     std::error_code ec;
     if (!fs::exists(path, ec)) throw InputError(path.string() + ": no such file or directory");
@@ -419,9 +461,14 @@ Volume readSeries(const fs::path& path, const ReadLimits& limits) {
                                kModality, kSliceThickness})
         scanner.AddTag(t);
     for (const std::string& file : files) checkFileMetaInformation(file);
-    parseInChild(files, {kSeriesUid, kPosition, kOrientation, kRows, kColumns, kPixelSpacing, kSamples, kPhotometric,
-                         kFrames, kBitsAllocated, kPixelRepresentation, kIntercept, kSlope, kModality, kSliceThickness});
-    scanner.Scan(files);
+    const std::uint64_t parse_memory = parseMemory(files);
+    {
+        const AddressSpaceBound bound(parse_memory);  // the child inherits it
+        parseInChild(files, {kSeriesUid, kPosition, kOrientation, kRows, kColumns, kPixelSpacing, kSamples,
+                             kPhotometric, kFrames, kBitsAllocated, kPixelRepresentation, kIntercept, kSlope,
+                             kModality, kSliceThickness});
+        scanner.Scan(files);
+    }
     const std::vector<std::string> chosen = chooseSeries(path, is_dir, files, scanner);
     const std::string& first = chosen.front();
 
@@ -464,6 +511,7 @@ Volume readSeries(const fs::path& path, const ReadLimits& limits) {
     const std::size_t count = std::size_t(v.header.dims[0] * v.header.dims[1]);
     const std::size_t stored_bytes = count * voxelBytes(stored);
     std::vector<std::uint8_t> scratch(uniform ? 0 : stored_bytes);
+    const AddressSpaceBound bound(parse_memory);  // the volume is allocated: GDCM's decoding bounded
     for (std::size_t i = 0; i < slices.size(); ++i) {
         if (uniform) {
             readSlice(slices[i].file, v.header, stored, v.voxels.data() + i * stored_bytes, stored_bytes);

@@ -62,6 +62,16 @@ void checkMetaHeader(const MetaHeaderScan& scan, const fs::path& path) {
     for (const char* required : {"NDims", "DimSize", "ElementType", "ElementDataFile"})
         if (std::find(scan.keys.begin(), scan.keys.end(), required) == scan.keys.end())
             throw InputError(path.string() + ": not a MetaImage header: no " + required + " line");
+    // metaio copies each key into a fixed 255-byte name unchecked (strcpy: a long key overflowed
+    // it in tests/fuzz/metaimage_fuzz), so keys are held to what MetaImage keys are
+    for (std::size_t i = 0; i < scan.keys.size(); ++i) {
+        const std::string& key = scan.keys[i];
+        const bool word = !key.empty() && key.size() <= 64 &&
+                          std::all_of(key.begin(), key.end(), [](unsigned char c) { return std::isalnum(c) || c == '_'; });
+        if (!word && !key.empty())
+            throw InputError(path.string() + ": not a MetaImage header: line " + std::to_string(i + 1) +
+                             " does not start with a key (letters, digits, _; at most 64) and =");
+    }
     for (const std::string& value : scan.ndims) {
         const std::size_t from = value.find_first_not_of(" \t");
         const char* b = value.c_str() + (from == std::string::npos ? value.size() : from);
