@@ -13,6 +13,7 @@
 
 #include <algorithm>
 #include <cerrno>
+#include <csignal>
 #include <charconv>
 #include <cmath>
 #include <cstdio>
@@ -363,6 +364,9 @@ void parseInChild(const std::vector<std::string>& files, const std::vector<gdcm:
     }
     if (pid == 0) {
         ::close(fds[0]);
+        // the child dies of what GDCM does to it, reported by the parent alone: handlers it
+        // inherited (a fuzzer's, a sanitizer's) would report it as a crash of their own
+        for (int sig : {SIGABRT, SIGSEGV, SIGBUS, SIGFPE, SIGILL}) std::signal(sig, SIG_DFL);
         for (std::size_t i = 0; i < files.size(); ++i) {
             const std::uint32_t index = std::uint32_t(i);
             if (::write(fds[1], &index, sizeof index) != sizeof index) ::_exit(0);
