@@ -141,6 +141,10 @@ long peakKiB(const std::vector<std::string>& argv, const fs::path& err, int& exi
 }
 
 TEST_F(ExportTest, A256CubedFractalStreamsInLessMemoryThanItsVolume) {
+#if defined(__SANITIZE_ADDRESS__)
+    // the sanitizer build's resident memory is its shadow and quarantine more than the export's
+    GTEST_SKIP() << "peak memory is measured in the build without AddressSanitizer";
+#endif
     // the twin, whose memory is all ours (PoCL alone takes about 100 MB resident)
     const fs::path out = out_ / "big.nrrd";
     int code = -1;
@@ -512,11 +516,13 @@ TEST_F(ExportTest, AFailureWhileWritingLeavesNoFileAndKeepsWhatWasThere) {
         std::ofstream(out) << "what was there";
         volume::ExportHeader h = volume::fileExportHeader(v.header, volume::exportFormatFor(out), std::nullopt);
         const std::vector<volume::VolumeOutput> outputs{{out, h}, {volume::periodsPathFor(out, volume::exportFormatFor(out)), h}};
+        // planes in the type the header writes (float32 for a rescaled volume in most formats)
+        const std::vector<std::uint8_t> planes(std::size_t(v.voxelCount()) * volume::voxelBytes(h.type) + 64, 0);
         // the producer fails after some planes
         EXPECT_THROW(volume::writeVolumes(outputs,
                                           [&](const std::vector<volume::VolumeWriter*>& w) {
-                                              w[0]->writePlanes(v.voxels.data(), 1);
-                                              w[1]->writePlanes(v.voxels.data(), 2);
+                                              w[0]->writePlanes(planes.data(), 1);
+                                              w[1]->writePlanes(planes.data(), 2);
                                               throw RuntimeError("the device went away");
                                           }),
                      RuntimeError);
@@ -524,15 +530,15 @@ TEST_F(ExportTest, AFailureWhileWritingLeavesNoFileAndKeepsWhatWasThere) {
         EXPECT_EQ(readText(out), "what was there");
         // too few planes: refused at the end, before anything is renamed into place
         EXPECT_THROW(volume::writeVolumes(outputs, [&](const std::vector<volume::VolumeWriter*>& w) {
-                         w[0]->writePlanes(v.voxels.data(), 3);
-                         w[1]->writePlanes(v.voxels.data(), 2);
+                         w[0]->writePlanes(planes.data(), 3);
+                         w[1]->writePlanes(planes.data(), 2);
                      }),
                      RuntimeError);
         EXPECT_EQ(filesIn(out_), std::set<std::string>{out.filename().string()});
         EXPECT_EQ(readText(out), "what was there");
         // too many: refused at once
         EXPECT_THROW(volume::writeVolumes(outputs, [&](const std::vector<volume::VolumeWriter*>& w) {
-                         w[0]->writePlanes(v.voxels.data(), 4);
+                         w[0]->writePlanes(planes.data(), 4);
                      }),
                      RuntimeError);
         EXPECT_EQ(readText(out), "what was there");
