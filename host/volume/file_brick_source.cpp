@@ -32,17 +32,8 @@ void fillApron(const std::uint8_t* voxels, const std::array<int, 3>& n, const st
 
 void fillApronOf(const Volume& vol, const std::array<int, 3>& n, const std::array<int, 3>& o, int E, double scale,
                  double offset, float* out) {
-    const std::uint8_t* d = vol.voxels.data();
-    switch (vol.header.type) {
-        case VoxelType::UInt8: return fillApron<std::uint8_t>(d, n, o, E, scale, offset, out);
-        case VoxelType::Int8: return fillApron<std::int8_t>(d, n, o, E, scale, offset, out);
-        case VoxelType::UInt16: return fillApron<std::uint16_t>(d, n, o, E, scale, offset, out);
-        case VoxelType::Int16: return fillApron<std::int16_t>(d, n, o, E, scale, offset, out);
-        case VoxelType::UInt32: return fillApron<std::uint32_t>(d, n, o, E, scale, offset, out);
-        case VoxelType::Int32: return fillApron<std::int32_t>(d, n, o, E, scale, offset, out);
-        case VoxelType::Float32: return fillApron<float>(d, n, o, E, scale, offset, out);
-        case VoxelType::Float64: return fillApron<double>(d, n, o, E, scale, offset, out);
-    }
+    withVoxelType(vol.header.type,
+                  [&](auto t) { fillApron<decltype(t)>(vol.voxels.data(), n, o, E, scale, offset, out); });
 }
 
 }  // namespace

@@ -186,16 +186,7 @@ void storeAs(Volume& v, std::uint64_t i, double x, const fs::path& path) {
 }  // namespace
 
 void storeValue(Volume& v, std::uint64_t i, double x, const fs::path& path) {
-    switch (v.header.type) {
-        case VoxelType::UInt8: return storeAs<std::uint8_t>(v, i, x, path);
-        case VoxelType::Int8: return storeAs<std::int8_t>(v, i, x, path);
-        case VoxelType::UInt16: return storeAs<std::uint16_t>(v, i, x, path);
-        case VoxelType::Int16: return storeAs<std::int16_t>(v, i, x, path);
-        case VoxelType::UInt32: return storeAs<std::uint32_t>(v, i, x, path);
-        case VoxelType::Int32: return storeAs<std::int32_t>(v, i, x, path);
-        case VoxelType::Float32: return storeAs<float>(v, i, x, path);
-        case VoxelType::Float64: return storeAs<double>(v, i, x, path);
-    }
+    withVoxelType(v.header.type, [&](auto t) { storeAs<decltype(t)>(v, i, x, path); });
 }
 
 }  // namespace fracvol::volume::itk_support

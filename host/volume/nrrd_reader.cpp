@@ -772,7 +772,7 @@ Volume readNrrd(const fs::path& path, const ReadLimits& limits) {
     // sizes before anything else is read or allocated
     const std::uint64_t total = checkVolumeSize(header, path, limits);
     // gzip's skipped bytes are inflated into memory beside the volume
-    const std::uint64_t limit = limits.max_bytes ? limits.max_bytes : hostMemoryBytes() / 2;
+    const std::uint64_t limit = voxelByteLimit(limits);
     if (encoding == Encoding::Gzip && byte_skip > 0 && std::uint64_t(byte_skip) > limit - total)
         fail(path, "byte skip " + std::to_string(byte_skip) + " of gzip data: the skipped bytes and the volume need " +
                        "more than the " + std::to_string(limit >> 20) + " MiB allowed");

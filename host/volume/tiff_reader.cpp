@@ -81,7 +81,7 @@ private:
         if (!messages_.text.empty()) s += " (libtiff: " + messages_.text + ")";
         return InputError(s);
     }
-    std::uint64_t limitBytes() const { return limits_.max_bytes ? limits_.max_bytes : hostMemoryBytes() / 2; }
+    std::uint64_t limitBytes() const { return voxelByteLimit(limits_); }
 
     void open();
     void expectLike(const Page& a, const Page& b) const;

@@ -69,19 +69,12 @@ double at(const std::uint8_t* data, std::int64_t index) {
 }  // namespace
 
 double Volume::value(std::int64_t index) const {
-    const std::uint8_t* d = voxels.data();
-    double v = 0;
-    switch (header.type) {
-        case VoxelType::UInt8: v = at<std::uint8_t>(d, index); break;
-        case VoxelType::Int8: v = at<std::int8_t>(d, index); break;
-        case VoxelType::UInt16: v = at<std::uint16_t>(d, index); break;
-        case VoxelType::Int16: v = at<std::int16_t>(d, index); break;
-        case VoxelType::UInt32: v = at<std::uint32_t>(d, index); break;
-        case VoxelType::Int32: v = at<std::int32_t>(d, index); break;
-        case VoxelType::Float32: v = at<float>(d, index); break;
-        case VoxelType::Float64: v = at<double>(d, index); break;
-    }
+    const double v = withVoxelType(header.type, [&](auto t) { return at<decltype(t)>(voxels.data(), index); });
     return header.rescale_slope * v + header.rescale_intercept;
+}
+
+std::uint64_t voxelByteLimit(const ReadLimits& limits) {
+    return limits.max_bytes ? limits.max_bytes : hostMemoryBytes() / 2;
 }
 
 std::uint64_t checkVolumeSize(const VolumeHeader& header, const std::filesystem::path& path, const ReadLimits& limits) {
@@ -98,7 +91,7 @@ std::uint64_t checkVolumeSize(const VolumeHeader& header, const std::filesystem:
                              ": the voxel count overflows 64 bits");
         bytes *= std::uint64_t(n);
     }
-    const std::uint64_t limit = limits.max_bytes ? limits.max_bytes : hostMemoryBytes() / 2;
+    const std::uint64_t limit = voxelByteLimit(limits);
     if (bytes > limit) {
         const auto amount = [](std::uint64_t b) {
             return b >= (std::uint64_t(1) << 20) ? std::to_string(b >> 20) + " MiB" : std::to_string(b) + " bytes";

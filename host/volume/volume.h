@@ -30,6 +30,23 @@ std::string_view voxelTypeName(VoxelType type);
 // The names above, nullopt for anything else.
 std::optional<VoxelType> voxelTypeFromName(std::string_view name);
 
+// f(T{}) with T the C++ type of `type` (std::uint16_t for UInt16, ...): the one switch over the
+// voxel types that typed loops go through. Every f(T{}) must return the same type.
+template <typename F>
+decltype(auto) withVoxelType(VoxelType type, F&& f) {
+    switch (type) {
+        case VoxelType::UInt8: return f(std::uint8_t{});
+        case VoxelType::Int8: return f(std::int8_t{});
+        case VoxelType::UInt16: return f(std::uint16_t{});
+        case VoxelType::Int16: return f(std::int16_t{});
+        case VoxelType::UInt32: return f(std::uint32_t{});
+        case VoxelType::Int32: return f(std::int32_t{});
+        case VoxelType::Float32: return f(float{});
+        case VoxelType::Float64: break;
+    }
+    return f(double{});
+}
+
 enum class ByteOrder : std::uint8_t { Little, Big };
 std::string_view byteOrderName(ByteOrder order);  // "little", "big"
 
@@ -83,6 +100,9 @@ struct Volume {
 struct ReadLimits {
     std::uint64_t max_bytes = 0;  // voxel bytes allowed; 0: half of this machine's memory
 };
+
+// The voxel bytes `limits` allow: max_bytes, or half of this machine's memory.
+std::uint64_t voxelByteLimit(const ReadLimits& limits);
 
 // Checks dims (each >= 1, the product without overflow, at least 2 voxels along every axis
 // for rendering is NOT checked here) and the bytes against the limits; returns the voxel bytes.

@@ -86,16 +86,7 @@ void scan(const Volume& v, VolumeStats& s) {
 
 VolumeStats volumeStats(const Volume& v) {
     VolumeStats s;
-    switch (v.header.type) {
-        case VoxelType::UInt8: scan<std::uint8_t>(v, s); break;
-        case VoxelType::Int8: scan<std::int8_t>(v, s); break;
-        case VoxelType::UInt16: scan<std::uint16_t>(v, s); break;
-        case VoxelType::Int16: scan<std::int16_t>(v, s); break;
-        case VoxelType::UInt32: scan<std::uint32_t>(v, s); break;
-        case VoxelType::Int32: scan<std::int32_t>(v, s); break;
-        case VoxelType::Float32: scan<float>(v, s); break;
-        case VoxelType::Float64: scan<double>(v, s); break;
-    }
+    withVoxelType(v.header.type, [&](auto t) { scan<decltype(t)>(v, s); });
     return s;
 }
 
@@ -140,17 +131,7 @@ std::optional<std::array<std::array<std::int64_t, 3>, 2>> box(const Volume& v, d
 }  // namespace
 
 std::optional<std::array<std::array<std::int64_t, 3>, 2>> contentBox(const Volume& v, double threshold) {
-    switch (v.header.type) {
-        case VoxelType::UInt8: return box<std::uint8_t>(v, threshold);
-        case VoxelType::Int8: return box<std::int8_t>(v, threshold);
-        case VoxelType::UInt16: return box<std::uint16_t>(v, threshold);
-        case VoxelType::Int16: return box<std::int16_t>(v, threshold);
-        case VoxelType::UInt32: return box<std::uint32_t>(v, threshold);
-        case VoxelType::Int32: return box<std::int32_t>(v, threshold);
-        case VoxelType::Float32: return box<float>(v, threshold);
-        case VoxelType::Float64: return box<double>(v, threshold);
-    }
-    return std::nullopt;
+    return withVoxelType(v.header.type, [&](auto t) { return box<decltype(t)>(v, threshold); });
 }
 
 double VolumeStats::percentile(double fraction) const {
