@@ -8,6 +8,7 @@ target_compile_options(fracvol_common PRIVATE ${FRACVOL_WARNINGS})
 add_subdirectory(image)
 add_subdirectory(volume)
 add_subdirectory(scene)
+add_subdirectory(lod)
 
 add_library(fracvol_cl STATIC cl/cl_error.cpp cl/device.cpp cl/kernel_path.cpp cl/program.cpp cl/program_cache.cpp)
 target_include_directories(fracvol_cl PUBLIC ${PROJECT_SOURCE_DIR})
@@ -24,7 +25,10 @@ add_library(fracvol_render STATIC
   render/opencl_backend.cpp
   render/opencl_bricks.cpp
   render/opencl_frame.cpp
-  reference/reference_backend.cpp)
+  render/lod_device.cpp
+  render/opencl_lod_device.cpp
+  reference/reference_backend.cpp
+  reference/reference_lod_device.cpp)
 target_include_directories(fracvol_render PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(fracvol_render PUBLIC fracvol_cl fracvol_kernels fracvol_image fracvol_scene
                       Imath::Imath nlohmann_json::nlohmann_json Threads::Threads)

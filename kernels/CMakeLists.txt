@@ -1,7 +1,7 @@
 # Device code only. Each .cl file becomes a C++ string in fracvol_kernels, with
 # the shared headers inlined, so the binary runs from any directory.
 # volume.cl includes fractal, gradient, brick, macro_grid and kernel_path.cl
-set(FRACVOL_KERNEL_SOURCES volume raycast layout_probe kernel_path)
+set(FRACVOL_KERNEL_SOURCES volume raycast layout_probe kernel_path lod)
 file(GLOB FRACVOL_SHARED_HEADERS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/shared/*.h
      ${CMAKE_CURRENT_SOURCE_DIR}/*.cl)
 
@@ -31,6 +31,7 @@ find_program(FRACVOL_CLANG NAMES clang-14 clang)
 find_program(FRACVOL_NM NAMES nm llvm-nm)
 # the option sets each kernel is built with at run time, and its A/B knobs
 set(FRACVOL_KERNEL_VARIANTS_volume "-DFV_LANES=16 -DFV_LATTICE_PAIRS=1|-DFV_LANES=8|-DFV_PORTABLE")
+set(FRACVOL_KERNEL_VARIANTS_lod " |-DFV_PORTABLE")
 set(FRACVOL_KERNEL_VARIANTS_raycast
     " |-DFV_MARCH=1|-DFV_MARCH=2|-DFV_MARCH=3|-DFV_MARCH=4|-DFV_PORTABLE -DFV_MARCH=1|-DFV_NO_SUB_CELLS -DFV_MARCH=1")
 if(FRACVOL_CLANG AND FRACVOL_NM)

@@ -22,4 +22,14 @@ __kernel void fv_layout_probe(__global uint* out) {
     out[i++] = FV_OFF(FvRenderParams, skip_empty);
     out[i++] = FV_OFF(FvRenderParams, macro_shift);
     out[i++] = FV_OFF(FvRenderParams, world_per_step);
+    out[i++] = (uint)sizeof(FvLodParams);
+    out[i++] = FV_OFF(FvLodParams, inv_spacing);
+    out[i++] = FV_OFF(FvLodParams, h0);
+    out[i++] = FV_OFF(FvLodParams, levels);
+    out[i++] = FV_OFF(FvLodParams, tile_h);
+    out[i++] = (uint)sizeof(FvLodLevel);
+    out[i++] = FV_OFF(FvLodLevel, win_x);
+    out[i++] = FV_OFF(FvLodLevel, offset);
+    out[i++] = FV_OFF(FvLodLevel, hi_z);
+    out[i++] = FV_OFF(FvLodLevel, inv_scale);
 }

@@ -6,4 +6,5 @@ extern const char* const kvolumeSource;
 extern const char* const kraycastSource;
 extern const char* const klayout_probeSource;
 extern const char* const kkernel_pathSource;
+extern const char* const klodSource;
 }  // namespace fracvol::kernels

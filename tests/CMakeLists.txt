@@ -65,6 +65,10 @@ fracvol_test(volume_cli_test OPENCL LIBS fracvol_test_support nlohmann_json::nlo
 add_dependencies(volume_cli_test fracvol)
 fracvol_test(volume_export_test OPENCL LIBS fracvol_test_support nlohmann_json::nlohmann_json)
 add_dependencies(volume_export_test fracvol)
+# Multi-resolution volumes: the brick store, camera paths and frame sequences (no device).
+fracvol_test(brick_store_test LIBS fracvol_brick_store)
+fracvol_test(camera_path_test LIBS fracvol_sequence)
+fracvol_test(lod_test OPENCL LIBS fracvol_lod fracvol_test_support)
 fracvol_test(topology_cli_test LIBS fracvol_topology nlohmann_json::nlohmann_json)
 add_dependencies(topology_cli_test fracvol)
 fracvol_test(simulate_cli_test OPENCL LIBS fracvol_test_support nlohmann_json::nlohmann_json)

@@ -28,6 +28,16 @@ TEST(LayoutTest, SharedStructsHaveTheSameLayoutOnHostAndDevice) {
         offsetof(FvRenderParams, skip_empty),
         offsetof(FvRenderParams, macro_shift),
         offsetof(FvRenderParams, world_per_step),
+        sizeof(FvLodParams),
+        offsetof(FvLodParams, inv_spacing),
+        offsetof(FvLodParams, h0),
+        offsetof(FvLodParams, levels),
+        offsetof(FvLodParams, tile_h),
+        sizeof(FvLodLevel),
+        offsetof(FvLodLevel, win_x),
+        offsetof(FvLodLevel, offset),
+        offsetof(FvLodLevel, hi_z),
+        offsetof(FvLodLevel, inv_scale),
     };
     for (std::size_t i = 0; i < host.size(); ++i) EXPECT_EQ(d[i], host[i]) << "probe entry " << i;
 }

@@ -23,6 +23,7 @@
 #include "host/scene/scene_json.h"
 #include "host/volume/volume_scene.h"
 #include "tools/cluster_options.h"
+#include "tools/lod_render.h"
 #include "tools/render_steps.h"
 #include "tools/scene_options.h"
 
@@ -107,8 +108,10 @@ int run(const RenderOptions& o) {
                                      : o.mpi_timeout       ? "--mpi-timeout"
                                                            : "--cores-per-rank") +
                          ": only with --mpi (under mpirun)");
+    if (wantsLodRender(o)) return runLodRender(o);
     const auto t0 = std::chrono::steady_clock::now();
     const RenderSetup setup = prepareRender(o);
+    if (setup.scene.render.lod) return runLodRender(o);
     auto backend = makeRenderBackend(o);
     const bool progress = !o.quiet && stderrIsTerminal();
     RenderResult result = renderSetup(setup, *backend, progress);
@@ -168,6 +171,23 @@ std::function<int()> addRenderCommand(CLI::App& app) {
     sub->add_option("--cores-per-rank", o->cores_per_rank, "With --mpi: CPU cores each rank's OpenCL device "
                                                            "uses (default: this host's cores shared among its "
                                                            "ranks; sets POCL_MAX_PTHREAD_COUNT)");
+    // multi-resolution renders and zoom sequences (docs/lod.md)
+    sub->add_flag("--lod", o->lod, "Render in levels (render.lod): bricks of every resolution made on demand as the "
+                                   "view needs them, within --cache-mb; lattice.dims is then virtual (up to 2^30 "
+                                   "per axis)");
+    sub->add_option("--frames", o->frames, "Frames of a sequence (with --camera-path or --zoom-to/--zoom); -o "
+                                           "takes a printf pattern (frames/zoom_%04d.png), else _%04d goes before "
+                                           "the extension");
+    sub->add_option("--camera-path", o->camera_path, "Key frames of eye, target, up and fov_deg (JSON, "
+                                                     "docs/lod.md), interpolated over --frames");
+    sub->add_option("--zoom-to", o->zoom_to, "X,Y,Z: zoom into this scene point (it keeps its place in the image)");
+    sub->add_option("--zoom", o->zoom, "Magnification over the sequence (with --zoom-to), e.g. 1e4; below 1 zooms out");
+    sub->add_flag("--resume", o->resume, "Continue an interrupted sequence from its first missing frame (the same "
+                                         "scene and options; the files come out the same)");
+    sub->add_option("--store", o->store, "Directory of bricks kept on disk (the paper's central storage): a later "
+                                         "frame or run reads a brick instead of making it");
+    sub->add_option("--host-cache-mb", o->host_cache_mb, "Host memory budget in MiB (on a CPU device the brick pool "
+                                                         "of --cache-mb lives in it too)");
     return [o] { return run(*o); };
 }
 

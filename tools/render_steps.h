@@ -34,6 +34,11 @@ struct RenderOptions {
     bool mpi = false;
     bool route_over_topology = false;
     std::optional<std::string> mpi_timeout, cores_per_rank;
+    // multi-resolution renders and sequences (tools/lod_render.h, docs/lod.md)
+    bool lod = false;
+    std::optional<std::string> frames, camera_path, zoom_to, zoom, host_cache_mb;
+    bool resume = false;
+    std::string store;
 };
 
 struct RenderSetup {

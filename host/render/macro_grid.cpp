@@ -123,6 +123,11 @@ private:
 
 }  // namespace
 
+std::function<bool(float lo, float hi)> cellEmptinessTest(const std::vector<shared::FvLutEntry>& lut,
+                                                         const shared::FvRenderParams& params) {
+    return [empty = CellEmptiness(lut, params)](float lo, float hi) { return empty(lo, hi); };
+}
+
 std::vector<std::uint32_t> subCellMasks(const MacroGrid& grid, const std::vector<shared::FvLutEntry>& lut,
                                         const shared::FvRenderParams& params) {
     const int bits = shared::fv_sub_bits(grid.shift);

@@ -89,6 +89,11 @@ bool isoOutside(float iso, float lo, float hi);
 // iso value (isoOutside). The grid's cells first, then the coarse level's
 // (FvVolumeView::coarse_offset), then the fine cells' distance bytes
 // (skipDistances; FvVolumeView::distance_offset).
+// The same emptiness test for cells met one by one (the multi-resolution bricks' cells as they
+// are produced, host/lod): true when [lo, hi] certainly does not matter in this frame.
+std::function<bool(float lo, float hi)> cellEmptinessTest(const std::vector<shared::FvLutEntry>& lut,
+                                                         const shared::FvRenderParams& params);
+
 std::vector<std::uint8_t> macroOccupancy(const MacroGrid& grid, const std::vector<shared::FvLutEntry>& lut,
                                          const shared::FvRenderParams& params);
 

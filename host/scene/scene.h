@@ -22,6 +22,9 @@ enum class RenderMode { Composite, Mip, Isosurface };
 enum class CompositeOrder { FrontToBack, BackToFront };
 enum class ShadingModel { None, Phong, BlinnPhong };
 enum class VolumeSource { Fractal, File };
+// Arithmetic of the multi-resolution bricks (docs/lod.md): auto takes double where a level's
+// spacing comes near float's resolution at the slice coordinates (deep zoom).
+enum class FractalPrecision { Auto, Float, Double };
 
 // The 3D lattice is a slice of 4D space: lattice point p maps to
 // x = origin + p.x u + p.y v + p.z w. Without explicit axes, u, v, w are the
@@ -48,6 +51,7 @@ struct FractalSettings {
     double bailout = 4.0;
     int max_period = 16;             // 0 turns period detection off
     double period_tolerance = 1e-3;  // in the units of q
+    FractalPrecision precision = FractalPrecision::Auto;  // multi-resolution bricks (render.lod)
     SliceSettings slice;
 };
 
@@ -110,6 +114,10 @@ struct RenderSettings {
     int width = 768;
     int height = 768;
     Vec3 background{0.02, 0.02, 0.035};
+    // Multi-resolution rendering (docs/lod.md): bricks of every level made on demand, the level of
+    // each sample from its pixel footprint (one voxel about one pixel at lod_bias 0, coarser above).
+    bool lod = false;
+    double lod_bias = 0.0;
 };
 
 // A raw file's layout (volume.raw); without it a raw file's name must say (NAME_WxHxD_TYPE.raw).

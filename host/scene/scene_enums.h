@@ -29,6 +29,9 @@ constexpr EnumName<CompositeOrder> kOrderNames[] = {{CompositeOrder::FrontToBack
 constexpr EnumName<ShadingModel> kShadingNames[] = {{ShadingModel::None, "none"},
                                                     {ShadingModel::Phong, "phong"},
                                                     {ShadingModel::BlinnPhong, "blinn-phong"}};
+constexpr EnumName<FractalPrecision> kPrecisionNames[] = {{FractalPrecision::Auto, "auto"},
+                                                          {FractalPrecision::Float, "float"},
+                                                          {FractalPrecision::Double, "double"}};
 
 // volume.preset and volume.colormap names (host/volume/presets.cpp defines each; its test checks
 // that every name here has a definition). A colormap may also be a ParaView JSON file (*.json).

@@ -14,6 +14,8 @@ namespace {
 
 // Limits that are not obvious from the ranges below.
 constexpr long long kMaxVoxels = 2147483647;  // 2^31 - 1: voxel indices stay in a signed int
+constexpr int kMaxDim = 2048;                  // voxels per axis of a lattice made whole
+constexpr int kMaxLodDim = 1 << 30;            // ... of a multi-resolution (virtual) lattice
 constexpr std::size_t kMaxLights = 4;         // counting the headlight
 // One colour per period 1..max_period (<= 255), with room to spare.
 constexpr std::size_t kMaxPaletteColours = 256;
@@ -150,6 +152,7 @@ void readFractal(const Reader& r, const Node& node, FractalSettings& f) {
         {"bailout", [&](auto& n) { f.bailout = r.number(n, {1, 1e6, true, false}); }},
         {"max_period", [&](auto& n) { f.max_period = r.integer(n, 0, 255); }},
         {"period_tolerance", [&](auto& n) { f.period_tolerance = r.number(n, kPositive); }},
+        {"precision", [&](auto& n) { f.precision = r.enumeration(n, kPrecisionNames); }},
         {"slice", [&](auto& n) { readSlice(r, n, f.slice); }},
     });
 }
@@ -158,7 +161,7 @@ void readLattice(const Reader& r, const Node& node, LatticeSettings& l) {
     r.object(node, {
         {"dims", [&](auto& n) {
              r.arrayOfSize(n, 3, "integers");
-             for (std::size_t i = 0; i < 3; ++i) l.dims[i] = r.integer(n.at(i), 2, 2048);
+             for (std::size_t i = 0; i < 3; ++i) l.dims[i] = r.integer(n.at(i), 2, kMaxLodDim);
          }},
         {"box_min", [&](auto& n) { l.box_min = r.vec<3>(n, kCoordinate); }},
         {"box_max", [&](auto& n) { l.box_max = r.vec<3>(n, kCoordinate); }},
@@ -293,6 +296,8 @@ void readRender(const Reader& r, const Node& node, RenderSettings& s) {
         {"width", [&](auto& n) { s.width = r.integer(n, 1, 16384); }},
         {"height", [&](auto& n) { s.height = r.integer(n, 1, 16384); }},
         {"background", [&](auto& n) { s.background = r.vec<3>(n, kUnit); }},
+        {"lod", [&](auto& n) { s.lod = r.boolean(n); }},
+        {"lod_bias", [&](auto& n) { s.lod_bias = r.number(n, {-8, 8}); }},
     });
 }
 
@@ -324,10 +329,18 @@ void validateScene(const Scene& s, const Reader& r) {
     if (s.volume.source == VolumeSource::File && s.volume.path.empty())
         r.fail("volume.path", "volume.source \"file\" needs a path (a volume file or a DICOM directory)");
     const auto& l = s.lattice;
+    // a multi-resolution render makes only the bricks a view needs (docs/lod.md): the lattice is
+    // virtual, and double precision takes over where float cannot resolve its spacing
+    const bool lod = s.render.lod;
+    for (std::size_t i = 0; i < 3 && !lod; ++i)
+        if (l.dims[i] > kMaxDim)
+            r.fail(indexPath("lattice.dims", i), std::to_string(l.dims[i]) + " voxels, more than the " +
+                                                     std::to_string(kMaxDim) +
+                                                     " a lattice made whole allows (render.lod: true renders "
+                                                     "larger virtual lattices)");
     long long voxels = 1;
     for (int d : l.dims) voxels *= d;
-    if (voxels > kMaxVoxels) {
-        r.fail("lattice.dims", std::to_string(l.dims[0]) + " x " + std::to_string(l.dims[1]) +
+    if (voxels > kMaxVoxels && !lod) {        r.fail("lattice.dims", std::to_string(l.dims[0]) + " x " + std::to_string(l.dims[1]) +
                                    " x " + std::to_string(l.dims[2]) + " = " +
                                    std::to_string(voxels) + " voxels, more than the " +
                                    std::to_string(kMaxVoxels) + " allowed");
@@ -343,7 +356,7 @@ void validateScene(const Scene& s, const Reader& r) {
         // smallest normal number leaves neighbouring voxels that coincide.
         const double spacing = (l.box_max[i] - l.box_min[i]) / (l.dims[i] - 1);
         const double magnitude = std::max(std::fabs(l.box_min[i]), std::fabs(l.box_max[i]));
-        if (!(spacing >= 1e-30 && spacing >= std::ldexp(magnitude, -20))) {
+        if (!(spacing >= 1e-30 && (lod || spacing >= std::ldexp(magnitude, -20)))) {
             r.fail(indexPath("lattice.box_max", i),
                    "the box is too narrow for where it lies: a voxel spacing of " + formatNumber(spacing) +
                        " at coordinates of magnitude " + formatNumber(magnitude) +
@@ -388,7 +401,7 @@ void validateScene(const Scene& s, const Reader& r) {
         const double box_samples = far * voxels_per_world / s.render.step;
         const double samples = (far + ortho_extra) * voxels_per_world / s.render.step;
         const double limit = kMaxSamplesFromEye - 4096;
-        if (!(samples <= limit) && box_samples <= limit) {
+        if (!lod && !(samples <= limit) && box_samples <= limit) {
             // the box alone is near enough: the orthographic image is what is too large
             r.fail("camera.ortho_height", "an orthographic image of height " + formatNumber(c.ortho_height) +
                                               " puts its corner rays up to " + formatNumber(samples) +
@@ -397,7 +410,7 @@ void validateScene(const Scene& s, const Reader& r) {
                                               std::to_string(std::llround(kMaxSamplesFromEye)) +
                                               " the ray caster can count exactly: lower camera.ortho_height");
         }
-        if (!(samples <= limit)) {
+        if (!lod && !(samples <= limit)) {
             const std::string count = samples < 1e15 ? std::to_string(std::llround(samples)) : formatNumber(samples);
             r.fail("camera.eye", "the far side of the volume is up to " + count +
                                      " samples from the camera at render.step " + formatNumber(s.render.step) +

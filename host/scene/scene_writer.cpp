@@ -111,6 +111,7 @@ nlohmann::ordered_json sceneToJson(const Scene& s) {
     fractal["bailout"] = f.bailout;
     fractal["max_period"] = f.max_period;
     fractal["period_tolerance"] = f.period_tolerance;
+    fractal["precision"] = nameOf(kPrecisionNames, f.precision);
     fractal["slice"] = slice;
 
     ordered_json lattice = ordered_json::object();
@@ -177,6 +178,8 @@ nlohmann::ordered_json sceneToJson(const Scene& s) {
     render["width"] = r.width;
     render["height"] = r.height;
     render["background"] = toJson(r.background);
+    render["lod"] = r.lod;
+    render["lod_bias"] = r.lod_bias;
 
     const auto& v = s.volume;
     ordered_json volume = ordered_json::object();

@@ -263,6 +263,8 @@ FV_INLINE int fv_hmax_lanes(int8 v) { return fv_hmax8(v); }
         if (!*(p)) *(p) = 1; \
     } while (0)
 #define fv_status_or(p, bit) atomic_or((p), (bit))
+#define fv_atomic_xchg_u(p, v) atomic_xchg((p), (v))
+#define fv_atomic_inc_u(p) atomic_inc(p)
 // A hint to load p's cache line; no effect on results (clang's builtin, which
 // PoCL's compiler lowers to prefetcht0).
 #define FV_PREFETCH(p) __builtin_prefetch(p)
@@ -318,6 +320,8 @@ inline int clamp(int x, int lo, int hi) { return std::min(std::max(x, lo), hi); 
 // were 7% of the twin's instructions.
 inline float fmin(float a, float b) { return (b < a || a != a) ? b : a; }
 inline float fmax(float a, float b) { return (b > a || a != a) ? b : a; }
+inline double fmin(double a, double b) { return (b < a || a != a) ? b : a; }
+inline double fmax(double a, double b) { return (b > a || a != a) ? b : a; }
 inline float4 fmin(float4 a, float4 b) {
     return {fmin(a.x, b.x), fmin(a.y, b.y), fmin(a.z, b.z), fmin(a.w, b.w)};
 }
@@ -393,6 +397,8 @@ inline void fv_flag_byte(uchar* p) {
     if (!__atomic_load_n(p, __ATOMIC_RELAXED)) __atomic_store_n(p, uchar{1}, __ATOMIC_RELAXED);
 }
 inline void fv_status_or(uint* p, uint bit) { __atomic_fetch_or(p, bit, __ATOMIC_RELAXED); }
+inline uint fv_atomic_xchg_u(uint* p, uint v) { return __atomic_exchange_n(p, v, __ATOMIC_RELAXED); }
+inline uint fv_atomic_inc_u(uint* p) { return __atomic_fetch_add(p, 1u, __ATOMIC_RELAXED); }
 #define FV_PREFETCH(p) __builtin_prefetch(p)
 
 }  // namespace fracvol::shared

@@ -130,6 +130,50 @@ FV_INLINE int fv_march_of(FV_CONSTANT const FvRenderParams* P) {
 // alpha = 1 - exp(-sigma * L): the step-size correction is exact.
 typedef float4 FvLutEntry;
 
+
+// --- multi-resolution volumes (kernels/shared/lod.h, docs/lod.md) ---
+
+// A frame of the multi-resolution ray caster. Frame space is world space moved so that the eye
+// is at its origin: the host holds positions in double and hands the kernels only these small
+// offsets, so a view 1e-9 wide keeps float's relative precision.
+typedef struct {
+    float4 box_min;        // xyz: frame position of the lattice's voxel (0, 0, 0)
+    float4 box_max;        // xyz: frame position of its last voxel
+    float4 inv_spacing;    // xyz: level-0 voxels per frame unit
+    float h0;              // the smallest level-0 spacing, frame units (t counts it at level 0)
+    float lod_scale;       // level(t) = floor(log2(t * lod_scale)): 2^bias * pixel angle / h0
+    int levels;            // levels of the pyramid, 0 finest; the last holds one brick per axis
+    int brick_shift;       // bricks of 1 << brick_shift cells per axis, every level
+    int cell_shift;        // occupancy cells of 1 << cell_shift voxels: 4^3 of them per brick
+    int probe_misses;      // misses a ray records before it stops (1: stop at the first)
+    int miss_capacity;     // entries of the miss list
+    int skip_empty;        // 1: skip cells whose occupancy bit is clear
+    int tile_x;            // the tile's first pixel in the image
+    int tile_y;
+    int tile_w;
+    int tile_h;
+} FvLodParams;
+FV_STATIC_ASSERT(sizeof(FvLodParams) == 96, "FvLodParams layout");
+
+// One level's window of the frame's page table: the bricks the frame's frustum can sample at
+// this level (host/lod/lod_frame.h), `win_*` per axis from the window's first brick.
+typedef struct {
+    float4 origin;  // xyz: frame position of the window's first voxel (its first brick's origin)
+    int win_x;      // bricks per axis; 0: the frame samples nothing at this level
+    int win_y;
+    int win_z;
+    int offset;     // the window's first entry in the page table
+    int lo_x;       // first and last voxel of the level, relative to the window's first voxel,
+    int lo_y;       // clamped to a few voxels past the window (samples clamp to them)
+    int lo_z;
+    int hi_x;
+    int hi_y;
+    int hi_z;
+    float scale;      // level-0 voxels per voxel of this level: 2^level
+    float inv_scale;
+} FvLodLevel;
+FV_STATIC_ASSERT(sizeof(FvLodLevel) == 64, "FvLodLevel layout");
+
 FV_NAMESPACE_END
 
 #endif  // FV_SHARED_TYPES_H

@@ -1,0 +1,338 @@
+#include "host/lod/lod_renderer.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cfloat>
+#include <cmath>
+#include <cstring>
+#include <sstream>
+
+#include "host/common/error.h"
+#include "host/render/macro_grid.h"
+#include "host/scene/scene_json.h"
+#include "kernels/shared/lod.h"
+
+namespace fracvol::lod {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+double since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
+
+// Float is kept while a level's spacing spans at least this many float steps (ulps) of the
+// largest slice coordinate of the brick; below it auto takes double (docs/lod.md).
+constexpr double kFloatUlpsPerVoxel = 256.0;
+
+std::string formatMiB(std::uint64_t bytes) {
+    std::ostringstream s;
+    s.precision(1);
+    s << std::fixed << double(bytes) / (1024.0 * 1024.0) << " MiB";
+    return s.str();
+}
+
+}  // namespace
+
+std::uint64_t bytesPerSlot(int brick_size) {
+    const std::uint64_t e = std::uint64_t(brick_size) + 1;
+    return e * e * e * 9 + 8 + 1;  // values, packed gradients, periods; masks; touched flag
+}
+
+int slotsForBudget(std::uint64_t bytes, int brick_size) {
+    return int(std::min<std::uint64_t>(bytes / bytesPerSlot(brick_size), std::uint64_t(1) << 30));
+}
+
+std::string LodRenderer::storeKey(const Scene& scene) {
+    // everything a brick's bytes depend on: the fractal, the lattice's box and level-0 size, the
+    // brick size and precision, and the payload's format
+    Scene key;
+    key.fractal = scene.fractal;
+    key.lattice = scene.lattice;
+    std::ostringstream s;
+    s << "fracvol multi-resolution bricks v1\n" << sceneJsonText(key) << "\n";
+    return s.str();
+}
+
+LodRenderer::LodRenderer(LodDevice& device, const Scene& scene, const LodOptions& options)
+    : device_(device), scene_(scene), options_(options),
+      pyramid_(makePyramid({scene.lattice.dims[0], scene.lattice.dims[1], scene.lattice.dims[2]},
+                           scene.lattice.brick_size)),
+      cache_(std::max(1, slotsForBudget(options.cache_bytes, scene.lattice.brick_size))) {
+    const int B = scene.lattice.brick_size;
+    if (B < 4)
+        throw InputError("lattice.brick_size " + std::to_string(B) +
+                         ": the multi-resolution renderer needs bricks of at least 4 cells (4^3 occupancy cells each)");
+    if (scene.render.mode != RenderMode::Composite || scene.render.order != CompositeOrder::FrontToBack)
+        throw InputError("render.lod: the multi-resolution renderer composites front to back only "
+                         "(render.mode = composite, render.order = front-to-back)");
+    if (scene.volume.source != VolumeSource::Fractal)
+        throw InputError("render.lod: only the fractal is rendered in levels for now (volume.source = fractal)");
+    if (slotsForBudget(options.cache_bytes, B) < 1)
+        throw InputError("--cache-mb: " + formatMiB(options.cache_bytes) + " holds no brick of " + std::to_string(B) +
+                         "^3 cells (" + formatMiB(bytesPerSlot(B)) + " each)");
+    if (options.cache_bytes > device.memoryBytes())
+        throw InputError("--cache-mb: " + formatMiB(options.cache_bytes) + " is more than device " +
+                         device.deviceName() + " has (" + formatMiB(device.memoryBytes()) + ")");
+    if (scene.fractal.precision == FractalPrecision::Double && !device.supportsDouble())
+        throw InputError("fractal.precision = double: device " + device.deviceName() +
+                         " has no cl_khr_fp64; choose another device or fractal.precision = float");
+    device_.createPool(pyramid_.shift, cache_.slots());
+    fractal_ = makeFractalParams(scene.fractal, scene.lattice);
+    const SliceFrame sf = sliceFrame(scene.fractal.slice);
+    for (int i = 0; i < 4; ++i) {
+        fractal64_[std::size_t(i)] = sf.origin[std::size_t(i)];
+        fractal64_[std::size_t(4 + i)] = sf.u[std::size_t(i)];
+        fractal64_[std::size_t(8 + i)] = sf.v[std::size_t(i)];
+        fractal64_[std::size_t(12 + i)] = sf.w[std::size_t(i)];
+        fractal64_[std::size_t(16 + i)] = scene.fractal.c[std::size_t(i)];
+    }
+    fractal64_[20] = scene.fractal.bailout;
+    fractal64_[21] = scene.fractal.period_tolerance;
+    lut_ = bakeTransferFunction(scene.transfer);
+    palette_ = periodPalette(scene.transfer);
+    cell_empty_ = cellEmptinessTest(lut_, makeRenderParams(scene));
+}
+
+LodBrickJob LodRenderer::jobFor(const BrickKey& key, int slot) const {
+    LodBrickJob job;
+    job.slot = slot;
+    const int B = pyramid_.brickSize(), E = B + 3;
+    const Dims64 n = pyramid_.dims(key.level);
+    const std::int64_t b[3] = {key.x, key.y, key.z};
+    const auto& lat = scene_.lattice;
+    double corner_lo[3], corner_hi[3];
+    double h_min = INFINITY;
+    for (int a = 0; a < 3; ++a) {
+        const std::int64_t o = b[a] * B;
+        job.bounds[std::size_t(a)] = o == 0 ? 1 : 0;
+        job.bounds[std::size_t(3 + a)] = int(std::min<std::int64_t>(E - 1, n[std::size_t(a)] - o));
+        const double h = (lat.box_max[std::size_t(a)] - lat.box_min[std::size_t(a)]) /
+                         double(pyramid_.dims0[std::size_t(a)] - 1) * std::ldexp(1.0, key.level);
+        job.reals[std::size_t(a)] = lat.box_min[std::size_t(a)] + double(o - 1) * h;
+        job.reals[std::size_t(3 + a)] = h;
+        corner_lo[a] = job.reals[std::size_t(a)];
+        corner_hi[a] = corner_lo[a] + double(E) * h;
+        h_min = std::min(h_min, h);
+    }
+    switch (scene_.fractal.precision) {
+        case FractalPrecision::Float: job.f64 = false; break;
+        case FractalPrecision::Double: job.f64 = true; break;
+        case FractalPrecision::Auto: {
+            // the largest 4D coordinate over the brick's corners: float resolves it to ulp(r)
+            double r = 0;
+            for (int c = 0; c < 8; ++c) {
+                const double p[3] = {(c & 1) ? corner_hi[0] : corner_lo[0], (c & 2) ? corner_hi[1] : corner_lo[1],
+                                     (c & 4) ? corner_hi[2] : corner_lo[2]};
+                for (int i = 0; i < 4; ++i)
+                    r = std::max(r, std::fabs(fractal64_[std::size_t(i)] + p[0] * fractal64_[std::size_t(4 + i)] +
+                                              p[1] * fractal64_[std::size_t(8 + i)] +
+                                              p[2] * fractal64_[std::size_t(12 + i)]));
+            }
+            // and the orbit's, which stays within the bailout radius
+            r = std::max(r, 1.0);
+            job.f64 = h_min < kFloatUlpsPerVoxel * double(FLT_EPSILON) * r && device_.supportsDouble();
+            break;
+        }
+    }
+    return job;
+}
+
+void LodRenderer::obtain(const std::vector<BrickKey>& keys, const std::vector<int>& slots, LodFrameStats& st) {
+    const std::size_t slot_bytes = device_.slotBytes(), payload = payloadBytes();
+    std::vector<LodBrickJob> jobs;
+    std::vector<std::size_t> made;  // indices into keys
+    std::vector<int> mask_slots;
+    std::vector<std::uint32_t> masks;
+    auto addMask = [&](int slot, const float* minmax) {
+        std::uint32_t w[2] = {0, 0};
+        for (int c = 0; c < 64; ++c) {
+            const float lo = minmax[2 * c], hi = minmax[2 * c + 1];
+            if (lo > hi) continue;  // past the level's last cell: never sampled
+            if (!cell_empty_(lo, hi)) w[c >> 5] |= 1u << (c & 31);
+        }
+        mask_slots.push_back(slot);
+        masks.push_back(w[0]);
+        masks.push_back(w[1]);
+    };
+    for (std::size_t i = 0; i < keys.size(); ++i) {
+        if (options_.store) {
+            const auto t0 = Clock::now();
+            std::optional<std::vector<std::uint8_t>> bytes = options_.store->read(keys[i], payload);
+            st.store_seconds += since(t0);
+            if (bytes) {
+                device_.writeSlot(slots[i], bytes->data());
+                addMask(slots[i], reinterpret_cast<const float*>(bytes->data() + slot_bytes));
+                ++st.from_store;
+                continue;
+            }
+        }
+        jobs.push_back(jobFor(keys[i], slots[i]));
+        made.push_back(i);
+    }
+    if (!jobs.empty()) {
+        const LodProduced p = device_.produce(fractal_, fractal64_, jobs);
+        st.produce_seconds += p.seconds;
+        st.iterations += p.iterations;
+        st.produced += jobs.size();
+        for (std::size_t j = 0; j < jobs.size(); ++j) {
+            if (jobs[j].f64) ++st.double_bricks;
+            addMask(jobs[j].slot, p.cell_minmax.data() + 128 * j);
+        }
+        if (options_.store) {
+            const auto t0 = Clock::now();
+            std::vector<std::uint8_t> bytes(payload);
+            for (std::size_t j = 0; j < jobs.size(); ++j) {
+                device_.readSlot(jobs[j].slot, bytes.data());
+                std::memcpy(bytes.data() + slot_bytes, p.cell_minmax.data() + 128 * j, 128 * sizeof(float));
+                options_.store->write(keys[made[j]], bytes.data(), bytes.size());
+            }
+            st.store_seconds += since(t0);
+        }
+    }
+    device_.setCellMasks(mask_slots, masks);
+}
+
+void LodRenderer::renderTileFully(const LodFrame& frame, int x0, int y0, int w, int h, Image& image,
+                                  std::unordered_set<BrickKey, BrickKeyHash>& used, LodFrameStats& st) {
+    std::vector<std::uint8_t> done(std::size_t(w) * h, 0);
+    int bx0 = 0, by0 = 0, bx1 = w, by1 = h;  // the unfinished pixels' bounds, tile-relative
+    bool exact = false;                      // passes stop at a ray's first miss
+    cache_.unpinAll();
+    while (true) {
+        FvLodParams q = frame.lod;
+        q.tile_x = x0 + bx0;
+        q.tile_y = y0 + by0;
+        q.tile_w = bx1 - bx0;
+        q.tile_h = by1 - by0;
+        q.probe_misses = exact ? 1 : std::max(1, options_.probe_misses);
+        q.miss_capacity = kLodMissCapacity;
+        if (dirty_hi_ > dirty_lo_) {
+            device_.updatePageTable(table_, dirty_lo_, dirty_hi_ - dirty_lo_);
+            dirty_lo_ = table_.size();
+            dirty_hi_ = 0;
+        }
+        const LodTilePass pass = device_.renderTile(q);
+        ++st.passes;
+        st.render_seconds += pass.seconds;
+        if (pass.status & FV_STATUS_LOD_OUTSIDE_WINDOW)
+            throw RuntimeError("multi-resolution render: a sample fell outside its level's page-table window "
+                               "(a bug: please report the scene)");
+        // final pixels
+        int nx0 = w, ny0 = h, nx1 = 0, ny1 = 0;
+        for (int y = 0; y < q.tile_h; ++y)
+            for (int x = 0; x < q.tile_w; ++x) {
+                const std::size_t i = std::size_t(x) + std::size_t(q.tile_w) * y;
+                const int tx = bx0 + x, ty = by0 + y;
+                std::uint8_t& d = done[std::size_t(tx) + std::size_t(w) * ty];
+                if (d) continue;
+                if (pass.counts[3 * i + 2] != 0) {
+                    nx0 = std::min(nx0, tx);
+                    ny0 = std::min(ny0, ty);
+                    nx1 = std::max(nx1, tx + 1);
+                    ny1 = std::max(ny1, ty + 1);
+                    continue;
+                }
+                d = 1;
+                const std::size_t o = std::size_t(x0 + tx) + std::size_t(image.width) * std::size_t(y0 + ty);
+                const float4 c = pass.rgba[i];
+                image.rgba[4 * o] = c.x;
+                image.rgba[4 * o + 1] = c.y;
+                image.rgba[4 * o + 2] = c.z;
+                image.rgba[4 * o + 3] = c.w;
+                st.samples += pass.counts[3 * i];
+                st.skipped += pass.counts[3 * i + 1];
+            }
+        // the bricks this pass sampled stay; in exact mode they are exactly the final image's
+        if (exact) cache_.unpinAll();
+        for (std::size_t s = 0; s < pass.touched.size(); ++s) {
+            if (!pass.touched[s]) continue;
+            cache_.touch(int(s));
+            cache_.pin(int(s));
+            if (const auto key = cache_.keyIn(int(s))) used.insert(*key);
+        }
+        if (nx1 == 0) return;  // every pixel final
+        bx0 = nx0;
+        by0 = ny0;
+        bx1 = nx1;
+        by1 = ny1;
+        if (pass.misses.empty()) continue;  // a truncated list: the requests were cleared, pass again
+        if (cache_.pinned() + int(pass.misses.size()) > cache_.slots()) {
+            if (!exact) {
+                exact = true;
+                cache_.unpinAll();
+                continue;
+            }
+            const std::uint64_t need = std::uint64_t(cache_.pinned() + pass.misses.size());
+            throw InputError("--cache-mb: the tile at pixel (" + std::to_string(x0) + ", " + std::to_string(y0) +
+                             ") needs at least " + std::to_string(need) + " bricks at once, " +
+                             formatMiB(need * bytesPerSlot(pyramid_.brickSize())) + ", and the budget holds " +
+                             std::to_string(cache_.slots()) + " (" + formatMiB(options_.cache_bytes) +
+                             "): raise --cache-mb to at least " +
+                             std::to_string((need * bytesPerSlot(pyramid_.brickSize()) >> 20) + 1) +
+                             " or use smaller tiles (--tile)");
+        }
+        std::vector<BrickKey> keys;
+        std::vector<int> slots;
+        for (int entry : pass.misses) {
+            const BrickKey key = frame.keyOf(std::size_t(entry));
+            if (cache_.slotOf(key) >= 0) continue;  // made for another entry of this pass already
+            const BrickCache::Placement p = cache_.insert(key);
+            if (p.evicted) {
+                ++st.evictions;
+                if (const auto e = frame.entryOf(*p.evicted)) {
+                    table_[*e] = -1;
+                    dirty_lo_ = std::min(dirty_lo_, *e);
+                    dirty_hi_ = std::max(dirty_hi_, *e + 1);
+                }
+            }
+            cache_.pin(p.slot);
+            table_[std::size_t(entry)] = p.slot;
+            dirty_lo_ = std::min(dirty_lo_, std::size_t(entry));
+            dirty_hi_ = std::max(dirty_hi_, std::size_t(entry) + 1);
+            keys.push_back(key);
+            slots.push_back(p.slot);
+        }
+        obtain(keys, slots, st);
+    }
+}
+
+Image LodRenderer::render(const CameraSettings& camera, LodFrameStats* stats,
+                          const std::function<void(double)>& progress) {
+    const auto t0 = Clock::now();
+    Scene scene = scene_;
+    scene.camera = camera;
+    const LodFrame frame = makeLodFrame(scene, pyramid_);
+    LodFrameStats st;
+    device_.beginFrame(frame.params, lut_, palette_, frame.levels, frame.table_entries);
+    table_.assign(std::max<std::size_t>(1, frame.table_entries), -1);
+    std::unordered_set<BrickKey, BrickKeyHash> resident_at_start, used;
+    for (int s = 0; s < cache_.slots(); ++s) {
+        const auto key = cache_.keyIn(s);
+        if (!key) continue;
+        resident_at_start.insert(*key);
+        if (const auto e = frame.entryOf(*key)) table_[*e] = s;
+    }
+    dirty_lo_ = 0;
+    dirty_hi_ = frame.table_entries;
+    Image image;
+    image.width = scene.render.width;
+    image.height = scene.render.height;
+    image.rgba.assign(4 * std::size_t(image.width) * image.height, 0.0f);
+    image.depth.assign(std::size_t(image.width) * image.height, INFINITY);
+    const int T = std::max(1, options_.tile);
+    const int tiles_x = (image.width + T - 1) / T, tiles_y = (image.height + T - 1) / T;
+    for (int ty = 0; ty < tiles_y; ++ty)
+        for (int tx = 0; tx < tiles_x; ++tx) {
+            const int x0 = tx * T, y0 = ty * T;
+            renderTileFully(frame, x0, y0, std::min(T, image.width - x0), std::min(T, image.height - y0), image, used,
+                            st);
+            if (progress) progress(double(ty * tiles_x + tx + 1) / double(tiles_x * tiles_y));
+        }
+    cache_.unpinAll();
+    st.bricks_used = used.size();
+    for (const BrickKey& k : used)
+        if (resident_at_start.count(k)) ++st.bricks_reused;
+    st.seconds = since(t0);
+    if (stats) *stats = st;
+    return image;
+}
+
+}  // namespace fracvol::lod

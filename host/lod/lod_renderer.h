@@ -1,0 +1,90 @@
+#pragma once
+// Multi-resolution rendering of the fractal (docs/lod.md): frames drawn from bricks of every
+// level, made on demand when a tile's rays miss them, kept in a device pool of a fixed budget
+// (least recently used replaced) and, with a store, on disk for later frames and runs.
+//
+// Per tile: render; pixels whose rays met only resident bricks are final; the bricks the others
+// missed are read from the store or made, pinned with the bricks the tile's rays touched, and
+// the unfinished pixels are rendered again, until none is left. A first pass lets each ray go on
+// past a few missing bricks (treating them as empty) to request those behind it too; when the
+// requests would not fit the pool, passes stop at the first miss, so that only bricks the final
+// image samples are pinned. The image is therefore the same for every budget that holds one
+// tile's bricks, and for every order bricks arrive in; below that, an InputError names the budget.
+#include <cstdint>
+#include <functional>
+#include <memory>
+#include <string>
+#include <unordered_set>
+
+#include "host/image/image.h"
+#include "host/lod/brick_cache.h"
+#include "host/lod/brick_store.h"
+#include "host/lod/lod_frame.h"
+#include "host/lod/pyramid.h"
+#include "host/render/lod_device.h"
+
+namespace fracvol::lod {
+
+struct LodOptions {
+    std::uint64_t cache_bytes = std::uint64_t(1) << 30;  // the device pool
+    int tile = 32;                                         // tile edge, pixels
+    int probe_misses = 4;                                  // misses a ray of a first pass records
+    BrickStore* store = nullptr;                          // optional
+};
+
+struct LodFrameStats {
+    std::uint64_t bricks_used = 0;      // distinct bricks sampled by the frame
+    std::uint64_t bricks_reused = 0;    // of those, resident when the frame began
+    std::uint64_t produced = 0;         // made by the kernels
+    std::uint64_t from_store = 0;       // read from the store
+    std::uint64_t evictions = 0;
+    std::uint64_t passes = 0;           // tile passes
+    std::uint64_t samples = 0, skipped = 0;
+    std::uint64_t iterations = 0;       // quaternion iterations of the bricks made
+    std::uint64_t double_bricks = 0;    // made in double
+    double produce_seconds = 0, store_seconds = 0, render_seconds = 0, seconds = 0;
+};
+
+class LodRenderer {
+public:
+    // `scene`'s fractal, lattice (dims: the level-0 size) and transfer function fix the bricks;
+    // the camera may change from frame to frame. InputError for settings it cannot render.
+    LodRenderer(LodDevice& device, const Scene& scene, const LodOptions& options);
+
+    // One frame with `camera` (the scene's other settings as at construction).
+    Image render(const CameraSettings& camera, LodFrameStats* stats = nullptr,
+                 const std::function<void(double)>& progress = {});
+
+    const Pyramid& pyramid() const { return pyramid_; }
+    int slots() const { return cache_.slots(); }
+    std::size_t payloadBytes() const { return device_.slotBytes() + 128 * sizeof(float); }
+    // What the store's bricks depend on (source, parameters, brick size, payload format).
+    static std::string storeKey(const Scene& scene);
+    // The job that makes `key` (tests compare bricks of both devices).
+    LodBrickJob jobFor(const BrickKey& key, int slot) const;
+
+private:
+    void obtain(const std::vector<BrickKey>& keys, const std::vector<int>& slots, LodFrameStats& st);
+    void renderTileFully(const LodFrame& frame, int x0, int y0, int w, int h, Image& image,
+                         std::unordered_set<BrickKey, BrickKeyHash>& used, LodFrameStats& st);
+
+    LodDevice& device_;
+    Scene scene_;
+    LodOptions options_;
+    Pyramid pyramid_;
+    BrickCache cache_;
+    FvFractalParams fractal_{};
+    FractalParams64 fractal64_{};
+    std::vector<FvLutEntry> lut_;
+    std::vector<float4> palette_;
+    std::function<bool(float, float)> cell_empty_;
+    std::vector<int> table_;  // the frame's page table, host copy
+    std::size_t dirty_lo_ = 0, dirty_hi_ = 0;
+    const LodFrame* frame_ = nullptr;
+};
+
+// The pool slots a budget buys for bricks of `brick_size` (each slot, its masks and flags).
+int slotsForBudget(std::uint64_t bytes, int brick_size);
+std::uint64_t bytesPerSlot(int brick_size);
+
+}  // namespace fracvol::lod

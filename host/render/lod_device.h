@@ -1,0 +1,93 @@
+#pragma once
+// One device's part of a multi-resolution render (docs/lod.md): a pool of brick slots, bricks of
+// any level made into them by id, and tiles ray-cast from them with their misses reported. Two
+// implementations run the same shared code (kernels/lod.cl, kernels/shared/lod*.h): OpenCL, and
+// the C++ twin that tests compare it with. What is resident where is decided above, in
+// host/lod/lod_renderer.h; nothing here knows brick ids.
+#include <array>
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "host/render/frame_params.h"
+#include "kernels/shared/fractal_fp64.h"
+#include "kernels/shared/lod_bricks.h"
+
+namespace fracvol {
+
+using shared::FvLodLevel;
+using shared::FvLodParams;
+
+// One brick to make into a slot: kernels/shared/lod_bricks.h's job.
+struct LodBrickJob {
+    int slot = 0;
+    bool f64 = false;                 // iterate in double (deep zoom)
+    std::array<int, 6> bounds{};      // apron index lo x y z, hi x y z
+    std::array<double, 6> reals{};    // slice position of apron voxel 0 (x y z), spacing (x y z)
+};
+
+// What making a batch of bricks did.
+struct LodProduced {
+    double seconds = 0;
+    std::uint64_t iterations = 0;
+    std::vector<float> cell_minmax;  // per job, 64 cells x (min, max), x fastest
+};
+
+// One pass over a tile.
+struct LodTilePass {
+    std::vector<float4> rgba;             // tile_w x tile_h, premultiplied
+    std::vector<std::uint32_t> counts;    // 3 per pixel: samples, skipped, misses
+    std::vector<int> misses;              // page-table entries first missed in this pass
+    bool misses_truncated = false;        // more than the list holds: the pass is repeated
+    std::vector<std::uint8_t> touched;    // per slot: sampled in this pass
+    std::uint32_t status = 0;
+    double seconds = 0;
+};
+
+// The double parameters of kernels/shared/fractal_fp64.h.
+using FractalParams64 = std::array<double, FV_FRACTAL_F64_PARAMS>;
+
+class LodDevice {
+public:
+    virtual ~LodDevice() = default;
+    virtual std::string name() const = 0;
+    virtual std::string deviceName() const = 0;
+    // Whether bricks can be made in double (cl_khr_fp64; the twin always can).
+    virtual bool supportsDouble() const = 0;
+    // Bytes the device may hold in all, for a budget that asks for more.
+    virtual std::uint64_t memoryBytes() const = 0;
+
+    // A pool of `slots` slots of bricks of 1 << brick_shift cells (replacing any earlier one).
+    virtual void createPool(int brick_shift, int slots) = 0;
+    virtual LodProduced produce(const FvFractalParams& params, const FractalParams64& params64,
+                                const std::vector<LodBrickJob>& jobs) = 0;
+    // A slot's occupancy masks (2 words, kernels/shared/lod.h), for the slots given.
+    virtual void setCellMasks(const std::vector<int>& slots, const std::vector<std::uint32_t>& masks) = 0;
+    // A slot as bytes (values, packed gradients, periods; slotBytes()) and back.
+    std::size_t slotBytes() const;
+    virtual void readSlot(int slot, std::uint8_t* out) = 0;
+    virtual void writeSlot(int slot, const std::uint8_t* bytes) = 0;
+
+    // What every tile of a frame reads; the page table starts all -1.
+    virtual void beginFrame(const FvRenderParams& params, const std::vector<FvLutEntry>& lut,
+                            const std::vector<float4>& palette, const std::vector<FvLodLevel>& levels,
+                            std::size_t table_entries) = 0;
+    // Entries [first, first + count) of the page table from `table` (the whole host copy).
+    virtual void updatePageTable(const std::vector<int>& table, std::size_t first, std::size_t count) = 0;
+    // One pass over the tile that q names; the requests it recorded are cleared afterwards.
+    virtual LodTilePass renderTile(const FvLodParams& q) = 0;
+
+protected:
+    int brick_shift_ = 5;
+    int slots_ = 0;
+};
+
+// "opencl" (device as for cl_util::selectDevice) or "reference" (the twin).
+std::unique_ptr<LodDevice> makeLodDevice(const std::string& backend, const std::string& device_selector,
+                                         const std::string& extra_build_options = {});
+
+// Entries the miss list holds per pass.
+constexpr int kLodMissCapacity = 1 << 16;
+
+}  // namespace fracvol

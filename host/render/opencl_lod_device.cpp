@@ -1,0 +1,299 @@
+// The multi-resolution device on OpenCL: kernels/lod.cl on one device, one in-order queue.
+#include <chrono>
+#include <cstring>
+#include <optional>
+
+#include "host/cl/cl_error.h"
+#include "host/cl/device.h"
+#include "host/cl/launch.h"
+#include "host/cl/program_cache.h"
+#include "host/common/error.h"
+#include "host/render/lod_device.h"
+#include "kernels/shared/lod.h"
+#include "kernels/sources.h"
+
+namespace fracvol {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+double since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
+
+constexpr int kLanes = 16;  // FV_LANES of kernels/lod.cl's float apron kernel
+
+class OpenClLodDevice final : public LodDevice {
+public:
+    OpenClLodDevice(const std::string& selector, const std::string& extra) {
+        info_ = cl_util::selectDevice(selector);
+        cl_util::requireDeviceCanRunKernels(info_);
+        try {
+            context_ = cl::Context(info_.device);
+            queue_ = cl::CommandQueue(context_, info_.device);
+        } catch (const cl::Error& e) {
+            cl_util::rethrow(e, "creating a context and queue on " + info_.name);
+        }
+        const std::string ext = info_.device.getInfo<CL_DEVICE_EXTENSIONS>();
+        fp64_ = ext.find("cl_khr_fp64") != std::string::npos;
+        programs_.emplace(context_, info_.device, extra);
+    }
+    ~OpenClLodDevice() override {
+        try {
+            if (queue_()) queue_.finish();
+        } catch (const cl::Error&) {
+        }
+    }
+
+    std::string name() const override { return "opencl"; }
+    std::string deviceName() const override { return info_.name; }
+    bool supportsDouble() const override { return fp64_; }
+    std::uint64_t memoryBytes() const override { return info_.global_mem_bytes; }
+
+    void createPool(int brick_shift, int slots) override {
+        brick_shift_ = brick_shift;
+        slots_ = slots;
+        const std::size_t n = std::size_t(slots) * shared::fv_slot_voxels(brick_shift);
+        try {
+            values_ = cl::Buffer(context_, CL_MEM_READ_WRITE, n * sizeof(float));
+            gradients_ = cl::Buffer(context_, CL_MEM_READ_WRITE, n * sizeof(std::uint32_t));
+            periods_ = cl::Buffer(context_, CL_MEM_READ_WRITE, n + FV_BYTE_GATHER_PAD);
+            masks_ = cl::Buffer(context_, CL_MEM_READ_WRITE, 2 * std::size_t(slots) * sizeof(std::uint32_t));
+            touched_ = cl::Buffer(context_, CL_MEM_READ_WRITE, std::size_t(slots));
+            const cl_uint zero = 0;
+            queue_.enqueueFillBuffer(masks_, zero, 0, 2 * std::size_t(slots) * sizeof(std::uint32_t));
+            const cl_uchar z8 = 0;
+            queue_.enqueueFillBuffer(periods_, z8, 0, n + FV_BYTE_GATHER_PAD);
+        } catch (const cl::Error& e) {
+            cl_util::rethrow(e, "allocating the brick pool of " + std::to_string(slots) + " slots");
+        }
+    }
+
+    LodProduced produce(const FvFractalParams& p, const FractalParams64& p64,
+                        const std::vector<LodBrickJob>& jobs) override {
+        const auto t0 = Clock::now();
+        LodProduced out;
+        out.cell_minmax.resize(jobs.size() * 128);
+        // float and double jobs are two batches through the same slot and min/max kernels
+        for (const bool f64 : {false, true}) {
+            std::vector<std::size_t> batch;
+            for (std::size_t k = 0; k < jobs.size(); ++k)
+                if (jobs[k].f64 == f64) batch.push_back(k);
+            if (!batch.empty()) produceBatch(p, p64, jobs, batch, f64, out);
+        }
+        out.seconds = since(t0);
+        return out;
+    }
+
+    void produceBatch(const FvFractalParams& p, const FractalParams64& p64, const std::vector<LodBrickJob>& jobs,
+                      const std::vector<std::size_t>& batch, bool f64, LodProduced& out) {
+        if (f64 && !fp64_)
+            throw InputError("device " + info_.name +
+                             " has no cl_khr_fp64, which the bricks of this zoom need (fractal.precision = double or "
+                             "auto): choose a device with double precision or set fractal.precision = float");
+        const int s = brick_shift_, n = shared::fv_apron_voxels(s), e = shared::fv_slot_edge(s);
+        const int packets = (n + kLanes - 1) / kLanes;
+        const std::size_t count = batch.size();
+        std::vector<int> bounds, slots;
+        std::vector<float> reals32;
+        std::vector<double> reals64;
+        for (std::size_t k : batch) {
+            const LodBrickJob& j = jobs[k];
+            bounds.insert(bounds.end(), j.bounds.begin(), j.bounds.end());
+            slots.push_back(j.slot);
+            for (double r : j.reals) {
+                if (f64)
+                    reals64.push_back(r);
+                else
+                    reals32.push_back(float(r));
+            }
+        }
+        std::vector<float> minmax(count * 128);
+        const std::size_t words = f64 ? count * std::size_t(n) : count * std::size_t(packets);
+        std::vector<cl_uint> iterations(words);
+        try {
+            cl::Program& prog = program();
+            if (!made_) {
+                apron32_ = cl::Kernel(prog, "fv_lod_apron_f32");
+                if (fp64_) apron64_ = cl::Kernel(prog, "fv_lod_apron_f64");
+                fill_ = cl::Kernel(prog, "fv_lod_bricks_from_apron");
+                minmax_ = cl::Kernel(prog, "fv_lod_cells_minmax");
+                made_ = true;
+            }
+            auto input = [&](const void* data, std::size_t bytes) {
+                return cl::Buffer(context_, CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR, bytes, const_cast<void*>(data));
+            };
+            cl::Buffer params = input(&p, sizeof(p));
+            cl::Buffer bounds_buf = input(bounds.data(), bounds.size() * sizeof(int));
+            cl::Buffer slots_buf = input(slots.data(), slots.size() * sizeof(int));
+            cl::Buffer apron(context_, CL_MEM_READ_WRITE, count * n * sizeof(float));
+            cl::Buffer apron_periods(context_, CL_MEM_READ_WRITE, count * n);
+            cl::Buffer iter_buf(context_, CL_MEM_READ_WRITE, words * sizeof(cl_uint));
+            cl::Buffer minmax_buf(context_, CL_MEM_WRITE_ONLY, minmax.size() * sizeof(float));
+            if (f64) {
+                cl::Buffer p64buf = input(p64.data(), p64.size() * sizeof(double));
+                cl::Buffer reals = input(reals64.data(), reals64.size() * sizeof(double));
+                cl_util::launch(queue_, apron64_, cl::NDRange(roundUp(n, 64), count), cl::NDRange(64, 1), params,
+                                p64buf, bounds_buf, reals, int(count), s, apron, apron_periods, iter_buf);
+            } else {
+                cl::Buffer reals = input(reals32.data(), reals32.size() * sizeof(float));
+                // one work-item per group: the kernel is vectorised by hand (as fv_fractal_apron)
+                cl_util::launch(queue_, apron32_, cl::NDRange(packets, count), cl::NDRange(1, 1), params, bounds_buf,
+                                reals, int(count), s, apron, apron_periods, iter_buf);
+            }
+            cl_util::launch(queue_, fill_, cl::NDRange(std::size_t(e) * e, count), cl::NullRange, apron, apron_periods,
+                            bounds_buf, s, slots_buf, int(count), values_, gradients_, periods_);
+            cl_util::launch(queue_, minmax_, cl::NDRange(64, count), cl::NullRange, values_, bounds_buf, s, slots_buf,
+                            int(count), s - 2, minmax_buf);
+            queue_.enqueueReadBuffer(iter_buf, CL_FALSE, 0, words * sizeof(cl_uint), iterations.data());
+            queue_.enqueueReadBuffer(minmax_buf, CL_TRUE, 0, minmax.size() * sizeof(float), minmax.data());
+        } catch (const cl::Error& err) {
+            cl_util::rethrow(err, std::string("making bricks (kernels/lod.cl, ") + (f64 ? "double" : "float") + ")");
+        }
+        for (cl_uint i : iterations) out.iterations += i;
+        for (std::size_t b = 0; b < count; ++b)
+            std::copy(minmax.begin() + std::ptrdiff_t(128 * b), minmax.begin() + std::ptrdiff_t(128 * (b + 1)),
+                      out.cell_minmax.begin() + std::ptrdiff_t(128 * batch[b]));
+    }
+
+    void setCellMasks(const std::vector<int>& slots, const std::vector<std::uint32_t>& masks) override {
+        try {
+            for (std::size_t i = 0; i < slots.size(); ++i)
+                queue_.enqueueWriteBuffer(masks_, CL_FALSE, 2 * std::size_t(slots[i]) * 4, 8, masks.data() + 2 * i);
+            queue_.finish();
+        } catch (const cl::Error& e) {
+            cl_util::rethrow(e, "writing the bricks' occupancy masks");
+        }
+    }
+
+    void readSlot(int slot, std::uint8_t* out) override {
+        const std::size_t v = shared::fv_slot_voxels(brick_shift_), o = std::size_t(slot) * v;
+        try {
+            queue_.enqueueReadBuffer(values_, CL_FALSE, o * 4, v * 4, out);
+            queue_.enqueueReadBuffer(gradients_, CL_FALSE, o * 4, v * 4, out + v * 4);
+            queue_.enqueueReadBuffer(periods_, CL_TRUE, o, v, out + v * 8);
+        } catch (const cl::Error& e) {
+            cl_util::rethrow(e, "reading brick slot " + std::to_string(slot));
+        }
+    }
+    void writeSlot(int slot, const std::uint8_t* in) override {
+        const std::size_t v = shared::fv_slot_voxels(brick_shift_), o = std::size_t(slot) * v;
+        try {
+            queue_.enqueueWriteBuffer(values_, CL_FALSE, o * 4, v * 4, in);
+            queue_.enqueueWriteBuffer(gradients_, CL_FALSE, o * 4, v * 4, in + v * 4);
+            queue_.enqueueWriteBuffer(periods_, CL_TRUE, o, v, in + v * 8);
+        } catch (const cl::Error& e) {
+            cl_util::rethrow(e, "writing brick slot " + std::to_string(slot));
+        }
+    }
+
+    void beginFrame(const FvRenderParams& params, const std::vector<FvLutEntry>& lut,
+                    const std::vector<float4>& palette, const std::vector<FvLodLevel>& levels,
+                    std::size_t table_entries) override {
+        try {
+            params_ = cl::Buffer(context_, CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR, sizeof(params),
+                                 const_cast<FvRenderParams*>(&params));
+            std::vector<std::uint32_t> packed = packLut(lut);
+            lut_ = cl::Buffer(context_, CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR, packed.size() * 4, packed.data());
+            std::vector<float4> pal = palette;
+            if (pal.empty()) pal.push_back(float4{});
+            palette_ = cl::Buffer(context_, CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR, pal.size() * sizeof(float4), pal.data());
+            std::vector<FvLodLevel> lv = levels;
+            levels_ = cl::Buffer(context_, CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR, lv.size() * sizeof(FvLodLevel), lv.data());
+            const std::size_t entries = std::max<std::size_t>(1, table_entries);
+            table_ = cl::Buffer(context_, CL_MEM_READ_WRITE, entries * sizeof(int));
+            requested_ = cl::Buffer(context_, CL_MEM_READ_WRITE, entries * sizeof(cl_uint));
+            const cl_int minus_one = -1;
+            queue_.enqueueFillBuffer(table_, minus_one, 0, entries * sizeof(int));
+            const cl_uint zero = 0;
+            queue_.enqueueFillBuffer(requested_, zero, 0, entries * sizeof(cl_uint));
+            table_entries_ = entries;
+            if (!render_made_) {
+                render_ = cl::Kernel(program(), "fv_lod_render");
+                clear_ = cl::Kernel(program(), "fv_lod_clear_requests");
+                misses_ = cl::Buffer(context_, CL_MEM_READ_WRITE, kLodMissCapacity * sizeof(int));
+                miss_count_ = cl::Buffer(context_, CL_MEM_READ_WRITE, sizeof(cl_uint));
+                status_ = cl::Buffer(context_, CL_MEM_READ_WRITE, sizeof(cl_uint));
+                render_made_ = true;
+            }
+            queue_.finish();
+        } catch (const cl::Error& e) {
+            cl_util::rethrow(e, "setting up a multi-resolution frame");
+        }
+    }
+
+    void updatePageTable(const std::vector<int>& table, std::size_t first, std::size_t count) override {
+        if (count == 0) return;
+        try {
+            queue_.enqueueWriteBuffer(table_, CL_TRUE, first * sizeof(int), count * sizeof(int), table.data() + first);
+        } catch (const cl::Error& e) {
+            cl_util::rethrow(e, "writing the page table");
+        }
+    }
+
+    LodTilePass renderTile(const FvLodParams& q) override {
+        const auto t0 = Clock::now();
+        LodTilePass pass;
+        const std::size_t pixels = std::size_t(q.tile_w) * q.tile_h;
+        pass.rgba.resize(pixels);
+        pass.counts.resize(3 * pixels);
+        pass.touched.resize(std::size_t(slots_));
+        try {
+            if (pixels > out_pixels_) {
+                out_rgba_ = cl::Buffer(context_, CL_MEM_WRITE_ONLY, pixels * sizeof(float4));
+                out_counts_ = cl::Buffer(context_, CL_MEM_WRITE_ONLY, 3 * pixels * sizeof(cl_uint));
+                out_pixels_ = pixels;
+            }
+            cl::Buffer qbuf(context_, CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR, sizeof(q), const_cast<FvLodParams*>(&q));
+            const cl_uint zero = 0;
+            const cl_uchar z8 = 0;
+            queue_.enqueueFillBuffer(miss_count_, zero, 0, sizeof(cl_uint));
+            queue_.enqueueFillBuffer(status_, zero, 0, sizeof(cl_uint));
+            queue_.enqueueFillBuffer(touched_, z8, 0, std::size_t(slots_));
+            cl_util::launch(queue_, render_, cl::NDRange(roundUp(q.tile_w, 8), roundUp(q.tile_h, 8)), cl::NDRange(8, 8),
+                            params_, qbuf, lut_, palette_, levels_, table_, values_, gradients_, periods_, masks_,
+                            requested_, misses_, miss_count_, touched_, status_, out_rgba_, out_counts_);
+            cl_uint miss_count = 0;
+            queue_.enqueueReadBuffer(out_rgba_, CL_FALSE, 0, pixels * sizeof(float4), pass.rgba.data());
+            queue_.enqueueReadBuffer(out_counts_, CL_FALSE, 0, 3 * pixels * sizeof(cl_uint), pass.counts.data());
+            queue_.enqueueReadBuffer(touched_, CL_FALSE, 0, std::size_t(slots_), pass.touched.data());
+            queue_.enqueueReadBuffer(status_, CL_FALSE, 0, sizeof(cl_uint), &pass.status);
+            queue_.enqueueReadBuffer(miss_count_, CL_TRUE, 0, sizeof(cl_uint), &miss_count);
+            const std::size_t listed = std::min<std::size_t>(miss_count, kLodMissCapacity);
+            pass.misses.resize(listed);
+            if (listed > 0) queue_.enqueueReadBuffer(misses_, CL_TRUE, 0, listed * sizeof(int), pass.misses.data());
+            pass.misses_truncated = miss_count > cl_uint(kLodMissCapacity);
+            if (pass.misses_truncated) {
+                queue_.enqueueFillBuffer(requested_, zero, 0, table_entries_ * sizeof(cl_uint));
+            } else if (listed > 0) {
+                cl_util::launch(queue_, clear_, cl::NDRange(listed), cl::NullRange, misses_, int(listed), requested_);
+            }
+            queue_.finish();
+        } catch (const cl::Error& e) {
+            cl_util::rethrow(e, "ray casting a multi-resolution tile (kernel fv_lod_render)");
+        }
+        pass.seconds = since(t0);
+        return pass;
+    }
+
+private:
+    static std::size_t roundUp(int n, int m) { return std::size_t((n + m - 1) / m * m); }
+    cl::Program& program() { return programs_->get(kernels::klodSource, "lod.cl"); }
+
+    cl_util::DeviceInfo info_;
+    cl::Context context_;
+    cl::CommandQueue queue_;
+    std::optional<cl_util::ProgramCache> programs_;
+    bool fp64_ = false;
+    bool made_ = false, render_made_ = false;
+    cl::Kernel apron32_, apron64_, fill_, minmax_, render_, clear_;
+    cl::Buffer values_, gradients_, periods_, masks_, touched_;
+    cl::Buffer params_, lut_, palette_, levels_, table_, requested_, misses_, miss_count_, status_;
+    cl::Buffer out_rgba_, out_counts_;
+    std::size_t out_pixels_ = 0, table_entries_ = 1;
+};
+
+}  // namespace
+
+std::unique_ptr<LodDevice> makeOpenClLodDevice(const std::string& selector, const std::string& extra) {
+    return std::make_unique<OpenClLodDevice>(selector, extra);
+}
+
+}  // namespace fracvol
