@@ -109,7 +109,8 @@ TEST(CameraPath, ExactAtKeysAndHoldsOutside) {
         {"frame": 17, "eye": [1.7, 0.3, 0.9], "target": [0.2, 0.1, 0], "up": [0.3, 0, 1], "fov_deg": 12.1},
         {"frame": 40, "eye": [0.01, 0.002, 0.05], "fov_deg": 71}]})");
     ASSERT_EQ(path.keys.size(), 3u);
-    for (const auto& k : path.keys) expectSameCamera(cameraAt(path, k.frame, 50), k.camera, "frame " + std::to_string(k.frame));
+    for (const auto& k : path.keys)
+        expectSameCamera(cameraAt(path, k.frame, 50), k.camera, "frame " + std::to_string(k.frame));
     expectSameCamera(cameraAt(path, 0, 50), path.keys[0].camera, "before the first key");
     expectSameCamera(cameraAt(path, 49, 50), path.keys[2].camera, "after the last key");
     // the third key's target and up are the second's
@@ -135,7 +136,8 @@ TEST(CameraPath, FirstKeyDefaultsToTheSceneCamera) {
 
 TEST(CameraPath, PureDollyMovesTheDistanceGeometrically) {
     TempDir dir;
-    const CameraPath path = pathFrom(dir, R"({"keys": [{"frame": 0, "eye": [0, 0, 8], "target": [0, 0, 0], "up": [0, 1, 0]},
+    const CameraPath path =
+        pathFrom(dir, R"({"keys": [{"frame": 0, "eye": [0, 0, 8], "target": [0, 0, 0], "up": [0, 1, 0]},
                                                         {"frame": 4, "eye": [0, 0, 0.5]}]})");
     for (int f = 0; f <= 4; ++f) {
         const CameraSettings c = cameraAt(path, f, 5);
@@ -150,7 +152,8 @@ TEST(CameraPath, PureDollyMovesTheDistanceGeometrically) {
 
 TEST(CameraPath, SlerpKeepsTheDirectionUnitAndBetween) {
     TempDir dir;
-    const CameraPath path = pathFrom(dir, R"({"keys": [{"frame": 0, "eye": [5, 0, 1], "target": [0, 0, 1], "up": [0, 0, 1]},
+    const CameraPath path =
+        pathFrom(dir, R"({"keys": [{"frame": 0, "eye": [5, 0, 1], "target": [0, 0, 1], "up": [0, 0, 1]},
                                                         {"frame": 6, "eye": [0, 3, 1]}]})");
     const Vec3 a{1, 0, 0}, b{0, 1, 0};
     for (int f = 0; f <= 6; ++f) {
@@ -161,7 +164,8 @@ TEST(CameraPath, SlerpKeepsTheDirectionUnitAndBetween) {
         const Vec3 dir{off[0] / d, off[1] / d, off[2] / d};
         // truth: the direction turns by s * 90 degrees in the plane of a and b, unit length
         EXPECT_NEAR(std::acos(std::clamp(dot(dir, a), -1.0, 1.0)), s * std::numbers::pi / 2, 1e-12) << "frame " << f;
-        EXPECT_NEAR(std::acos(std::clamp(dot(dir, b), -1.0, 1.0)), (1 - s) * std::numbers::pi / 2, 1e-12) << "frame " << f;
+        EXPECT_NEAR(std::acos(std::clamp(dot(dir, b), -1.0, 1.0)), (1 - s) * std::numbers::pi / 2, 1e-12)
+            << "frame " << f;
         EXPECT_NEAR(dir[2], 0, 1e-15) << "frame " << f;
         EXPECT_NEAR(d, 5 * std::pow(0.6, s), 1e-13) << "frame " << f;
         // up unit and orthogonal to the view
@@ -172,7 +176,8 @@ TEST(CameraPath, SlerpKeepsTheDirectionUnitAndBetween) {
 
 TEST(CameraPath, UpIsReorthogonalisedAndFovInterpolatesLogTan) {
     TempDir dir;
-    const CameraPath path = pathFrom(dir, R"({"keys": [{"frame": 0, "eye": [0, -5, 0], "target": [0, 0, 0], "up": [0, 1, 1], "fov_deg": 20},
+    const CameraPath path =
+        pathFrom(dir, R"({"keys": [{"frame": 0, "eye": [0, -5, 0], "target": [0, 0, 0], "up": [0, 1, 1], "fov_deg": 20},
                                                         {"frame": 2, "up": [1, 0, 1], "fov_deg": 60}]})");
     const CameraSettings mid = cameraAt(path, 1, 3);
     const Vec3 view = unit(sub(mid.target, mid.eye));
@@ -189,7 +194,8 @@ TEST(CameraPath, UpRunningIntoTheViewFallsBackToTheTurnedUp) {
     // while up turns from e2 to e1, so halfway the slerped up is the view direction (up to rounding,
     // which would point it anywhere around the view).
     TempDir dir;
-    const CameraPath path = pathFrom(dir, R"({"keys": [{"frame": 0, "eye": [3, 6, 6], "target": [0, 0, 0], "up": [2, 1, -2]},
+    const CameraPath path =
+        pathFrom(dir, R"({"keys": [{"frame": 0, "eye": [3, 6, 6], "target": [0, 0, 0], "up": [2, 1, -2]},
                                                         {"frame": 2, "eye": [6, 3, -6], "up": [1, 2, 2]}]})");
     const CameraSettings mid = cameraAt(path, 1, 3);
     // truth: the first key's up turned with the view by 45 degrees: (e2 - e1) / sqrt(2)
@@ -202,7 +208,8 @@ TEST(CameraPath, UpRunningIntoTheViewFallsBackToTheTurnedUp) {
 
 TEST(CameraPath, KeysWithoutFramesAreSpreadEvenly) {
     TempDir dir;
-    const CameraPath path = pathFrom(dir, R"({"keys": [{"eye": [0, -8, 0]}, {"eye": [0, -4, 0]}, {"eye": [0, -1, 0]}]})");
+    const CameraPath path =
+        pathFrom(dir, R"({"keys": [{"eye": [0, -8, 0]}, {"eye": [0, -4, 0]}, {"eye": [0, -1, 0]}]})");
     for (const auto& k : path.keys) EXPECT_EQ(k.frame, -1);
     // 11 frames: keys at 0, 5, 10
     expectSameCamera(cameraAt(path, 0, 11), path.keys[0].camera, "11 frames, frame 0");
@@ -234,14 +241,18 @@ TEST(CameraPath, RefusalsNameTheFileAndTheField) {
         {R"({"keys": [{"eyes": [0, -4, 0]}]})", {"unknown key 'keys[0].eyes'", "did you mean 'keys[0].eye'"}},
         {R"({"keys": [{"eye": [0, -4]}]})", {"keys[0].eye: expected an array of 3"}},
         {R"({"keys": [{"eye": [0, -4, "x"]}]})", {"keys[0].eye[2]: expected a number"}},
-        {R"({"keys": [{"eye": [0, -4, 1e999]}]})", {"path.json:1:", "malformed JSON: number overflow"}},  // no infinity in JSON
+        {R"({"keys": [{"eye": [0, -4, 1e999]}]})",
+         {"path.json:1:", "malformed JSON: number overflow"}},  // no infinity in JSON
         {R"({"keys": [{"eye": [0, -4, 1e19]}]})", {"keys[0].eye[2]: expected a number in"}},
         {R"({"keys": [{"fov_deg": 0}]})", {"keys[0].fov_deg: expected a number in (0, 170)"}},
         {R"({"keys": [{"fov_deg": 180}]})", {"keys[0].fov_deg"}},
         {R"({"keys": [{"ortho_height": -1}]})", {"keys[0].ortho_height"}},
-        {"{\"keys\": [" + k0 + R"(, {"frame": 1}, {"frame": 2, "eye": [0, 0, 0]}]})", {": keys[2].eye: must differ from target"}},
-        {"{\"keys\": [" + k0 + R"(, {"frame": 1, "eye": [1e-15, 1, 0], "target": [0, 1, 0]}]})", {"keys[1].eye: is", "too close"}},
-        {R"({"keys": [{"eye": [0, 0, 5], "target": [0, 0, 0], "up": [0, 0, 2]}]})", {"keys[0].up: must not be parallel"}},
+        {"{\"keys\": [" + k0 + R"(, {"frame": 1}, {"frame": 2, "eye": [0, 0, 0]}]})",
+         {": keys[2].eye: must differ from target"}},
+        {"{\"keys\": [" + k0 + R"(, {"frame": 1, "eye": [1e-15, 1, 0], "target": [0, 1, 0]}]})",
+         {"keys[1].eye: is", "too close"}},
+        {R"({"keys": [{"eye": [0, 0, 5], "target": [0, 0, 0], "up": [0, 0, 2]}]})",
+         {"keys[0].up: must not be parallel"}},
         {R"({"keys": [{"up": [0, 0, 0]}]})", {"keys[0].up: must not be the zero vector"}},
         {"{\"keys\": [" + k0 + R"(, {"frame": 0}]})", {"keys[1].frame: frames must increase strictly"}},
         {"{\"keys\": [" + k0 + R"(, {"frame": 3}, {"frame": 2}]})", {"keys[2].frame", "keys[1].frame 3, got 2"}},
@@ -262,7 +273,8 @@ TEST(CameraPath, RefusalsNameTheFileAndTheField) {
     }
     EXPECT_NE(inputError([&] { readCameraPath(dir / "none.json", CameraSettings{}); }).find("none.json: cannot open"),
               std::string::npos);
-    EXPECT_NE(inputError([&] { readCameraPath(dir.path(), CameraSettings{}); }).find("it is a directory"), std::string::npos);
+    EXPECT_NE(inputError([&] { readCameraPath(dir.path(), CameraSettings{}); }).find("it is a directory"),
+              std::string::npos);
 }
 
 // ---- zoom ------------------------------------------------------------------------------------
@@ -282,7 +294,8 @@ TEST(ZoomPath, StartsAtTheStartAndEndsAtTheFactor) {
         EXPECT_EQ(last.fov_deg, start.fov_deg);
         for (int i = 0; i < 25; ++i) {
             expectSameCamera(cameraAt(path, i, 25), path.keys[static_cast<std::size_t>(i)].camera, "cameraAt");
-            expectSameCamera(zoomCamera(start, point, factor, i, 25), path.keys[static_cast<std::size_t>(i)].camera, "zoomCamera");
+            expectSameCamera(zoomCamera(start, point, factor, i, 25), path.keys[static_cast<std::size_t>(i)].camera,
+                             "zoomCamera");
         }
     }
     expectSameCamera(zoomCamera(start, point, 1e6, 0, 1), start, "one frame");
@@ -326,7 +339,8 @@ TEST(ZoomPath, DeepFactorsStayFiniteAndExact) {
             for (double v : k.camera.target) ASSERT_TRUE(std::isfinite(v)) << f;
             ASSERT_GT(dist(k.camera.eye, k.camera.target), 0) << f;
         }
-        EXPECT_NEAR(dist(path.keys.back().camera.eye, Vec3{0, 0, 0}) / (dist(CameraSettings{}.eye, Vec3{0, 0, 0}) / f), 1, 1e-12);
+        EXPECT_NEAR(dist(path.keys.back().camera.eye, Vec3{0, 0, 0}) / (dist(CameraSettings{}.eye, Vec3{0, 0, 0}) / f),
+                    1, 1e-12);
     }
 }
 
@@ -334,10 +348,15 @@ TEST(ZoomPath, Refusals) {
     const CameraSettings start;
     const Vec3 p{0.3, -0.2, 0.1};
     for (double f : {0.0, -2.0, std::numeric_limits<double>::infinity(), std::nan("")})
-        EXPECT_NE(inputError([&] { zoomPath(start, p, f, 10); }).find("--zoom: expected a finite number > 0"), std::string::npos);
+        EXPECT_NE(inputError([&] { zoomPath(start, p, f, 10); }).find("--zoom: expected a finite number > 0"),
+                  std::string::npos);
     EXPECT_NE(inputError([&] { zoomPath(start, p, 2, 0); }).find("--frames"), std::string::npos);
-    EXPECT_NE(inputError([&] { zoomCamera(start, {std::nan(""), 0, 0}, 2, 1, 10); }).find("--zoom-to"), std::string::npos);
-    EXPECT_NE(inputError([&] { zoomPath(start, p, 1e20, 10); }).find("double precision cannot resolve"), std::string::npos);
+    EXPECT_NE(inputError([&] {
+                  zoomCamera(start, {std::nan(""), 0, 0}, 2, 1, 10);
+              }).find("--zoom-to"),
+              std::string::npos);
+    EXPECT_NE(inputError([&] { zoomPath(start, p, 1e20, 10); }).find("double precision cannot resolve"),
+              std::string::npos);
     EXPECT_NE(inputError([&] { zoomPath(start, p, 1e-30, 10); }).find("beyond the scene's limit"), std::string::npos);
 }
 
@@ -349,10 +368,13 @@ TEST(ZoomPath, ParsesTheOptions) {
         EXPECT_EQ(m.rfind("--zoom-to: expected X,Y,Z", 0), 0u) << bad << " -> " << m;
     }
     EXPECT_EQ(parseZoomFactor("1e10"), 1e10);
-    for (const char* bad : {"0", "-2", "nan", "x", "1e999"}) EXPECT_NE(inputError([&] { parseZoomFactor(bad); }).find("--zoom:"), std::string::npos) << bad;
+    for (const char* bad : {"0", "-2", "nan", "x", "1e999"})
+        EXPECT_NE(inputError([&] { parseZoomFactor(bad); }).find("--zoom:"), std::string::npos) << bad;
     EXPECT_EQ(parseFrameCount("12"), 12);
     for (const char* bad : {"0", "-1", "1.5", "x", "1000001", ""})
-        EXPECT_NE(inputError([&] { parseFrameCount(bad); }).find("--frames: expected a whole number"), std::string::npos) << bad;
+        EXPECT_NE(inputError([&] { parseFrameCount(bad); }).find("--frames: expected a whole number"),
+                  std::string::npos)
+            << bad;
 }
 
 // ---- frame files -----------------------------------------------------------------------------
@@ -403,8 +425,9 @@ TEST(FramePattern, NamesEveryForm) {
 
 TEST(FramePattern, Refusals) {
     const std::string longName(260, 'a');
-    const std::vector<std::string> bads = {"a%s.png", "a%d_%d.png", "a%.png", "100%.png", "a%ld.png", "a%#d.png",
-                                           "a%99d.png", "", "dir/", "a%", longName + "%d.png"};
+    const std::vector<std::string> bads = {"a%s.png",  "a%d_%d.png", "a%.png",           "100%.png",
+                                           "a%ld.png", "a%#d.png",   "a%99d.png",        "",
+                                           "dir/",     "a%",         longName + "%d.png"};
     for (const std::string& bad : bads) {
         const std::string m = inputError([&] { FramePattern(bad, 10); });
         EXPECT_EQ(m.rfind("-o: ", 0), 0u) << bad << " -> " << m;

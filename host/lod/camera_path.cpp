@@ -12,7 +12,6 @@
 #include "host/common/error.h"
 #include "host/scene/json_reader.h"
 #include "host/scene/json_syntax.h"
-#include "host/scene/scene_enums.h"
 
 namespace fracvol::lod {
 namespace {
@@ -24,7 +23,7 @@ using scene_io::quoteInput;
 using scene_io::Reader;
 
 constexpr std::size_t kMaxPathFileBytes = 64u << 20;
-constexpr double kParallelTolerance = 1e-6;  // |sin| of the angle between up and view (the scene's)
+constexpr double kParallelTolerance = 1e-6;   // |sin| of the angle between up and view (the scene's)
 constexpr double kAntipodalTolerance = 1e-6;  // |a + b| of two unit vectors too opposed to slerp
 // The eye closer to its target than this part of the coordinates' magnitude: double rounds the
 // view direction by more than 2e-16 / 1e-13, 0.2%.
@@ -90,8 +89,7 @@ std::string readPathFile(const std::filesystem::path& file, const std::string& n
     char buffer[65536];
     while (in.read(buffer, sizeof buffer) || in.gcount() > 0) {
         text.append(buffer, static_cast<std::size_t>(in.gcount()));
-        if (text.size() > kMaxPathFileBytes)
-            throw InputError(name + ": not a camera path file: longer than 64 MiB");
+        if (text.size() > kMaxPathFileBytes) throw InputError(name + ": not a camera path file: longer than 64 MiB");
     }
     if (in.bad()) throw InputError(name + ": cannot read camera path file");
     return text;
@@ -115,11 +113,13 @@ void checkKey(const Reader& r, const std::string& key, const CameraSettings& c) 
 // Two keys whose view or up turn by 180 degrees: slerp would pick an arbitrary way round.
 void checkTurn(const Reader& r, const std::string& key, const CameraSettings& a, const CameraSettings& b) {
     if (length(unit(a.eye - a.target) + unit(b.eye - b.target)) <= kAntipodalTolerance)
-        r.fail(key + ".eye", "the view turns by 180 degrees from the previous key, which way round is undefined: "
-                             "add a key between");
+        r.fail(key + ".eye",
+               "the view turns by 180 degrees from the previous key, which way round is undefined: "
+               "add a key between");
     if (length(unit(a.up) + unit(b.up)) <= kAntipodalTolerance)
-        r.fail(key + ".up", "turns by 180 degrees from the previous key's up, which way round is undefined: "
-                            "add a key between");
+        r.fail(key + ".up",
+               "turns by 180 degrees from the previous key's up, which way round is undefined: "
+               "add a key between");
 }
 
 // Where an evenly spread key i of k lies in n frames: round(i (n-1) / (k-1)), halves up.
@@ -163,8 +163,9 @@ void checkZoom(const CameraSettings& start, const Vec3& point, double factor, in
     const double distance = length(eye - target);
     const double magnitude = std::max({maxAbs(point), maxAbs(eye), maxAbs(target)});
     if (!(magnitude <= scene_io::kMaxCoordinate)) {
-        throw InputError("--zoom: a zoom by " + formatNumber(factor) + " takes the camera to coordinates of magnitude " +
-                         formatNumber(magnitude) + ", beyond the scene's limit of 1e18: zoom out less");
+        throw InputError("--zoom: a zoom by " + formatNumber(factor) +
+                         " takes the camera to coordinates of magnitude " + formatNumber(magnitude) +
+                         ", beyond the scene's limit of 1e18: zoom out less");
     }
     if (!(distance >= kMinRelativeDistance * magnitude && distance >= kMinDistance)) {
         throw InputError("--zoom: a zoom by " + formatNumber(factor) + " brings the eye to " + formatNumber(distance) +
@@ -202,6 +203,7 @@ CameraPath readCameraPath(const std::filesystem::path& file, const CameraSetting
     const Reader r(name);
     CameraPath path;
     std::vector<bool> hasFrame;
+    // clang-format off
     r.object({doc, ""}, {{"keys", [&](const Node& keys) {
         r.array(keys, 1, kMaxFrames, "keys");
         for (std::size_t i = 0; i < keys.value.size(); ++i) {
@@ -219,6 +221,7 @@ CameraPath readCameraPath(const std::filesystem::path& file, const CameraSetting
             hasFrame.push_back(keys.value[i].contains("frame"));
         }
     }}});
+    // clang-format on
     if (!doc.contains("keys")) r.fail("", "missing key 'keys' (an array of camera keys)");
 
     for (std::size_t i = 0; i < path.keys.size(); ++i) {
@@ -242,12 +245,17 @@ CameraSettings cameraAt(const CameraPath& path, int frame, int frames) {
     const auto& keys = path.keys;
     if (keys.empty()) throw InputError("a camera path without keys");
     frames = std::max(frames, 1);
-    const auto frameOf = [&](std::size_t i) { return keys[i].frame >= 0 ? keys[i].frame : evenFrame(i, keys.size(), frames); };
+    const auto frameOf = [&](std::size_t i) {
+        return keys[i].frame >= 0 ? keys[i].frame : evenFrame(i, keys.size(), frames);
+    };
     // the last key at or before the frame (the frames of the keys never decrease)
     std::size_t lo = 0, hi = keys.size();
     while (lo < hi) {
         const std::size_t mid = lo + (hi - lo) / 2;
-        if (frameOf(mid) <= frame) lo = mid + 1; else hi = mid;
+        if (frameOf(mid) <= frame)
+            lo = mid + 1;
+        else
+            hi = mid;
     }
     if (lo == 0) return keys.front().camera;
     const std::size_t k = lo - 1;

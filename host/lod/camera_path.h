@@ -61,7 +61,8 @@ CameraSettings cameraAt(const CameraPath& path, int frame, int frames);
 // close to its target that double precision no longer resolves the view direction (closer than
 // 1e-13 of the coordinates' magnitude).
 CameraSettings zoomCamera(const CameraSettings& start, const Vec3& point, double factor, int frame, int frames);
-// Every frame's zoomCamera as a path with one key per frame.
+// Every frame's zoomCamera as a path with one key per frame (96 bytes a frame: a long sequence
+// is better served by zoomCamera frame by frame).
 CameraPath zoomPath(const CameraSettings& start, const Vec3& point, double factor, int frames);
 
 // Command-line values. InputError naming the option and the text on anything else:

@@ -19,7 +19,7 @@ namespace fs = std::filesystem;
 using scene_io::quoteInput;
 
 constexpr std::size_t kMaxFileNameBytes = 255;
-constexpr int kMaxWidth = 64;                            // of a conversion's width and precision
+constexpr int kMaxWidth = 64;                          // of a conversion's width and precision
 constexpr std::size_t kMaxManifestBytes = 128u << 20;  // a fingerprint may hold a large scene
 constexpr int kManifestVersion = 1;
 
@@ -32,7 +32,8 @@ int readCount(const std::string& text, std::size_t& i, const fs::path& output) {
     int n = 0;
     while (i < text.size() && text[i] >= '0' && text[i] <= '9') {
         n = n * 10 + (text[i++] - '0');
-        if (n > kMaxWidth) badOutput(output, "a frame number's width or precision may be at most " + std::to_string(kMaxWidth));
+        if (n > kMaxWidth)
+            badOutput(output, "a frame number's width or precision may be at most " + std::to_string(kMaxWidth));
     }
     return n;
 }
@@ -61,8 +62,9 @@ std::string readManifest(const fs::path& file, const std::string& name) {
     std::error_code ec;
     const fs::file_status st = fs::status(file, ec);
     if (!fs::exists(st)) {
-        throw InputError(name + ": no sequence manifest here: --resume continues a sequence that an earlier run "
-                                "started with the same -o: rerun without --resume to start over");
+        throw InputError(name +
+                         ": no sequence manifest here: --resume continues a sequence that an earlier run "
+                         "started with the same -o: rerun without --resume to start over");
     }
     if (!fs::is_regular_file(st)) throw InputError(name + ": cannot read the sequence manifest: not a regular file");
     std::ifstream in(file, std::ios::binary);
@@ -100,17 +102,23 @@ FramePattern::FramePattern(const fs::path& output, int frames) : pattern_(output
         std::size_t j = i + 1;
         for (; j < file.size(); ++j) {
             const char f = file[j];
-            if (f == '-') left_ = true;
-            else if (f == '0') zero_ = true;
-            else if (f == '+') plus_ = true;
-            else if (f == ' ') space_ = true;
-            else break;
+            if (f == '-')
+                left_ = true;
+            else if (f == '0')
+                zero_ = true;
+            else if (f == '+')
+                plus_ = true;
+            else if (f == ' ')
+                space_ = true;
+            else
+                break;
         }
         width_ = readCount(file, j, output);
         if (j < file.size() && file[j] == '.') precision_ = readCount(file, ++j, output);
         if (j >= file.size() || (file[j] != 'd' && file[j] != 'i')) {
-            badOutput(output, "a '%' in the file name starts the frame number (%d, %04d, %5d or %i) or is "
-                              "written %% for a literal '%'");
+            badOutput(output,
+                      "a '%' in the file name starts the frame number (%d, %04d, %5d or %i) or is "
+                      "written %% for a literal '%'");
         }
         numbered_ = true;
         i = j;
@@ -144,9 +152,12 @@ std::string FramePattern::name(int frame) const {
     const std::size_t used = sign.size() + digits.size();
     const std::size_t pad = used < static_cast<std::size_t>(width_) ? static_cast<std::size_t>(width_) - used : 0;
     std::string number;
-    if (left_) number = sign + digits + std::string(pad, ' ');
-    else if (zero_ && precision_ < 0) number = sign + std::string(pad, '0') + digits;
-    else number = std::string(pad, ' ') + sign + digits;
+    if (left_)
+        number = sign + digits + std::string(pad, ' ');
+    else if (zero_ && precision_ < 0)
+        number = sign + std::string(pad, '0') + digits;
+    else
+        number = std::string(pad, ' ') + sign + digits;
     return prefix_ + number + suffix_;
 }
 
@@ -205,8 +216,10 @@ void checkResumable(const FramePattern& pattern, const std::string& fingerprint,
 
     const std::string again = ": rerun without --resume to start over";
     // the text as the manifest would hold it (invalid UTF-8 replaced), and the exact bytes' hash
-    const std::string text = nlohmann::json::parse(nlohmann::json(fingerprint).dump(-1, ' ', false,
-                                                   nlohmann::json::error_handler_t::replace)).get<std::string>();
+    const std::string text =
+        nlohmann::json::parse(
+            nlohmann::json(fingerprint).dump(-1, ' ', false, nlohmann::json::error_handler_t::replace))
+            .get<std::string>();
     if (madeHash != fnv1a64(fingerprint) || madeText != text)
         throw InputError(name + ": the sequence was made from a different scene or options" + again);
     if (madeFrames != frames)

@@ -217,6 +217,7 @@ FV_INLINE FvLodPixel fv_lod_march(FV_CONSTANT const FvRenderParams* P, FV_CONSTA
     float4 acc = make_float4(0.0f, 0.0f, 0.0f, 0.0f);
     int last_slot = -1;
     int done = 0;
+    const float inv_h0 = 1.0f / Q->h0;
     for (int level = fv_lod_level_at(Q, r.t_in); level < Q->levels && !done; ++level) {
         const float shell_lo = fv_lod_shell_start(Q, level), shell_hi = fv_lod_shell_start(Q, level + 1);
         const float a = fmax(r.t_in, shell_lo), b = fmin(r.t_out, shell_hi);
@@ -226,7 +227,6 @@ FV_INLINE FvLodPixel fv_lod_march(FV_CONSTANT const FvRenderParams* P, FV_CONSTA
         }
         FV_GLOBAL const FvLodLevel* L = V->levels + level;
         const float delta = P->step * Q->h0 * L->scale;  // frame units per sample
-        const float voxel = Q->h0 * L->scale;            // frame units per voxel of this level
         // one segment early: rounding must not leave [a, first segment) uncovered
         for (int k = (int)floor((a - shell_lo) / delta) - 1;; ++k) {
             const float s0 = shell_lo + (float)k * delta, s1 = s0 + delta;
@@ -289,8 +289,9 @@ FV_INLINE FvLodPixel fv_lod_march(FV_CONSTANT const FvRenderParams* P, FV_CONSTA
             }
             rgb.w = 0.0f;
             if (P->shading != FV_SHADING_NONE) rgb = fv_shade(P, rgb, fv_lod_gradient(V, s, &c), -r.dir, -1.0f);
-            // opacity per voxel of the sample's level: the set looks the same at every zoom
-            const float alpha = 1.0f - fv_exp(-e.w * ((hi - lo) / voxel));
+            // opacity per level-0 voxel of path, as the flat renderer's: the optical depth of a
+            // stretch of the volume does not depend on the level that samples it
+            const float alpha = 1.0f - fv_exp(-e.w * ((hi - lo) * inv_h0));
             const float w = (1.0f - acc.w) * alpha;
             acc.x += w * rgb.x;
             acc.y += w * rgb.y;
