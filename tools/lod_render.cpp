@@ -32,7 +32,7 @@ std::string fileText(const std::string& path) {
 
 bool wantsLodRender(const RenderOptions& o) {
     return o.lod || o.frames || o.camera_path || o.zoom_to || o.zoom || o.resume || !o.store.empty() ||
-           o.host_cache_mb;
+           o.host_cache_mb.has_value();
 }
 
 int runLodRender(const RenderOptions& o) {
@@ -79,6 +79,7 @@ int runLodRender(const RenderOptions& o) {
     lod::LodOptions options;
     if (o.cache_mb) options.cache_bytes = cacheBytesOption("--cache-mb", *o.cache_mb);
     if (o.tile) options.tile = wholeNumber("--tile", *o.tile, 1, 4096);
+    if (o.host_cache_mb) options.host_bytes = cacheBytesOption("--host-cache-mb", *o.host_cache_mb);
     std::optional<lod::BrickStore> store;
     if (!o.store.empty()) {
         store.emplace(o.store, lod::LodRenderer::storeKey(scene));

@@ -21,6 +21,8 @@ double since(Clock::time_point t0) { return std::chrono::duration<double>(Clock:
 // Float is kept while a level's spacing spans at least this many float steps (ulps) of the
 // largest slice coordinate of the brick; below it auto takes double (docs/lod.md).
 constexpr double kFloatUlpsPerVoxel = 256.0;
+// Bricks made per launch: their apron blocks are 5 bytes a voxel (about 200 KiB each at B = 32).
+constexpr std::size_t kBatchBricks = 64;
 
 std::string formatMiB(std::uint64_t bytes) {
     std::ostringstream s;
@@ -71,6 +73,14 @@ LodRenderer::LodRenderer(LodDevice& device, const Scene& scene, const LodOptions
     if (options.cache_bytes > device.memoryBytes())
         throw InputError("--cache-mb: " + formatMiB(options.cache_bytes) + " is more than device " +
                          device.deviceName() + " has (" + formatMiB(device.memoryBytes()) + ")");
+    if (options_.host_bytes == 0) options_.host_bytes = options.cache_bytes + kDefaultHostExtra;
+    const std::uint64_t pool_on_host = device.buffersInHostMemory() ? options.cache_bytes : 0;
+    if (pool_on_host + kScratchBytes > options_.host_bytes)
+        throw InputError("--host-cache-mb: " + formatMiB(options_.host_bytes) + " cannot hold the brick pool of " +
+                         "--cache-mb (" + formatMiB(options.cache_bytes) + ", in host memory on " +
+                         device.deviceName() + ") and " + formatMiB(kScratchBytes) +
+                         " of production scratch: raise --host-cache-mb to at least " +
+                         std::to_string(((pool_on_host + kScratchBytes) >> 20) + 1) + " or lower --cache-mb");
     if (scene.fractal.precision == FractalPrecision::Double && !device.supportsDouble())
         throw InputError("fractal.precision = double: device " + device.deviceName() +
                          " has no cl_khr_fp64; choose another device or fractal.precision = float");
@@ -167,22 +177,26 @@ void LodRenderer::obtain(const std::vector<BrickKey>& keys, const std::vector<in
         jobs.push_back(jobFor(keys[i], slots[i]));
         made.push_back(i);
     }
-    if (!jobs.empty()) {
-        const LodProduced p = device_.produce(fractal_, fractal64_, jobs);
+    // in batches, so that the apron blocks of a pass that misses thousands of bricks stay small
+    for (std::size_t first = 0; first < jobs.size(); first += kBatchBricks) {
+        const std::size_t count = std::min(kBatchBricks, jobs.size() - first);
+        const std::vector<LodBrickJob> batch(jobs.begin() + std::ptrdiff_t(first),
+                                             jobs.begin() + std::ptrdiff_t(first + count));
+        const LodProduced p = device_.produce(fractal_, fractal64_, batch);
         st.produce_seconds += p.seconds;
         st.iterations += p.iterations;
-        st.produced += jobs.size();
-        for (std::size_t j = 0; j < jobs.size(); ++j) {
-            if (jobs[j].f64) ++st.double_bricks;
-            addMask(jobs[j].slot, p.cell_minmax.data() + 128 * j);
+        st.produced += batch.size();
+        for (std::size_t j = 0; j < batch.size(); ++j) {
+            if (batch[j].f64) ++st.double_bricks;
+            addMask(batch[j].slot, p.cell_minmax.data() + 128 * j);
         }
         if (options_.store) {
             const auto t0 = Clock::now();
             std::vector<std::uint8_t> bytes(payload);
-            for (std::size_t j = 0; j < jobs.size(); ++j) {
-                device_.readSlot(jobs[j].slot, bytes.data());
+            for (std::size_t j = 0; j < batch.size(); ++j) {
+                device_.readSlot(batch[j].slot, bytes.data());
                 std::memcpy(bytes.data() + slot_bytes, p.cell_minmax.data() + 128 * j, 128 * sizeof(float));
-                options_.store->write(keys[made[j]], bytes.data(), bytes.size());
+                options_.store->write(keys[made[first + j]], bytes.data(), bytes.size());
             }
             st.store_seconds += since(t0);
         }
@@ -300,6 +314,16 @@ Image LodRenderer::render(const CameraSettings& camera, LodFrameStats* stats,
     Scene scene = scene_;
     scene.camera = camera;
     const LodFrame frame = makeLodFrame(scene, pyramid_);
+    // the page table on the host, and on the device with its request flags
+    const std::uint64_t table_bytes =
+        std::uint64_t(frame.table_entries) * (device_.buffersInHostMemory() ? 12 : 4);
+    const std::uint64_t pool_on_host = device_.buffersInHostMemory() ? options_.cache_bytes : 0;
+    if (pool_on_host + kScratchBytes + table_bytes > options_.host_bytes)
+        throw InputError("--host-cache-mb: this view's page table (" + std::to_string(frame.table_entries) +
+                         " bricks in its levels' windows, " + formatMiB(table_bytes) + ") does not fit beside the pool in " +
+                         formatMiB(options_.host_bytes) + ": raise --host-cache-mb to at least " +
+                         std::to_string(((pool_on_host + kScratchBytes + table_bytes) >> 20) + 1) +
+                         " or lower the image size");
     LodFrameStats st;
     device_.beginFrame(frame.params, lut_, palette_, frame.levels, frame.table_entries);
     table_.assign(std::max<std::size_t>(1, frame.table_entries), -1);

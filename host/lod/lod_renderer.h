@@ -27,6 +27,9 @@ namespace fracvol::lod {
 
 struct LodOptions {
     std::uint64_t cache_bytes = std::uint64_t(1) << 30;  // the device pool
+    // host memory for the render's data: the page tables, the production scratch and, on a device
+    // whose buffers are host memory (a CPU), the pool; 0: cache_bytes + kDefaultHostExtra
+    std::uint64_t host_bytes = 0;
     int tile = 32;                                         // tile edge, pixels
     int probe_misses = 4;                                  // misses a ray of a first pass records
     BrickStore* store = nullptr;                          // optional
@@ -82,6 +85,11 @@ private:
     std::size_t dirty_lo_ = 0, dirty_hi_ = 0;
     const LodFrame* frame_ = nullptr;
 };
+
+// What the host budget adds to the pool when not given.
+constexpr std::uint64_t kDefaultHostExtra = std::uint64_t(256) << 20;
+// The production scratch of one batch (kBatchBricks apron blocks) and the frame's small buffers.
+constexpr std::uint64_t kScratchBytes = std::uint64_t(32) << 20;
 
 // The pool slots a budget buys for bricks of `brick_size` (each slot, its masks and flags).
 int slotsForBudget(std::uint64_t bytes, int brick_size);

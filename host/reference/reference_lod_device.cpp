@@ -20,6 +20,7 @@ public:
     std::string deviceName() const override { return "the C++ twin (host)"; }
     bool supportsDouble() const override { return true; }
     std::uint64_t memoryBytes() const override { return std::uint64_t(1) << 40; }
+    bool buffersInHostMemory() const override { return true; }
 
     void createPool(int brick_shift, int slots) override {
         brick_shift_ = brick_shift;

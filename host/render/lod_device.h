@@ -57,6 +57,9 @@ public:
     virtual bool supportsDouble() const = 0;
     // Bytes the device may hold in all, for a budget that asks for more.
     virtual std::uint64_t memoryBytes() const = 0;
+    // Whether the device's buffers live in host memory (a CPU device, the twin): then the pool
+    // counts against the host budget too.
+    virtual bool buffersInHostMemory() const = 0;
 
     // A pool of `slots` slots of bricks of 1 << brick_shift cells (replacing any earlier one).
     virtual void createPool(int brick_shift, int slots) = 0;

@@ -46,6 +46,7 @@ public:
     std::string deviceName() const override { return info_.name; }
     bool supportsDouble() const override { return fp64_; }
     std::uint64_t memoryBytes() const override { return info_.global_mem_bytes; }
+    bool buffersInHostMemory() const override { return info_.type == "CPU"; }
 
     void createPool(int brick_shift, int slots) override {
         brick_shift_ = brick_shift;
