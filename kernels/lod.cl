@@ -1,9 +1,14 @@
 // Multi-resolution volumes (docs/lod.md): the ray caster over the levels' bricks with misses
 // recorded (kernels/shared/lod.h), and bricks of any level made by id, in float or, for deep
 // zoom, in double (kernels/shared/lod_bricks.h, kernels/shared/fractal_fp64.h).
+// double bricks only where the device has doubles: the program must build everywhere
+#ifdef cl_khr_fp64
 #pragma OPENCL EXTENSION cl_khr_fp64 : enable
+#endif
 #include "shared/fractal.h"
+#ifdef cl_khr_fp64
 #include "shared/fractal_fp64.h"
+#endif
 #include "shared/lod.h"
 #include "shared/lod_bricks.h"
 
@@ -71,6 +76,7 @@ __kernel void fv_lod_apron_f32(__constant FvFractalParams* P, __global const int
     iterations[k * packets + packet] = useful;
 }
 
+#ifdef cl_khr_fp64
 // The same in double, one voxel per work-item (id 0), one block per id 1.
 __kernel void fv_lod_apron_f64(__constant FvFractalParams* P, __global const double* P64, __global const int* bounds,
                                __global const double* reals, int count, int shift, __global float* apron_values,
@@ -87,6 +93,7 @@ __kernel void fv_lod_apron_f64(__constant FvFractalParams* P, __global const dou
     apron_periods[(size_t)k * n + j] = (uchar)min(f.period, 255);
     iterations[(size_t)k * n + j] = (uint)f.iterations;
 }
+#endif
 
 // The slots of a batch from their apron blocks: one work-item per slot row (id 0), one per entry (id 1).
 __kernel void fv_lod_bricks_from_apron(__global const float* apron_values, __global const uchar* apron_periods,

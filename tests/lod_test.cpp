@@ -300,12 +300,12 @@ TEST(LodStoreTest, ColdAndWarmStoreGiveTheSameImage) {
     LodFrameStats cold, warm;
     Image a, b;
     {
-        BrickStore store(dir.path, LodRenderer::storeKey(s));
+        BrickStore store(dir.path, LodRenderer::storeKey(s, true));
         a = renderWith(*device, s, 64 << 20, &cold, &store);
         EXPECT_EQ(store.stats().writes, cold.produced);
     }
     {
-        BrickStore store(dir.path, LodRenderer::storeKey(s));
+        BrickStore store(dir.path, LodRenderer::storeKey(s, true));
         b = renderWith(*device, s, 64 << 20, &warm, &store);
         EXPECT_EQ(store.stats().rejected, 0u);
     }
@@ -336,7 +336,7 @@ TEST(LodStoreTest, ColdAndWarmStoreGiveTheSameImage) {
     {
         // a brick of another fractal under this one's name
         TempDir other_dir;
-        BrickStore other_store(other_dir.path, LodRenderer::storeKey(other));
+        BrickStore other_store(other_dir.path, LodRenderer::storeKey(other, true));
         renderWith(*device, other, 64 << 20, nullptr, &other_store);
         fs::path foreign;
         for (const auto& e : fs::recursive_directory_iterator(other_store.directory()))
@@ -344,7 +344,7 @@ TEST(LodStoreTest, ColdAndWarmStoreGiveTheSameImage) {
         ASSERT_FALSE(foreign.empty());
         fs::copy_file(foreign, files[2], fs::copy_options::overwrite_existing);
     }
-    BrickStore store(dir.path, LodRenderer::storeKey(s));
+    BrickStore store(dir.path, LodRenderer::storeKey(s, true));
     std::vector<std::string> warnings;
     store.setWarningSink([&](const std::string& w) { warnings.push_back(w); });
     LodFrameStats healed;
@@ -358,12 +358,12 @@ TEST(LodStoreTest, ColdAndWarmStoreGiveTheSameImage) {
 
 TEST(LodStoreTest, StoreKeyNamesWhatBricksDependOn) {
     Scene s = smallScene();
-    const std::string k = LodRenderer::storeKey(s);
+    const std::string k = LodRenderer::storeKey(s, true);
     Scene camera_moved = s;
     camera_moved.camera.eye[0] += 1;
     camera_moved.render.width = 17;
     camera_moved.transfer.points.front().rgba[3] = 0.5;
-    EXPECT_EQ(LodRenderer::storeKey(camera_moved), k) << "the view does not change a brick";
+    EXPECT_EQ(LodRenderer::storeKey(camera_moved, true), k) << "the view does not change a brick";
     for (int change = 0; change < 5; ++change) {
         Scene t = s;
         if (change == 0) t.fractal.c[1] += 1e-9;
@@ -371,8 +371,13 @@ TEST(LodStoreTest, StoreKeyNamesWhatBricksDependOn) {
         if (change == 2) t.lattice.brick_size = 32;
         if (change == 3) t.fractal.precision = FractalPrecision::Double;
         if (change == 4) t.fractal.max_iterations += 1;
-        EXPECT_NE(LodRenderer::storeKey(t), k) << "change " << change;
+        EXPECT_NE(LodRenderer::storeKey(t, true), k) << "change " << change;
     }
+    // auto makes float bricks on a device without doubles: another key
+    EXPECT_NE(LodRenderer::storeKey(s, false), k);
+    Scene f = s;
+    f.fractal.precision = FractalPrecision::Float;
+    EXPECT_EQ(LodRenderer::storeKey(f, false), LodRenderer::storeKey(f, true));
 }
 
 // --- deep zoom: double where float cannot place the voxels ---

@@ -40,7 +40,7 @@ int runLodRender(const RenderOptions& o) {
     if (o.mpi || o.nodes) throw InputError(std::string(o.mpi ? "--mpi" : "--nodes") +
                                            ": the multi-resolution renderer (render.lod) runs on one node for now");
     std::vector<std::string> sets = o.sets;
-    sets.insert(sets.begin(), "render.lod=true");
+    sets.push_back("render.lod=true");  // last: the options that ask for levels win
     const Scene scene = sceneFromOptions(o.scene_file, sets, o.width, o.height);
     if (!o.volume.empty()) throw InputError("--volume: file volumes are not rendered in levels yet (render.lod)");
 
@@ -80,12 +80,14 @@ int runLodRender(const RenderOptions& o) {
     if (o.cache_mb) options.cache_bytes = cacheBytesOption("--cache-mb", *o.cache_mb);
     if (o.tile) options.tile = wholeNumber("--tile", *o.tile, 1, 4096);
     if (o.host_cache_mb) options.host_bytes = cacheBytesOption("--host-cache-mb", *o.host_cache_mb);
+    auto device = makeLodDevice(o.backend, deviceSelector(o.backend, o.device));
     std::optional<lod::BrickStore> store;
     if (!o.store.empty()) {
-        store.emplace(o.store, lod::LodRenderer::storeKey(scene));
+        store.emplace(o.store, lod::LodRenderer::storeKey(scene, device->supportsDouble()));
         options.store = &*store;
     }
-    auto device = makeLodDevice(o.backend, deviceSelector(o.backend, o.device));
+    // every camera of the sequence is checked before the first frame (a zoom too deep for double)
+    for (int i = first; i < frames; ++i) (void)cameraOf(i);
     lod::LodRenderer renderer(*device, scene, options);
     const double setup_seconds = since(t0);
     if (frames > 1 && !o.resume) lod::writeSequenceManifest(pattern, fingerprint, frames);

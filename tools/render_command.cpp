@@ -102,13 +102,13 @@ void writeRenderOutputs(const RenderOptions& o, const Scene& scene, RenderResult
 namespace {
 
 int run(const RenderOptions& o) {
+    if (wantsLodRender(o)) return runLodRender(o);
     if (o.mpi) return runRenderOnRanks(o);
     if (o.route_over_topology || o.mpi_timeout || o.cores_per_rank)
         throw InputError(std::string(o.route_over_topology ? "--route-over-topology"
                                      : o.mpi_timeout       ? "--mpi-timeout"
                                                            : "--cores-per-rank") +
                          ": only with --mpi (under mpirun)");
-    if (wantsLodRender(o)) return runLodRender(o);
     const auto t0 = std::chrono::steady_clock::now();
     const RenderSetup setup = prepareRender(o);
     if (setup.scene.render.lod) return runLodRender(o);
@@ -151,7 +151,7 @@ std::function<int()> addRenderCommand(CLI::App& app) {
         ->capture_default_str();
     sub->add_option("--tile", o->tile, "Tile edge in pixels (default 32)");
     sub->add_option("--cache-mb", o->cache_mb, "Brick cache per node in MiB (default: the whole volume, as memory "
-                                               "allows); it must hold what one tile needs");
+                                               "allows; in levels, --lod: 1024); it must hold what one tile needs");
     sub->add_option("--network", o->network, "Link model of the simulated time: cluster (100 Gb/s) or transputer "
                                              "(T800 links, 1.7 MB/s)")
         ->capture_default_str();

@@ -42,7 +42,7 @@ int slotsForBudget(std::uint64_t bytes, int brick_size) {
     return int(std::min<std::uint64_t>(bytes / bytesPerSlot(brick_size), std::uint64_t(1) << 30));
 }
 
-std::string LodRenderer::storeKey(const Scene& scene) {
+std::string LodRenderer::storeKey(const Scene& scene, bool device_has_double) {
     // everything a brick's bytes depend on: the fractal, the lattice's box and level-0 size, the
     // brick size and precision, and the payload's format
     Scene key;
@@ -50,6 +50,8 @@ std::string LodRenderer::storeKey(const Scene& scene) {
     key.lattice = scene.lattice;
     std::ostringstream s;
     s << "fracvol multi-resolution bricks v1\n" << sceneJsonText(key) << "\n";
+    // auto makes float bricks where the device has no doubles
+    if (scene.fractal.precision == FractalPrecision::Auto) s << "double available: " << device_has_double << "\n";
     return s.str();
 }
 
@@ -136,7 +138,7 @@ LodBrickJob LodRenderer::jobFor(const BrickKey& key, int slot) const {
                                               p[1] * fractal64_[std::size_t(8 + i)] +
                                               p[2] * fractal64_[std::size_t(12 + i)]));
             }
-            // and the orbit's, which stays within the bailout radius
+            // and at least 1: the orbit's own values are of that order until they escape
             r = std::max(r, 1.0);
             job.f64 = h_min < kFloatUlpsPerVoxel * double(FLT_EPSILON) * r && device_.supportsDouble();
             break;
@@ -267,7 +269,9 @@ void LodRenderer::renderTileFully(const LodFrame& frame, int x0, int y0, int w, 
         by0 = ny0;
         bx1 = nx1;
         by1 = ny1;
-        if (pass.misses.empty()) continue;  // a truncated list: the requests were cleared, pass again
+        if (pass.misses.empty())  // unfinished pixels always list what they missed
+            throw RuntimeError("multi-resolution render: pixels unfinished without a brick missing (a bug: please "
+                               "report the scene)");
         if (cache_.pinned() + int(pass.misses.size()) > cache_.slots()) {
             if (!exact) {
                 exact = true;
@@ -287,7 +291,6 @@ void LodRenderer::renderTileFully(const LodFrame& frame, int x0, int y0, int w, 
         std::vector<int> slots;
         for (int entry : pass.misses) {
             const BrickKey key = frame.keyOf(std::size_t(entry));
-            if (cache_.slotOf(key) >= 0) continue;  // made for another entry of this pass already
             const BrickCache::Placement p = cache_.insert(key);
             if (p.evicted) {
                 ++st.evictions;

@@ -61,8 +61,9 @@ public:
     const Pyramid& pyramid() const { return pyramid_; }
     int slots() const { return cache_.slots(); }
     std::size_t payloadBytes() const { return device_.slotBytes() + 128 * sizeof(float); }
-    // What the store's bricks depend on (source, parameters, brick size, payload format).
-    static std::string storeKey(const Scene& scene);
+    // What the store's bricks depend on (source, parameters, brick size, payload format, and for
+    // fractal.precision auto whether the device has doubles).
+    static std::string storeKey(const Scene& scene, bool device_has_double);
     // The job that makes `key` (tests compare bricks of both devices).
     LodBrickJob jobFor(const BrickKey& key, int slot) const;
 

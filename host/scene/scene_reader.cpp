@@ -339,7 +339,7 @@ void validateScene(const Scene& s, const Reader& r) {
                                                      " a lattice made whole allows (render.lod: true renders "
                                                      "larger virtual lattices)");
     long long voxels = 1;
-    for (int d : l.dims) voxels *= d;
+    for (int d : l.dims) voxels *= lod ? 1 : d;  // each at most kMaxDim without levels: no overflow
     if (voxels > kMaxVoxels && !lod) {        r.fail("lattice.dims", std::to_string(l.dims[0]) + " x " + std::to_string(l.dims[1]) +
                                    " x " + std::to_string(l.dims[2]) + " = " +
                                    std::to_string(voxels) + " voxels, more than the " +

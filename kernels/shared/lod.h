@@ -288,7 +288,9 @@ FV_INLINE FvLodPixel fv_lod_march(FV_CONSTANT const FvRenderParams* P, FV_CONSTA
                 if (period > 0) rgb = fv_lerp4(rgb, palette[(period - 1) % P->palette_size], inside);
             }
             rgb.w = 0.0f;
-            if (P->shading != FV_SHADING_NONE) rgb = fv_shade(P, rgb, fv_lod_gradient(V, s, &c), -r.dir, -1.0f);
+            // per level-0 voxel, so that render.gradient_reference weighs every level alike
+            if (P->shading != FV_SHADING_NONE)
+                rgb = fv_shade(P, rgb, fv_lod_gradient(V, s, &c) * L->inv_scale, -r.dir, -1.0f);
             // opacity per level-0 voxel of path, as the flat renderer's: the optical depth of a
             // stretch of the volume does not depend on the level that samples it
             const float alpha = 1.0f - fv_exp(-e.w * ((hi - lo) * inv_h0));
