@@ -18,6 +18,12 @@ fracvol_bench(brick_bench)
 # The AMP search: CPU only, no OpenCL (issue 13: the speed goal that left the unit tests).
 fracvol_bench(amp_bench LIBS fracvol_topology)
 
+# The multi-resolution zoom (docs/lod.md): frame by frame, on demand against resident.
+add_executable(lod_zoom lod_zoom.cpp)
+target_include_directories(lod_zoom PRIVATE ${PROJECT_SOURCE_DIR})
+target_link_libraries(lod_zoom PRIVATE fracvol_lod)
+target_compile_options(lod_zoom PRIVATE ${FRACVOL_WARNINGS})
+
 # Two kernel builds side by side, frames interleaved (not a Google Benchmark).
 add_executable(raycast_ab raycast_ab.cpp)
 target_include_directories(raycast_ab PRIVATE ${PROJECT_SOURCE_DIR})

@@ -126,3 +126,9 @@ __kernel void fv_lod_clear_requests(__global const int* misses, int count, __glo
     const int k = get_global_id(0);
     if (k < count) requested[misses[k]] = 0u;
 }
+
+// Page-table entries changed by a pass: (entry, slot) pairs.
+__kernel void fv_lod_set_entries(__global const int* pairs, int count, __global int* page_table) {
+    const int k = get_global_id(0);
+    if (k < count) page_table[pairs[2 * k]] = pairs[2 * k + 1];
+}

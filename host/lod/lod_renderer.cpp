@@ -23,6 +23,8 @@ double since(Clock::time_point t0) { return std::chrono::duration<double>(Clock:
 constexpr double kFloatUlpsPerVoxel = 256.0;
 // Bricks made per launch: their apron blocks are 5 bytes a voxel (about 200 KiB each at B = 32).
 constexpr std::size_t kBatchBricks = 64;
+// Bricks proved empty that are remembered (about 64 bytes each, within kScratchBytes' share).
+constexpr std::size_t kEmptyMemo = std::size_t(1) << 18;
 
 std::string formatMiB(std::uint64_t bytes) {
     std::ostringstream s;
@@ -101,6 +103,7 @@ LodRenderer::LodRenderer(LodDevice& device, const Scene& scene, const LodOptions
     lut_ = bakeTransferFunction(scene.transfer);
     palette_ = periodPalette(scene.transfer);
     cell_empty_ = cellEmptinessTest(lut_, makeRenderParams(scene));
+    empty_test_.emplace(scene.fractal, fractal64_, lowestVisibleValue(cell_empty_));
 }
 
 LodBrickJob LodRenderer::jobFor(const BrickKey& key, int slot) const {
@@ -145,6 +148,21 @@ LodBrickJob LodRenderer::jobFor(const BrickKey& key, int slot) const {
         }
     }
     return job;
+}
+
+bool LodRenderer::provedEmpty(const BrickKey& key) {
+    if (!empty_test_ || !empty_test_->enabled()) return false;
+    if (empty_memo_.count(key)) return true;
+    const LodBrickJob job = jobFor(key, 0);
+    std::array<double, 3> lo, hi;
+    for (int a = 0; a < 3; ++a) {
+        lo[std::size_t(a)] = job.reals[std::size_t(a)] + job.bounds[std::size_t(a)] * job.reals[std::size_t(3 + a)];
+        hi[std::size_t(a)] = job.reals[std::size_t(a)] + job.bounds[std::size_t(3 + a)] * job.reals[std::size_t(3 + a)];
+    }
+    if (!empty_test_->provesEmpty(lo, hi)) return false;
+    if (empty_memo_.size() >= kEmptyMemo) empty_memo_.clear();
+    empty_memo_.insert(key);
+    return true;
 }
 
 void LodRenderer::obtain(const std::vector<BrickKey>& keys, const std::vector<int>& slots, LodFrameStats& st) {
@@ -220,10 +238,13 @@ void LodRenderer::renderTileFully(const LodFrame& frame, int x0, int y0, int w, 
         q.tile_h = by1 - by0;
         q.probe_misses = exact ? 1 : std::max(1, options_.probe_misses);
         q.miss_capacity = kLodMissCapacity;
-        if (dirty_hi_ > dirty_lo_) {
-            device_.updatePageTable(table_, dirty_lo_, dirty_hi_ - dirty_lo_);
-            dirty_lo_ = table_.size();
-            dirty_hi_ = 0;
+        if (whole_table_dirty_) {
+            device_.updatePageTable(table_, 0, table_.size());
+            whole_table_dirty_ = false;
+            dirty_.clear();
+        } else if (!dirty_.empty()) {
+            device_.updatePageEntries(table_, dirty_);
+            dirty_.clear();
         }
         const LodTilePass pass = device_.renderTile(q);
         ++st.passes;
@@ -272,13 +293,16 @@ void LodRenderer::renderTileFully(const LodFrame& frame, int x0, int y0, int w, 
         if (pass.misses.empty())  // unfinished pixels always list what they missed
             throw RuntimeError("multi-resolution render: pixels unfinished without a brick missing (a bug: please "
                                "report the scene)");
-        if (cache_.pinned() + int(pass.misses.size()) > cache_.slots()) {
+        std::size_t need_slots = 0;
+        for (int entry : pass.misses)
+            if (!provedEmpty(frame.keyOf(std::size_t(entry)))) ++need_slots;
+        if (cache_.pinned() + int(need_slots) > cache_.slots()) {
             if (!exact) {
                 exact = true;
                 cache_.unpinAll();
                 continue;
             }
-            const std::uint64_t need = std::uint64_t(cache_.pinned() + pass.misses.size());
+            const std::uint64_t need = std::uint64_t(cache_.pinned()) + need_slots;
             throw InputError("--cache-mb: the tile at pixel (" + std::to_string(x0) + ", " + std::to_string(y0) +
                              ") needs at least " + std::to_string(need) + " bricks at once, " +
                              formatMiB(need * bytesPerSlot(pyramid_.brickSize())) + ", and the budget holds " +
@@ -291,19 +315,23 @@ void LodRenderer::renderTileFully(const LodFrame& frame, int x0, int y0, int w, 
         std::vector<int> slots;
         for (int entry : pass.misses) {
             const BrickKey key = frame.keyOf(std::size_t(entry));
+            if (provedEmpty(key)) {
+                ++st.proved_empty;
+                table_[std::size_t(entry)] = FV_LOD_EMPTY_BRICK;
+                dirty_.push_back(int(std::size_t(entry)));
+                continue;
+            }
             const BrickCache::Placement p = cache_.insert(key);
             if (p.evicted) {
                 ++st.evictions;
                 if (const auto e = frame.entryOf(*p.evicted)) {
                     table_[*e] = -1;
-                    dirty_lo_ = std::min(dirty_lo_, *e);
-                    dirty_hi_ = std::max(dirty_hi_, *e + 1);
+                    dirty_.push_back(int(*e));
                 }
             }
             cache_.pin(p.slot);
             table_[std::size_t(entry)] = p.slot;
-            dirty_lo_ = std::min(dirty_lo_, std::size_t(entry));
-            dirty_hi_ = std::max(dirty_hi_, std::size_t(entry) + 1);
+            dirty_.push_back(int(std::size_t(entry)));
             keys.push_back(key);
             slots.push_back(p.slot);
         }
@@ -337,8 +365,9 @@ Image LodRenderer::render(const CameraSettings& camera, LodFrameStats* stats,
         resident_at_start.insert(*key);
         if (const auto e = frame.entryOf(*key)) table_[*e] = s;
     }
-    dirty_lo_ = 0;
-    dirty_hi_ = frame.table_entries;
+    for (const BrickKey& key : empty_memo_)
+        if (const auto e = frame.entryOf(key)) table_[*e] = FV_LOD_EMPTY_BRICK;
+    whole_table_dirty_ = true;
     Image image;
     image.width = scene.render.width;
     image.height = scene.render.height;

@@ -14,11 +14,13 @@
 #include <functional>
 #include <memory>
 #include <string>
+#include <optional>
 #include <unordered_set>
 
 #include "host/image/image.h"
 #include "host/lod/brick_cache.h"
 #include "host/lod/brick_store.h"
+#include "host/lod/empty_bricks.h"
 #include "host/lod/lod_frame.h"
 #include "host/lod/pyramid.h"
 #include "host/render/lod_device.h"
@@ -45,6 +47,7 @@ struct LodFrameStats {
     std::uint64_t samples = 0, skipped = 0;
     std::uint64_t iterations = 0;       // quaternion iterations of the bricks made
     std::uint64_t double_bricks = 0;    // made in double
+    std::uint64_t proved_empty = 0;     // missed bricks proved empty, not made (host/lod/empty_bricks.h)
     double produce_seconds = 0, store_seconds = 0, render_seconds = 0, seconds = 0;
 };
 
@@ -68,6 +71,7 @@ public:
     LodBrickJob jobFor(const BrickKey& key, int slot) const;
 
 private:
+    bool provedEmpty(const BrickKey& key);
     void obtain(const std::vector<BrickKey>& keys, const std::vector<int>& slots, LodFrameStats& st);
     void renderTileFully(const LodFrame& frame, int x0, int y0, int w, int h, Image& image,
                          std::unordered_set<BrickKey, BrickKeyHash>& used, LodFrameStats& st);
@@ -82,8 +86,12 @@ private:
     std::vector<FvLutEntry> lut_;
     std::vector<float4> palette_;
     std::function<bool(float, float)> cell_empty_;
+    std::optional<EmptyBrickTest> empty_test_;
+    // bricks proved empty, kept so that later frames need not prove them again (at most kEmptyMemo)
+    std::unordered_set<BrickKey, BrickKeyHash> empty_memo_;
     std::vector<int> table_;  // the frame's page table, host copy
-    std::size_t dirty_lo_ = 0, dirty_hi_ = 0;
+    std::vector<int> dirty_;  // entries changed since the last upload
+    bool whole_table_dirty_ = true;
     const LodFrame* frame_ = nullptr;
 };
 

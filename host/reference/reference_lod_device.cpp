@@ -117,6 +117,10 @@ public:
                   table_.begin() + std::ptrdiff_t(first));
     }
 
+    void updatePageEntries(const std::vector<int>& table, const std::vector<int>& entries) override {
+        for (int e : entries) table_[std::size_t(e)] = table[std::size_t(e)];
+    }
+
     LodTilePass renderTile(const FvLodParams& q) override {
         const auto t0 = Clock::now();
         LodTilePass pass;

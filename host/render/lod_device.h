@@ -78,6 +78,8 @@ public:
                             std::size_t table_entries) = 0;
     // Entries [first, first + count) of the page table from `table` (the whole host copy).
     virtual void updatePageTable(const std::vector<int>& table, std::size_t first, std::size_t count) = 0;
+    // The entries listed, from `table` (a pass changes a few of a table of millions).
+    virtual void updatePageEntries(const std::vector<int>& table, const std::vector<int>& entries) = 0;
     // One pass over the tile that q names; the requests it recorded are cleared afterwards.
     virtual LodTilePass renderTile(const FvLodParams& q) = 0;
 

@@ -209,6 +209,7 @@ public:
             if (!render_made_) {
                 render_ = cl::Kernel(program(), "fv_lod_render");
                 clear_ = cl::Kernel(program(), "fv_lod_clear_requests");
+                scatter_ = cl::Kernel(program(), "fv_lod_set_entries");
                 misses_ = cl::Buffer(context_, CL_MEM_READ_WRITE, kLodMissCapacity * sizeof(int));
                 miss_count_ = cl::Buffer(context_, CL_MEM_READ_WRITE, sizeof(cl_uint));
                 status_ = cl::Buffer(context_, CL_MEM_READ_WRITE, sizeof(cl_uint));
@@ -226,6 +227,23 @@ public:
             queue_.enqueueWriteBuffer(table_, CL_TRUE, first * sizeof(int), count * sizeof(int), table.data() + first);
         } catch (const cl::Error& e) {
             cl_util::rethrow(e, "writing the page table");
+        }
+    }
+
+    void updatePageEntries(const std::vector<int>& table, const std::vector<int>& entries) override {
+        if (entries.empty()) return;
+        std::vector<int> pairs;
+        pairs.reserve(2 * entries.size());
+        for (int e : entries) {
+            pairs.push_back(e);
+            pairs.push_back(table[std::size_t(e)]);
+        }
+        try {
+            cl::Buffer buf(context_, CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR, pairs.size() * sizeof(int), pairs.data());
+            cl_util::launch(queue_, scatter_, cl::NDRange(entries.size()), cl::NullRange, buf, int(entries.size()),
+                            table_);
+        } catch (const cl::Error& e) {
+            cl_util::rethrow(e, "kernel fv_lod_set_entries");
         }
     }
 
@@ -284,7 +302,7 @@ private:
     std::optional<cl_util::ProgramCache> programs_;
     bool fp64_ = false;
     bool made_ = false, render_made_ = false;
-    cl::Kernel apron32_, apron64_, fill_, minmax_, render_, clear_;
+    cl::Kernel apron32_, apron64_, fill_, minmax_, render_, clear_, scatter_;
     cl::Buffer values_, gradients_, periods_, masks_, touched_;
     cl::Buffer params_, lut_, palette_, levels_, table_, requested_, misses_, miss_count_, status_;
     cl::Buffer out_rgba_, out_counts_;

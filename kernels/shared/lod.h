@@ -22,6 +22,9 @@
 FV_NAMESPACE_BEGIN
 
 #define FV_STATUS_LOD_OUTSIDE_WINDOW 4u  // a sample fell outside its level's window: a host bug
+// A page-table entry for a brick the host proved empty without making it (host/lod/empty_bricks.h):
+// no slot, and no sample in it can have opacity.
+#define FV_LOD_EMPTY_BRICK (-2)
 
 // The bricks of a frame: the pool, the windows' page table, and where misses go.
 typedef struct {
@@ -30,7 +33,7 @@ typedef struct {
     FV_GLOBAL const uchar* periods;
     FV_GLOBAL const uint* cell_masks;  // per slot, 2 words: occupancy of its 4^3 cells (bit x + 4 (y + 4 z))
     FV_GLOBAL const FvLodLevel* levels;
-    FV_GLOBAL const int* page_table;   // window entry -> slot, -1 not resident
+    FV_GLOBAL const int* page_table;   // window entry -> slot, -1 not resident, FV_LOD_EMPTY_BRICK
     FV_GLOBAL uint* requested;         // window entry -> 1 once some ray missed it this pass
     FV_GLOBAL int* misses;             // window entries, in the order first missed
     FV_GLOBAL uint* miss_count;        // entries in misses (may exceed miss_capacity: then truncated)
@@ -241,6 +244,18 @@ FV_INLINE FvLodPixel fv_lod_march(FV_CONSTANT const FvRenderParams* P, FV_CONSTA
                 out.misses++;
                 break;
             }
+            if (c.slot == FV_LOD_EMPTY_BRICK) {
+                // every sample before the brick's exit is in it and has no opacity
+                const float4 blo = make_float4((float)(c.bx << s), (float)(c.by << s), (float)(c.bz << s), 0.0f);
+                const float t_exit = fv_lod_box_exit(L, Q, r.dir, blo, (float)(1 << s));
+                const int k_exit = (int)ceil((t_exit - shell_lo) / delta - 0.5f) - 1;
+                out.skipped++;
+                if (k_exit > k) {
+                    out.skipped += (uint)(k_exit - k);
+                    k = k_exit;
+                }
+                continue;
+            }
             if (c.slot < 0) {
                 fv_lod_request(V, Q, c.entry);
                 if (++out.misses >= (uint)Q->probe_misses) {
@@ -288,9 +303,10 @@ FV_INLINE FvLodPixel fv_lod_march(FV_CONSTANT const FvRenderParams* P, FV_CONSTA
                 if (period > 0) rgb = fv_lerp4(rgb, palette[(period - 1) % P->palette_size], inside);
             }
             rgb.w = 0.0f;
-            // per level-0 voxel, so that render.gradient_reference weighs every level alike
-            if (P->shading != FV_SHADING_NONE)
-                rgb = fv_shade(P, rgb, fv_lod_gradient(V, s, &c) * L->inv_scale, -r.dir, -1.0f);
+            // the gradient per voxel of the sampled level: render.gradient_reference then means the
+            // same on screen at every zoom (one voxel about one pixel), which per level-0 voxel it
+            // would not (deep levels would all but lose their shading)
+            if (P->shading != FV_SHADING_NONE) rgb = fv_shade(P, rgb, fv_lod_gradient(V, s, &c), -r.dir, -1.0f);
             // opacity per level-0 voxel of path, as the flat renderer's: the optical depth of a
             // stretch of the volume does not depend on the level that samples it
             const float alpha = 1.0f - fv_exp(-e.w * ((hi - lo) * inv_h0));
