@@ -12,16 +12,30 @@
 #include "shared/lod.h"
 #include "shared/lod_bricks.h"
 
-// One work-item per pixel of the tile Q->tile_*.
+// One work-item per pixel of the tile Q->tile_*, or of a list of pixels.
 __kernel void fv_lod_render(__constant FvRenderParams* P, __constant FvLodParams* Q, __global const uint* lut,
                             __global const float4* palette, __global const FvLodLevel* levels,
                             __global const int* page_table, __global const float* pool_values,
                             __global const uint* pool_gradients, __global const uchar* pool_periods,
                             __global const uint* cell_masks, __global uint* requested, __global int* misses,
                             __global uint* miss_count, __global uchar* touched, __global uint* status,
-                            __global float4* out_rgba, __global uint* out_counts) {
-    const int x = get_global_id(0), y = get_global_id(1);
-    if (x >= Q->tile_w || y >= Q->tile_h) return;
+                            __global const uint* pixels, int pixel_count, __global float4* out_rgba,
+                            __global uint* out_counts) {
+    // a rectangle (pixel_count 0: work-item (x, y) of the tile), or a list of pixels, x | y << 16
+    // (the unfinished pixels of a tile's later passes, id 0 the entry)
+    int px, py, i;
+    if (pixel_count > 0) {
+        i = get_global_id(0);
+        if (i >= pixel_count) return;
+        px = (int)(pixels[i] & 0xffffu);
+        py = (int)(pixels[i] >> 16);
+    } else {
+        const int x = get_global_id(0), y = get_global_id(1);
+        if (x >= Q->tile_w || y >= Q->tile_h) return;
+        px = Q->tile_x + x;
+        py = Q->tile_y + y;
+        i = x + Q->tile_w * y;
+    }
     FvLodView V;
     V.values = pool_values;
     V.gradients = pool_gradients;
@@ -34,12 +48,11 @@ __kernel void fv_lod_render(__constant FvRenderParams* P, __constant FvLodParams
     V.miss_count = miss_count;
     V.touched = touched;
     V.status = status;
-    const FvLodPixel px = fv_lod_march(P, Q, lut, palette, &V, Q->tile_x + x, Q->tile_y + y);
-    const int i = x + Q->tile_w * y;
-    out_rgba[i] = px.rgba;
-    out_counts[3 * i + 0] = px.samples;
-    out_counts[3 * i + 1] = px.skipped;
-    out_counts[3 * i + 2] = px.misses;
+    const FvLodPixel pix = fv_lod_march(P, Q, lut, palette, &V, px, py);
+    out_rgba[i] = pix.rgba;
+    out_counts[3 * i + 0] = pix.samples;
+    out_counts[3 * i + 1] = pix.skipped;
+    out_counts[3 * i + 2] = pix.misses;
 }
 
 // The apron blocks of a batch in float: one work-item per FV_LANES voxels of a block (id 0), one

@@ -11,7 +11,9 @@
 
 #include "host/common/error.h"
 #include "host/lod/lod_renderer.h"
+#include "host/lod/empty_bricks.h"
 #include "host/render/lod_device.h"
+#include "host/render/macro_grid.h"
 #include "host/render/render_job.h"
 #include "host/scene/scene.h"
 #include "kernels/shared/lod.h"
@@ -378,6 +380,64 @@ TEST(LodStoreTest, StoreKeyNamesWhatBricksDependOn) {
     Scene f = s;
     f.fractal.precision = FractalPrecision::Float;
     EXPECT_EQ(LodRenderer::storeKey(f, false), LodRenderer::storeKey(f, true));
+}
+
+// --- bricks proved empty without making them ---
+
+TEST(LodEmptyBrickTest, ProvedEmptyBricksHoldOnlyInvisibleValues) {
+    Scene s = smallScene(16, 1025);
+    s.transfer.points = {{0.0, {0.2, 0.5, 1.0, 0.0}}, {0.84, {0.3, 0.7, 1.0, 0.0}}, {0.9, {1.0, 0.7, 0.3, 0.6}},
+                         {1.0, {1.0, 1.0, 1.0, 1.0}}};
+    const double visible = lowestVisibleValue(cellEmptinessTest(bakeTransferFunction(s.transfer), makeRenderParams(s)));
+    EXPECT_NEAR(visible, 0.84, 0.002);
+    FractalParams64 p64{};
+    const SliceFrame sf = sliceFrame(s.fractal.slice);
+    for (int i = 0; i < 4; ++i) {
+        p64[i] = sf.origin[i];
+        p64[4 + i] = sf.u[i];
+        p64[8 + i] = sf.v[i];
+        p64[12 + i] = sf.w[i];
+        p64[16 + i] = s.fractal.c[i];
+    }
+    p64[20] = s.fractal.bailout;
+    p64[21] = s.fractal.period_tolerance;
+    const EmptyBrickTest test(s.fractal, p64, visible);
+    ASSERT_TRUE(test.enabled());
+    auto twin = makeLodDevice("reference", "");
+    LodOptions o;
+    o.cache_bytes = 16 << 20;
+    LodRenderer r(*twin, s, o);
+    int proved = 0, unproved = 0;
+    // every brick of level 2 (8^3 of them at B = 16) and a band of level 0
+    std::vector<BrickKey> keys;
+    for (std::int64_t z = 0; z < 8; ++z)
+        for (std::int64_t y = 0; y < 8; ++y)
+            for (std::int64_t x = 0; x < 8; ++x) keys.push_back({2, x, y, z});
+    for (std::int64_t x = 0; x < 64; ++x) keys.push_back({0, x, 30, 33});
+    for (const BrickKey& key : keys) {
+        LodBrickJob job = r.jobFor(key, 0);
+        std::array<double, 3> lo, hi;
+        for (int a = 0; a < 3; ++a) {
+            lo[a] = job.reals[a] + job.bounds[a] * job.reals[3 + a];
+            hi[a] = job.reals[a] + job.bounds[3 + a] * job.reals[3 + a];
+        }
+        const bool empty = test.provesEmpty(lo, hi);
+        (empty ? proved : unproved)++;
+        if (!empty) continue;
+        // made anyway, in float as the kernels would: no voxel reaches a visible value
+        twin->produce(makeFractalParams(s.fractal, s.lattice), p64, {job});
+        std::vector<std::uint8_t> bytes(twin->slotBytes());
+        twin->readSlot(0, bytes.data());
+        float vmax = 0;
+        for (std::size_t v = 0; v < bytes.size() / 9; ++v) {
+            float x;
+            std::memcpy(&x, bytes.data() + 4 * v, 4);
+            vmax = std::max(vmax, x);
+        }
+        ASSERT_LT(vmax, visible) << "brick L" << key.level << " " << key.x << " " << key.y << " " << key.z;
+    }
+    EXPECT_GT(proved, 100);   // most of the box is far from the set
+    EXPECT_GT(unproved, 20);  // the set's own bricks are not
 }
 
 // --- deep zoom: double where float cannot place the voxels ---

@@ -89,6 +89,7 @@ LodRenderer::LodRenderer(LodDevice& device, const Scene& scene, const LodOptions
         throw InputError("fractal.precision = double: device " + device.deviceName() +
                          " has no cl_khr_fp64; choose another device or fractal.precision = float");
     device_.createPool(pyramid_.shift, cache_.slots());
+    device_.prepare();
     fractal_ = makeFractalParams(scene.fractal, scene.lattice);
     const SliceFrame sf = sliceFrame(scene.fractal.slice);
     for (int i = 0; i < 4; ++i) {
@@ -226,16 +227,16 @@ void LodRenderer::obtain(const std::vector<BrickKey>& keys, const std::vector<in
 
 void LodRenderer::renderTileFully(const LodFrame& frame, int x0, int y0, int w, int h, Image& image,
                                   std::unordered_set<BrickKey, BrickKeyHash>& used, LodFrameStats& st) {
-    std::vector<std::uint8_t> done(std::size_t(w) * h, 0);
-    int bx0 = 0, by0 = 0, bx1 = w, by1 = h;  // the unfinished pixels' bounds, tile-relative
-    bool exact = false;                      // passes stop at a ray's first miss
+    // the first pass takes the tile, later ones only its unfinished pixels (x | y << 16)
+    std::vector<std::uint32_t> unfinished;
+    bool exact = false;  // passes stop at a ray's first miss
     cache_.unpinAll();
     while (true) {
         FvLodParams q = frame.lod;
-        q.tile_x = x0 + bx0;
-        q.tile_y = y0 + by0;
-        q.tile_w = bx1 - bx0;
-        q.tile_h = by1 - by0;
+        q.tile_x = x0;
+        q.tile_y = y0;
+        q.tile_w = w;
+        q.tile_h = h;
         q.probe_misses = exact ? 1 : std::max(1, options_.probe_misses);
         q.miss_capacity = kLodMissCapacity;
         if (whole_table_dirty_) {
@@ -246,37 +247,33 @@ void LodRenderer::renderTileFully(const LodFrame& frame, int x0, int y0, int w, 
             device_.updatePageEntries(table_, dirty_);
             dirty_.clear();
         }
-        const LodTilePass pass = device_.renderTile(q);
+        const bool first = unfinished.empty();
+        const LodTilePass pass = device_.renderTile(q, unfinished);
         ++st.passes;
         st.render_seconds += pass.seconds;
         if (pass.status & FV_STATUS_LOD_OUTSIDE_WINDOW)
             throw RuntimeError("multi-resolution render: a sample fell outside its level's page-table window "
                                "(a bug: please report the scene)");
-        // final pixels
-        int nx0 = w, ny0 = h, nx1 = 0, ny1 = 0;
-        for (int y = 0; y < q.tile_h; ++y)
-            for (int x = 0; x < q.tile_w; ++x) {
-                const std::size_t i = std::size_t(x) + std::size_t(q.tile_w) * y;
-                const int tx = bx0 + x, ty = by0 + y;
-                std::uint8_t& d = done[std::size_t(tx) + std::size_t(w) * ty];
-                if (d) continue;
-                if (pass.counts[3 * i + 2] != 0) {
-                    nx0 = std::min(nx0, tx);
-                    ny0 = std::min(ny0, ty);
-                    nx1 = std::max(nx1, tx + 1);
-                    ny1 = std::max(ny1, ty + 1);
-                    continue;
-                }
-                d = 1;
-                const std::size_t o = std::size_t(x0 + tx) + std::size_t(image.width) * std::size_t(y0 + ty);
-                const float4 c = pass.rgba[i];
-                image.rgba[4 * o] = c.x;
-                image.rgba[4 * o + 1] = c.y;
-                image.rgba[4 * o + 2] = c.z;
-                image.rgba[4 * o + 3] = c.w;
-                st.samples += pass.counts[3 * i];
-                st.skipped += pass.counts[3 * i + 1];
+        // final pixels into the image, the others into the next pass's list
+        std::vector<std::uint32_t> still;
+        const std::size_t n = first ? std::size_t(w) * h : unfinished.size();
+        for (std::size_t i = 0; i < n; ++i) {
+            const std::uint32_t xy = first ? std::uint32_t(x0 + int(i % std::size_t(w))) |
+                                                 std::uint32_t(y0 + int(i / std::size_t(w))) << 16
+                                           : unfinished[i];
+            if (pass.counts[3 * i + 2] != 0) {
+                still.push_back(xy);
+                continue;
             }
+            const std::size_t o = std::size_t(xy & 0xffffu) + std::size_t(image.width) * std::size_t(xy >> 16);
+            const float4 c = pass.rgba[i];
+            image.rgba[4 * o] = c.x;
+            image.rgba[4 * o + 1] = c.y;
+            image.rgba[4 * o + 2] = c.z;
+            image.rgba[4 * o + 3] = c.w;
+            st.samples += pass.counts[3 * i];
+            st.skipped += pass.counts[3 * i + 1];
+        }
         // the bricks this pass sampled stay; in exact mode they are exactly the final image's
         if (exact) cache_.unpinAll();
         for (std::size_t s = 0; s < pass.touched.size(); ++s) {
@@ -285,11 +282,8 @@ void LodRenderer::renderTileFully(const LodFrame& frame, int x0, int y0, int w, 
             cache_.pin(int(s));
             if (const auto key = cache_.keyIn(int(s))) used.insert(*key);
         }
-        if (nx1 == 0) return;  // every pixel final
-        bx0 = nx0;
-        by0 = ny0;
-        bx1 = nx1;
-        by1 = ny1;
+        if (still.empty()) return;  // every pixel final
+        unfinished = std::move(still);
         if (pass.misses.empty())  // unfinished pixels always list what they missed
             throw RuntimeError("multi-resolution render: pixels unfinished without a brick missing (a bug: please "
                                "report the scene)");

@@ -121,10 +121,10 @@ public:
         for (int e : entries) table_[std::size_t(e)] = table[std::size_t(e)];
     }
 
-    LodTilePass renderTile(const FvLodParams& q) override {
+    LodTilePass renderTile(const FvLodParams& q, const std::vector<std::uint32_t>& list) override {
         const auto t0 = Clock::now();
         LodTilePass pass;
-        const std::size_t pixels = std::size_t(q.tile_w) * q.tile_h;
+        const std::size_t pixels = list.empty() ? std::size_t(q.tile_w) * q.tile_h : list.size();
         pass.rgba.resize(pixels);
         pass.counts.resize(3 * pixels);
         std::vector<int> misses(kLodMissCapacity);
@@ -133,11 +133,11 @@ public:
         shared::FvLodView V{values_.data(), gradients_.data(), periods_.data(), masks_.data(), levels_.data(),
                             table_.data(), requested_.data(), misses.data(), &miss_count, touched_.data(),
                             &pass.status};
-        for (int y = 0; y < q.tile_h; ++y)
-            for (int x = 0; x < q.tile_w; ++x) {
+        for (std::size_t i = 0; i < pixels; ++i) {
+                const int x = list.empty() ? q.tile_x + int(i % std::size_t(q.tile_w)) : int(list[i] & 0xffffu);
+                const int y = list.empty() ? q.tile_y + int(i / std::size_t(q.tile_w)) : int(list[i] >> 16);
                 const shared::FvLodPixel px =
-                    shared::fv_lod_march(&params_, &q, lut_.data(), palette_.data(), &V, q.tile_x + x, q.tile_y + y);
-                const std::size_t i = x + std::size_t(q.tile_w) * y;
+                    shared::fv_lod_march(&params_, &q, lut_.data(), palette_.data(), &V, x, y);
                 pass.rgba[i] = px.rgba;
                 pass.counts[3 * i] = px.samples;
                 pass.counts[3 * i + 1] = px.skipped;

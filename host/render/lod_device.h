@@ -36,7 +36,7 @@ struct LodProduced {
 
 // One pass over a tile.
 struct LodTilePass {
-    std::vector<float4> rgba;             // tile_w x tile_h, premultiplied
+    std::vector<float4> rgba;             // tile_w x tile_h (or the list's pixels), premultiplied
     std::vector<std::uint32_t> counts;    // 3 per pixel: samples, skipped, misses
     std::vector<int> misses;              // page-table entries first missed in this pass
     bool misses_truncated = false;        // more than the list holds: the pass is repeated
@@ -61,6 +61,8 @@ public:
     // counts against the host budget too.
     virtual bool buffersInHostMemory() const = 0;
 
+    // Builds the kernel programs, so that their build is set-up time, not the first frame's.
+    virtual void prepare() {}
     // A pool of `slots` slots of bricks of 1 << brick_shift cells (replacing any earlier one).
     virtual void createPool(int brick_shift, int slots) = 0;
     virtual LodProduced produce(const FvFractalParams& params, const FractalParams64& params64,
@@ -80,8 +82,9 @@ public:
     virtual void updatePageTable(const std::vector<int>& table, std::size_t first, std::size_t count) = 0;
     // The entries listed, from `table` (a pass changes a few of a table of millions).
     virtual void updatePageEntries(const std::vector<int>& table, const std::vector<int>& entries) = 0;
-    // One pass over the tile that q names; the requests it recorded are cleared afterwards.
-    virtual LodTilePass renderTile(const FvLodParams& q) = 0;
+    // One pass over the tile that q names, or (pixels not empty) over those pixels (x | y << 16;
+    // the pass's arrays then follow the list); the requests it recorded are cleared afterwards.
+    virtual LodTilePass renderTile(const FvLodParams& q, const std::vector<std::uint32_t>& pixels = {}) = 0;
 
 protected:
     int brick_shift_ = 5;

@@ -48,6 +48,17 @@ public:
     std::uint64_t memoryBytes() const override { return info_.global_mem_bytes; }
     bool buffersInHostMemory() const override { return info_.type == "CPU"; }
 
+    void prepare() override {
+        try {
+            cl::Program& prog = program();
+            // PoCL generates each kernel's code at its creation or first launch: create them now
+            for (const char* name : {"fv_lod_render", "fv_lod_apron_f32", "fv_lod_bricks_from_apron", "fv_lod_cells_minmax"})
+                (void)cl::Kernel(prog, name);
+        } catch (const cl::Error& e) {
+            cl_util::rethrow(e, "building kernels/lod.cl");
+        }
+    }
+
     void createPool(int brick_shift, int slots) override {
         brick_shift_ = brick_shift;
         slots_ = slots;
@@ -247,10 +258,10 @@ public:
         }
     }
 
-    LodTilePass renderTile(const FvLodParams& q) override {
+    LodTilePass renderTile(const FvLodParams& q, const std::vector<std::uint32_t>& list) override {
         const auto t0 = Clock::now();
         LodTilePass pass;
-        const std::size_t pixels = std::size_t(q.tile_w) * q.tile_h;
+        const std::size_t pixels = list.empty() ? std::size_t(q.tile_w) * q.tile_h : list.size();
         pass.rgba.resize(pixels);
         pass.counts.resize(3 * pixels);
         pass.touched.resize(std::size_t(slots_));
@@ -266,9 +277,19 @@ public:
             queue_.enqueueFillBuffer(miss_count_, zero, 0, sizeof(cl_uint));
             queue_.enqueueFillBuffer(status_, zero, 0, sizeof(cl_uint));
             queue_.enqueueFillBuffer(touched_, z8, 0, std::size_t(slots_));
-            cl_util::launch(queue_, render_, cl::NDRange(roundUp(q.tile_w, 8), roundUp(q.tile_h, 8)), cl::NDRange(8, 8),
-                            params_, qbuf, lut_, palette_, levels_, table_, values_, gradients_, periods_, masks_,
-                            requested_, misses_, miss_count_, touched_, status_, out_rgba_, out_counts_);
+            if (list.empty()) {
+                cl_util::launch(queue_, render_, cl::NDRange(roundUp(q.tile_w, 8), roundUp(q.tile_h, 8)),
+                                cl::NDRange(8, 8), params_, qbuf, lut_, palette_, levels_, table_, values_, gradients_,
+                                periods_, masks_, requested_, misses_, miss_count_, touched_, status_, out_counts_,
+                                0, out_rgba_, out_counts_);
+            } else {
+                cl::Buffer list_buf(context_, CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR, list.size() * sizeof(cl_uint),
+                                    const_cast<std::uint32_t*>(list.data()));
+                cl_util::launch(queue_, render_, cl::NDRange(roundUp(int(list.size()), 64)), cl::NDRange(64), params_,
+                                qbuf, lut_, palette_, levels_, table_, values_, gradients_, periods_, masks_,
+                                requested_, misses_, miss_count_, touched_, status_, list_buf, int(list.size()),
+                                out_rgba_, out_counts_);
+            }
             cl_uint miss_count = 0;
             queue_.enqueueReadBuffer(out_rgba_, CL_FALSE, 0, pixels * sizeof(float4), pass.rgba.data());
             queue_.enqueueReadBuffer(out_counts_, CL_FALSE, 0, 3 * pixels * sizeof(cl_uint), pass.counts.data());
