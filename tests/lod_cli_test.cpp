@@ -7,6 +7,7 @@
 #include <unistd.h>
 
 #include <chrono>
+#include <cstdlib>
 #include <csignal>
 #include <filesystem>
 #include <thread>
@@ -115,14 +116,17 @@ TEST_F(LodCliTest, AVolumeFarBeyondTheBudgetsRendersWithinThem) {
     GTEST_SKIP() << "peak memory is measured in the build without AddressSanitizer";
 #endif
     // 8192^3 voxels, 4.5 TB of bricks at 9 bytes a voxel, against 64 + 128 MiB of budgets; the
-    // last frame of the zoom samples level 0
+    // last frame of the zoom samples level 0. Run once before, so that PoCL's compiler (in the
+    // process, about as large again as the budgets) has cached the kernels: the render's memory
+    // is measured, not the compiler's.
+    const std::string cmd = std::string("exec ") + FRACVOL_BINARY +
+                            " render -q --lod --set 'lattice.dims=[8192,8192,8192]' --cache-mb 64 "
+                            "--host-cache-mb 128 --width 192 --height 192 --frames 2 --zoom-to " +
+                            kBoundary + " --zoom 1000 -o '" + (dir_ / "m.png").string() + "'";
+    ASSERT_EQ(std::system(cmd.c_str()), 0);
     const pid_t pid = fork();
     ASSERT_GE(pid, 0);
     if (pid == 0) {
-        const std::string cmd = std::string("exec ") + FRACVOL_BINARY +
-                                " render -q --lod --set 'lattice.dims=[8192,8192,8192]' --cache-mb 64 "
-                                "--host-cache-mb 128 --width 192 --height 192 --frames 2 --zoom-to " +
-                                kBoundary + " --zoom 1000 -o '" + (dir_ / "m.png").string() + "'";
         execl("/bin/sh", "sh", "-c", cmd.c_str(), static_cast<char*>(nullptr));
         _exit(127);
     }

@@ -152,20 +152,7 @@ TEST(LodRenderTest, BricksOfBothDevicesAreIdentical) {
         for (bool f64 : {false, true}) {
             LodBrickJob j = rt.jobFor(key, 1);
             j.f64 = f64;
-            const LodProduced pt = twin->produce(makeFractalParams(s.fractal, s.lattice), {}, {j});
-            (void)pt;
-            // the double parameters as the renderer sets them
-            FractalParams64 p64{};
-            const SliceFrame sf = sliceFrame(s.fractal.slice);
-            for (int i = 0; i < 4; ++i) {
-                p64[i] = sf.origin[i];
-                p64[4 + i] = sf.u[i];
-                p64[8 + i] = sf.v[i];
-                p64[12 + i] = sf.w[i];
-                p64[16 + i] = s.fractal.c[i];
-            }
-            p64[20] = s.fractal.bailout;
-            p64[21] = s.fractal.period_tolerance;
+            const FractalParams64 p64 = fractalParams64(s.fractal);
             const LodProduced a = twin->produce(makeFractalParams(s.fractal, s.lattice), p64, {j});
             const LodProduced b = cl->produce(makeFractalParams(s.fractal, s.lattice), p64, {j});
             std::vector<std::uint8_t> sa(twin->slotBytes()), sb(cl->slotBytes());
@@ -390,17 +377,7 @@ TEST(LodEmptyBrickTest, ProvedEmptyBricksHoldOnlyInvisibleValues) {
                          {1.0, {1.0, 1.0, 1.0, 1.0}}};
     const double visible = lowestVisibleValue(cellEmptinessTest(bakeTransferFunction(s.transfer), makeRenderParams(s)));
     EXPECT_NEAR(visible, 0.84, 0.002);
-    FractalParams64 p64{};
-    const SliceFrame sf = sliceFrame(s.fractal.slice);
-    for (int i = 0; i < 4; ++i) {
-        p64[i] = sf.origin[i];
-        p64[4 + i] = sf.u[i];
-        p64[8 + i] = sf.v[i];
-        p64[12 + i] = sf.w[i];
-        p64[16 + i] = s.fractal.c[i];
-    }
-    p64[20] = s.fractal.bailout;
-    p64[21] = s.fractal.period_tolerance;
+    const FractalParams64 p64 = fractalParams64(s.fractal);
     const EmptyBrickTest test(s.fractal, p64, visible);
     ASSERT_TRUE(test.enabled());
     auto twin = makeLodDevice("reference", "");
@@ -462,17 +439,7 @@ TEST(LodDeepZoomTest, FloatBricksCollapseAndDoubleBricksAgreeWithTheOracle) {
     EXPECT_TRUE(auto_job.f64) << "auto takes double at this spacing";
     EXPECT_FALSE(r.jobFor(BrickKey{20, 0, 0, 0}, 0).f64) << "and float at a coarse level";
 
-    FractalParams64 p64{};
-    const SliceFrame sf = sliceFrame(s.fractal.slice);
-    for (int i = 0; i < 4; ++i) {
-        p64[i] = sf.origin[i];
-        p64[4 + i] = sf.u[i];
-        p64[8 + i] = sf.v[i];
-        p64[12 + i] = sf.w[i];
-        p64[16 + i] = s.fractal.c[i];
-    }
-    p64[20] = s.fractal.bailout;
-    p64[21] = s.fractal.period_tolerance;
+    const FractalParams64 p64 = fractalParams64(s.fractal);
     const int e = 17, max_it = s.fractal.max_iterations;
     struct Result {
         double plateau = 0, agree = 0;

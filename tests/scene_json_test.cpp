@@ -280,7 +280,12 @@ TEST(SceneJsonBadInput, LatticeTooLarge) {
         errorOfJson(R"({"lattice": {"dims": [2048, 2048, 2048]}})"),
         "lattice.dims: 2048 x 2048 x 2048 = 8589934592 voxels, more than the 2147483647 allowed");
     EXPECT_MESSAGE_HAS(errorOfJson(R"({"lattice": {"dims": [100000, 2, 2]}})"),
-                       "lattice.dims[0]: expected an integer in 2..2048, got 100000");
+                       "lattice.dims[0]: 100000 voxels, more than the 2048 a lattice made whole allows");
+    // in levels the lattice is virtual: up to 2^30 per axis (docs/lod.md)
+    EXPECT_NO_THROW(sceneFromJson(nlohmann::json::parse(R"({"render": {"lod": true}, "lattice": {"dims": [1073741824, 1073741824, 3]}})"),
+                                  defaultScene(), "test"));
+    EXPECT_MESSAGE_HAS(errorOfJson(R"({"render": {"lod": true}, "lattice": {"dims": [1073741825, 2, 2]}})"),
+                       "lattice.dims[0]: expected an integer in 2..1073741824, got 1073741825");
     EXPECT_MESSAGE_HAS(errorOfJson(R"({"lattice": {"dims": [1, 2, 2]}})"), "lattice.dims[0]");
     EXPECT_MESSAGE_HAS(errorOfJson(R"({"lattice": {"box_min": [0, 0, 0], "box_max": [1, 0, 1]}})"),
                        "lattice.box_max[1]: must be greater than lattice.box_min[1] (0), got 0");
@@ -643,8 +648,11 @@ TEST(SceneExamples, EveryExampleLoads) {
             ADD_FAILURE() << e.what();
             continue;
         }
+        // a multi-resolution scene's lattice is virtual: it makes only the bricks a view needs
         for (int d : s.lattice.dims)
-            EXPECT_LE(d, 192) << entry.path() << ": keep examples quick to render";
+            if (!s.render.lod) {
+                EXPECT_LE(d, 192) << entry.path() << ": keep examples quick to render";
+            }
     }
     EXPECT_GE(count, 5) << "in " << dir;
 }

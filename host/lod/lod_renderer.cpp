@@ -35,6 +35,21 @@ std::string formatMiB(std::uint64_t bytes) {
 
 }  // namespace
 
+FractalParams64 fractalParams64(const FractalSettings& fractal) {
+    FractalParams64 p{};
+    const SliceFrame sf = sliceFrame(fractal.slice);
+    for (std::size_t i = 0; i < 4; ++i) {
+        p[i] = sf.origin[i];
+        p[4 + i] = sf.u[i];
+        p[8 + i] = sf.v[i];
+        p[12 + i] = sf.w[i];
+        p[16 + i] = fractal.c[i];
+    }
+    p[20] = fractal.bailout;
+    p[21] = fractal.period_tolerance;
+    return p;
+}
+
 std::uint64_t bytesPerSlot(int brick_size) {
     const std::uint64_t e = std::uint64_t(brick_size) + 1;
     return e * e * e * 9 + 8 + 1;  // values, packed gradients, periods; masks; touched flag
@@ -91,16 +106,7 @@ LodRenderer::LodRenderer(LodDevice& device, const Scene& scene, const LodOptions
     device_.createPool(pyramid_.shift, cache_.slots());
     device_.prepare();
     fractal_ = makeFractalParams(scene.fractal, scene.lattice);
-    const SliceFrame sf = sliceFrame(scene.fractal.slice);
-    for (int i = 0; i < 4; ++i) {
-        fractal64_[std::size_t(i)] = sf.origin[std::size_t(i)];
-        fractal64_[std::size_t(4 + i)] = sf.u[std::size_t(i)];
-        fractal64_[std::size_t(8 + i)] = sf.v[std::size_t(i)];
-        fractal64_[std::size_t(12 + i)] = sf.w[std::size_t(i)];
-        fractal64_[std::size_t(16 + i)] = scene.fractal.c[std::size_t(i)];
-    }
-    fractal64_[20] = scene.fractal.bailout;
-    fractal64_[21] = scene.fractal.period_tolerance;
+    fractal64_ = fractalParams64(scene.fractal);
     lut_ = bakeTransferFunction(scene.transfer);
     palette_ = periodPalette(scene.transfer);
     cell_empty_ = cellEmptinessTest(lut_, makeRenderParams(scene));

@@ -100,6 +100,9 @@ constexpr std::uint64_t kDefaultHostExtra = std::uint64_t(256) << 20;
 // The production scratch of one batch (kBatchBricks apron blocks) and the frame's small buffers.
 constexpr std::uint64_t kScratchBytes = std::uint64_t(32) << 20;
 
+// The double parameters of kernels/shared/fractal_fp64.h for these settings.
+FractalParams64 fractalParams64(const FractalSettings& fractal);
+
 // The pool slots a budget buys for bricks of `brick_size` (each slot, its masks and flags).
 int slotsForBudget(std::uint64_t bytes, int brick_size);
 std::uint64_t bytesPerSlot(int brick_size);

@@ -15,6 +15,21 @@ FV_NAMESPACE_BEGIN
 
 #define FV_FRACTAL_F64_PARAMS 22
 
+// q <- q^2 + c with the squares of the new q in a2..d2, as fv_quat_square_add.
+FV_INLINE void fv_quat_square_add_f64(double* a, double* b, double* c, double* d, double* a2, double* b2, double* c2,
+                                      double* d2, double ca, double cb, double cc, double cd) {
+    const double two_a = *a + *a;
+    const double na = ((*a2 - *b2) - (*c2 + *d2)) + ca;
+    *b = fma(two_a, *b, cb);
+    *c = fma(two_a, *c, cc);
+    *d = fma(two_a, *d, cd);
+    *a = na;
+    *a2 = *a * *a;
+    *b2 = *b * *b;
+    *c2 = *c * *c;
+    *d2 = *d * *d;
+}
+
 typedef struct {
     float value;
     int period;
@@ -41,13 +56,7 @@ FV_INLINE FvFractalPoint fv_fractal_point_f64(FV_CONSTANT const FvFractalParams*
     double a2 = a * a, b2 = b * b, c2 = c * c, d2 = d * d;
     for (int n = 1; n <= P->max_iterations; ++n) {
         if (want_de) dr = 2.0 * sqrt(a2 + b2 + c2 + d2) * dr + (julia ? 0.0 : 1.0);
-        const double two_a = a + a;
-        const double na = ((a2 - b2) - (c2 + d2)) + ca;
-        b = fma(two_a, b, cb);
-        c = fma(two_a, c, cc);
-        d = fma(two_a, d, cd);
-        a = na;
-        a2 = a * a; b2 = b * b; c2 = c * c; d2 = d * d;
+        fv_quat_square_add_f64(&a, &b, &c, &d, &a2, &b2, &c2, &d2, ca, cb, cc, cd);
         const double r2 = (a2 + b2) + (c2 + d2);
         if (r2 > r2_bail) {
             n_escape = n;
@@ -76,13 +85,7 @@ FV_INLINE FvFractalPoint fv_fractal_point_f64(FV_CONSTANT const FvFractalParams*
     const double ra = a, rb = b, rc = c, rd = d;
     const double tol2 = P64[21] * P64[21];
     for (int k = 1; k <= P->max_period; ++k) {
-        const double two_a = a + a;
-        const double na = ((a2 - b2) - (c2 + d2)) + ca;
-        b = fma(two_a, b, cb);
-        c = fma(two_a, c, cc);
-        d = fma(two_a, d, cd);
-        a = na;
-        a2 = a * a; b2 = b * b; c2 = c * c; d2 = d * d;
+        fv_quat_square_add_f64(&a, &b, &c, &d, &a2, &b2, &c2, &d2, ca, cb, cc, cd);
         const double da = a - ra, db = b - rb, dc = c - rc, dd = d - rd;
         if ((da * da + db * db) + (dc * dc + dd * dd) < tol2) {
             out.period = k;

@@ -101,40 +101,15 @@ FV_INLINE FvLodCell fv_lod_locate(const FvLodView* V, FV_CONSTANT const FvLodPar
 }
 
 FV_INLINE float fv_lod_value(const FvLodView* V, int shift, const FvLodCell* c) {
-    const int e = fv_slot_edge(shift);
-    const int sx = 1, sy = e, sz = e * e;
-    FV_GLOBAL const float* v = V->values + c->base;
-    float x00 = fv_lerp(v[0], v[sx], c->tx);
-    float x10 = fv_lerp(v[sy], v[sy + sx], c->tx);
-    float x01 = fv_lerp(v[sz], v[sz + sx], c->tx);
-    float x11 = fv_lerp(v[sz + sy], v[sz + sy + sx], c->tx);
-    return fv_lerp(fv_lerp(x00, x10, c->ty), fv_lerp(x01, x11, c->ty), c->tz);
+    return fv_slot_trilinear(V->values + c->base, fv_slot_edge(shift), c->tx, c->ty, c->tz);
 }
 
 FV_INLINE float4 fv_lod_gradient(const FvLodView* V, int shift, const FvLodCell* c) {
-    const int e = fv_slot_edge(shift);
-    const int sx = 1, sy = e, sz = e * e;
-    FV_GLOBAL const uint* g = V->gradients + c->base;
-    float4 x00 = fv_lerp4(fv_unpack_gradient(g[0]), fv_unpack_gradient(g[sx]), c->tx);
-    float4 x10 = fv_lerp4(fv_unpack_gradient(g[sy]), fv_unpack_gradient(g[sy + sx]), c->tx);
-    float4 x01 = fv_lerp4(fv_unpack_gradient(g[sz]), fv_unpack_gradient(g[sz + sx]), c->tx);
-    float4 x11 = fv_lerp4(fv_unpack_gradient(g[sz + sy]), fv_unpack_gradient(g[sz + sy + sx]), c->tx);
-    return fv_lerp4(fv_lerp4(x00, x10, c->ty), fv_lerp4(x01, x11, c->ty), c->tz);
+    return fv_slot_trilinear_gradient(V->gradients + c->base, fv_slot_edge(shift), c->tx, c->ty, c->tz);
 }
 
-// Largest corner period and the trilinear weight of "has a period", as fv_cell_period.
 FV_INLINE int fv_lod_period(const FvLodView* V, int shift, const FvLodCell* c, float* inside) {
-    const int e = fv_slot_edge(shift);
-    const int sx = 1, sy = e, sz = e * e;
-    FV_GLOBAL const uchar* q = V->periods + c->base;
-    const int p000 = q[0], p100 = q[sx], p010 = q[sy], p110 = q[sy + sx];
-    const int p001 = q[sz], p101 = q[sz + sx], p011 = q[sz + sy], p111 = q[sz + sy + sx];
-    float x00 = fv_lerp(p000 > 0 ? 1.0f : 0.0f, p100 > 0 ? 1.0f : 0.0f, c->tx);
-    float x10 = fv_lerp(p010 > 0 ? 1.0f : 0.0f, p110 > 0 ? 1.0f : 0.0f, c->tx);
-    float x01 = fv_lerp(p001 > 0 ? 1.0f : 0.0f, p101 > 0 ? 1.0f : 0.0f, c->tx);
-    float x11 = fv_lerp(p011 > 0 ? 1.0f : 0.0f, p111 > 0 ? 1.0f : 0.0f, c->tx);
-    *inside = fv_lerp(fv_lerp(x00, x10, c->ty), fv_lerp(x01, x11, c->ty), c->tz);
-    return max(max(max(p000, p100), max(p010, p110)), max(max(p001, p101), max(p011, p111)));
+    return fv_slot_trilinear_period(V->periods + c->base, fv_slot_edge(shift), c->tx, c->ty, c->tz, inside);
 }
 
 // A miss: the entry is requested once per pass (the first ray to miss it lists it).

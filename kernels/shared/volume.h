@@ -99,26 +99,45 @@ FV_INLINE FvCell fv_locate(const FvVolumeView* V, float4 p) {
 
 // Trilinear value and gradient of a located cell: the ray caster locates a
 // sample once (one page-table lookup) for classification and shading.
-FV_INLINE float fv_cell_value(const FvVolumeView* V, const FvCell* c) {
-    const int e = fv_slot_edge(V->brick_shift);
+// The 2x2x2 corners at v (x, y, z strides 1, e, e^2 in a slot of edge e), blended trilinearly;
+// the flat and the multi-resolution samplers (kernels/shared/lod.h) share these.
+FV_INLINE float fv_slot_trilinear(FV_GLOBAL const float* v, int e, float tx, float ty, float tz) {
     const int sx = 1, sy = e, sz = e * e;
-    FV_GLOBAL const float* v = V->values + c->base;
-    float x00 = fv_lerp(v[0], v[sx], c->tx);
-    float x10 = fv_lerp(v[sy], v[sy + sx], c->tx);
-    float x01 = fv_lerp(v[sz], v[sz + sx], c->tx);
-    float x11 = fv_lerp(v[sz + sy], v[sz + sy + sx], c->tx);
-    return fv_lerp(fv_lerp(x00, x10, c->ty), fv_lerp(x01, x11, c->ty), c->tz);
+    float x00 = fv_lerp(v[0], v[sx], tx);
+    float x10 = fv_lerp(v[sy], v[sy + sx], tx);
+    float x01 = fv_lerp(v[sz], v[sz + sx], tx);
+    float x11 = fv_lerp(v[sz + sy], v[sz + sy + sx], tx);
+    return fv_lerp(fv_lerp(x00, x10, ty), fv_lerp(x01, x11, ty), tz);
+}
+
+FV_INLINE float4 fv_slot_trilinear_gradient(FV_GLOBAL const uint* g, int e, float tx, float ty, float tz) {
+    const int sx = 1, sy = e, sz = e * e;
+    float4 x00 = fv_lerp4(fv_unpack_gradient(g[0]), fv_unpack_gradient(g[sx]), tx);
+    float4 x10 = fv_lerp4(fv_unpack_gradient(g[sy]), fv_unpack_gradient(g[sy + sx]), tx);
+    float4 x01 = fv_lerp4(fv_unpack_gradient(g[sz]), fv_unpack_gradient(g[sz + sx]), tx);
+    float4 x11 = fv_lerp4(fv_unpack_gradient(g[sz + sy]), fv_unpack_gradient(g[sz + sy + sx]), tx);
+    return fv_lerp4(fv_lerp4(x00, x10, ty), fv_lerp4(x01, x11, ty), tz);
+}
+
+// Largest corner period and the trilinear weight of "has a period" (fv_cell_period).
+FV_INLINE int fv_slot_trilinear_period(FV_GLOBAL const uchar* q, int e, float tx, float ty, float tz, float* inside) {
+    const int sx = 1, sy = e, sz = e * e;
+    const int p000 = q[0], p100 = q[sx], p010 = q[sy], p110 = q[sy + sx];
+    const int p001 = q[sz], p101 = q[sz + sx], p011 = q[sz + sy], p111 = q[sz + sy + sx];
+    float x00 = fv_lerp(p000 > 0 ? 1.0f : 0.0f, p100 > 0 ? 1.0f : 0.0f, tx);
+    float x10 = fv_lerp(p010 > 0 ? 1.0f : 0.0f, p110 > 0 ? 1.0f : 0.0f, tx);
+    float x01 = fv_lerp(p001 > 0 ? 1.0f : 0.0f, p101 > 0 ? 1.0f : 0.0f, tx);
+    float x11 = fv_lerp(p011 > 0 ? 1.0f : 0.0f, p111 > 0 ? 1.0f : 0.0f, tx);
+    *inside = fv_lerp(fv_lerp(x00, x10, ty), fv_lerp(x01, x11, ty), tz);
+    return max(max(max(p000, p100), max(p010, p110)), max(max(p001, p101), max(p011, p111)));
+}
+
+FV_INLINE float fv_cell_value(const FvVolumeView* V, const FvCell* c) {
+    return fv_slot_trilinear(V->values + c->base, fv_slot_edge(V->brick_shift), c->tx, c->ty, c->tz);
 }
 
 FV_INLINE float4 fv_cell_gradient(const FvVolumeView* V, const FvCell* c) {
-    const int e = fv_slot_edge(V->brick_shift);
-    const int sx = 1, sy = e, sz = e * e;
-    FV_GLOBAL const uint* g = V->gradients + c->base;
-    float4 x00 = fv_lerp4(fv_unpack_gradient(g[0]), fv_unpack_gradient(g[sx]), c->tx);
-    float4 x10 = fv_lerp4(fv_unpack_gradient(g[sy]), fv_unpack_gradient(g[sy + sx]), c->tx);
-    float4 x01 = fv_lerp4(fv_unpack_gradient(g[sz]), fv_unpack_gradient(g[sz + sx]), c->tx);
-    float4 x11 = fv_lerp4(fv_unpack_gradient(g[sz + sy]), fv_unpack_gradient(g[sz + sy + sx]), c->tx);
-    return fv_lerp4(fv_lerp4(x00, x10, c->ty), fv_lerp4(x01, x11, c->ty), c->tz);
+    return fv_slot_trilinear_gradient(V->gradients + c->base, fv_slot_edge(V->brick_shift), c->tx, c->ty, c->tz);
 }
 
 // Interior colouring of a located cell: the largest period among its eight
@@ -126,17 +145,7 @@ FV_INLINE float4 fv_cell_gradient(const FvVolumeView* V, const FvCell* c) {
 // "this corner has a period"). Blending by that weight keeps the colour as
 // smooth as the field; a nearest-voxel period would paint the voxel grid.
 FV_INLINE int fv_cell_period(const FvVolumeView* V, const FvCell* c, float* inside) {
-    const int e = fv_slot_edge(V->brick_shift);
-    const int sx = 1, sy = e, sz = e * e;
-    FV_GLOBAL const uchar* q = V->periods + c->base;
-    const int p000 = q[0], p100 = q[sx], p010 = q[sy], p110 = q[sy + sx];
-    const int p001 = q[sz], p101 = q[sz + sx], p011 = q[sz + sy], p111 = q[sz + sy + sx];
-    float x00 = fv_lerp(p000 > 0 ? 1.0f : 0.0f, p100 > 0 ? 1.0f : 0.0f, c->tx);
-    float x10 = fv_lerp(p010 > 0 ? 1.0f : 0.0f, p110 > 0 ? 1.0f : 0.0f, c->tx);
-    float x01 = fv_lerp(p001 > 0 ? 1.0f : 0.0f, p101 > 0 ? 1.0f : 0.0f, c->tx);
-    float x11 = fv_lerp(p011 > 0 ? 1.0f : 0.0f, p111 > 0 ? 1.0f : 0.0f, c->tx);
-    *inside = fv_lerp(fv_lerp(x00, x10, c->ty), fv_lerp(x01, x11, c->ty), c->tz);
-    return max(max(max(p000, p100), max(p010, p110)), max(max(p001, p101), max(p011, p111)));
+    return fv_slot_trilinear_period(V->periods + c->base, fv_slot_edge(V->brick_shift), c->tx, c->ty, c->tz, inside);
 }
 
 FV_INLINE float fv_sample_value(const FvVolumeView* V, float4 p) {
