@@ -1,10 +1,11 @@
 // The zoom benchmark of docs/lod.md (not a Google Benchmark: one sequence, frame by frame).
-//   lod_zoom SCENE.json FRAMES X,Y,Z FACTOR [--cache-mb N] [--store DIR] [--resident] [--probe N] [--tile N] [--backend B]
+//   lod_zoom SCENE.json FRAMES X,Y,Z FACTOR [--cache-mb N] [--store DIR] [--resident] [--first-frames K] [--probe N] [--tile N] [--backend B]
 // Renders the --zoom-to sequence as `fracvol render` does and prints, per frame, its time, the
 // bricks it made, read from the store and found resident, and the share of the frame's bricks
 // that the previous frame had left resident. --resident renders every frame a second time
 // straight after, its bricks then resident, and prints that time too: the cost of making
 // bricks on demand is the ratio of the two.
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <cstring>
@@ -21,7 +22,7 @@ using namespace fracvol;
 int main(int argc, char** argv) {
     if (argc < 5) {
         std::fprintf(stderr, "usage: lod_zoom SCENE.json FRAMES X,Y,Z FACTOR [--cache-mb N] [--store DIR] [--resident] "
-                             "[--backend opencl|reference]\n");
+                             "[--first-frames K] [--backend opencl|reference]\n");
         return 2;
     }
     try {
@@ -33,11 +34,13 @@ int main(int argc, char** argv) {
         lod::LodOptions options;
         std::string store_dir, backend = "opencl";
         bool resident = false;
+        int first_frames = 0;  // render only the sequence's first K frames (0: all)
         for (int i = 5; i < argc; ++i) {
             if (!std::strcmp(argv[i], "--cache-mb") && i + 1 < argc) options.cache_bytes = std::stoull(argv[++i]) << 20;
             else if (!std::strcmp(argv[i], "--store") && i + 1 < argc) store_dir = argv[++i];
             else if (!std::strcmp(argv[i], "--backend") && i + 1 < argc) backend = argv[++i];
             else if (!std::strcmp(argv[i], "--resident")) resident = true;
+            else if (!std::strcmp(argv[i], "--first-frames") && i + 1 < argc) first_frames = std::stoi(argv[++i]);
             else if (!std::strcmp(argv[i], "--probe") && i + 1 < argc) options.probe_misses = std::stoi(argv[++i]);
             else if (!std::strcmp(argv[i], "--tile") && i + 1 < argc) options.tile = std::stoi(argv[++i]);
             else throw InputError(std::string("unknown option ") + argv[i]);
@@ -51,7 +54,8 @@ int main(int argc, char** argv) {
         lod::LodRenderer renderer(*device, scene, options);
         std::printf("frame,seconds,made,from_store,bricks,reused_share,evictions,double,resident_seconds\n");
         double total = 0, total_resident = 0, reuse_sum = 0;
-        for (int f = 0; f < frames; ++f) {
+        const int rendered = first_frames > 0 ? std::min(first_frames, frames) : frames;
+        for (int f = 0; f < rendered; ++f) {
             const CameraSettings cam = lod::zoomCamera(scene.camera, point, factor, f, frames);
             lod::LodFrameStats st;
             renderer.render(cam, &st);
@@ -73,10 +77,11 @@ int main(int argc, char** argv) {
             total_resident += again;
             if (f > 0) reuse_sum += reuse;
         }
-        std::printf("# frames %d: %.2f s on demand (%.3f s a frame)", frames, total, total / frames);
+        std::printf("# frames %d of %d: %.2f s on demand (%.3f s a frame)", rendered, frames, total, total / rendered);
         if (resident) std::printf(", %.2f s resident (%.3f s a frame), ratio %.3f", total_resident,
-                                  total_resident / frames, total / total_resident);
-        std::printf(", mean reuse of the previous frame's bricks %.3f\n", frames > 1 ? reuse_sum / (frames - 1) : 1.0);
+                                  total_resident / rendered, total / total_resident);
+        std::printf(", mean reuse of the previous frame's bricks %.3f\n",
+                    rendered > 1 ? reuse_sum / (rendered - 1) : 1.0);
         if (store) {
             const auto s = store->stats();
             std::printf("# store: %llu hits, %llu missing, %llu rejected, %llu written\n", (unsigned long long)s.reads_hit,

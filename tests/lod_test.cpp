@@ -487,7 +487,7 @@ TEST(LodDeepZoomTest, FloatBricksCollapseAndDoubleBricksAgreeWithTheOracle) {
 TEST(LodDeepZoomTest, DeepFramesNeedDouble) {
     // frames 1e2 and 1e6 times closer to the boundary than the default camera, on a 2^30 lattice:
     // at 1e2 float and double agree, at 1e6 float places the voxels on a few float coordinates
-    // and draws blocks (docs/images/deep_zoom_float_double.png), which double does not
+    // and draws blocks (docs/images/deep_zoom_float.png against deep_zoom_double.png), which double does not
     Scene s = smallScene(32, 1 << 30);
     s.fractal.max_iterations = 200;
     const Vec3 p{0.22397574963751243, -0.54749627689169733, 0.79635822093337749};
