@@ -1,6 +1,7 @@
 #include "host/lod/lod_renderer.h"
 
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <cfloat>
 #include <cmath>
@@ -196,7 +197,10 @@ void LodRenderer::obtain(const std::vector<BrickKey>& keys, const std::vector<in
             st.store_seconds += since(t0);
             if (bytes) {
                 device_.writeSlot(slots[i], bytes->data());
-                addMask(slots[i], reinterpret_cast<const float*>(bytes->data() + slot_bytes));
+                // the min/max follow the slot's odd number of bytes: copied out, not read in place
+                std::array<float, 128> minmax;
+                std::memcpy(minmax.data(), bytes->data() + slot_bytes, sizeof(minmax));
+                addMask(slots[i], minmax.data());
                 ++st.from_store;
                 continue;
             }
