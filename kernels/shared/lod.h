@@ -137,6 +137,14 @@ FV_INLINE float fv_lod_box_exit(FV_GLOBAL const FvLodLevel* L, FV_CONSTANT const
     return t_exit;
 }
 
+// The last sample index k of shell [shell_lo, ...) whose position lies before the ray leaves the
+// box of level voxels at lo with edge `size` (fv_lod_box_exit): the run of samples a skip passes.
+FV_INLINE int fv_lod_last_sample_in_box(FV_GLOBAL const FvLodLevel* L, FV_CONSTANT const FvLodParams* Q, float4 dir,
+                                        int x, int y, int z, int size, float shell_lo, float delta) {
+    const float t_exit = fv_lod_box_exit(L, Q, dir, make_float4((float)x, (float)y, (float)z, 0.0f), (float)size);
+    return (int)ceil((t_exit - shell_lo) / delta - 0.5f) - 1;
+}
+
 // Frame-space ray of pixel (px, py) with the eye at the origin, clipped to the box.
 typedef struct {
     float4 dir;
@@ -221,9 +229,8 @@ FV_INLINE FvLodPixel fv_lod_march(FV_CONSTANT const FvRenderParams* P, FV_CONSTA
             }
             if (c.slot == FV_LOD_EMPTY_BRICK) {
                 // every sample before the brick's exit is in it and has no opacity
-                const float4 blo = make_float4((float)(c.bx << s), (float)(c.by << s), (float)(c.bz << s), 0.0f);
-                const float t_exit = fv_lod_box_exit(L, Q, r.dir, blo, (float)(1 << s));
-                const int k_exit = (int)ceil((t_exit - shell_lo) / delta - 0.5f) - 1;
+                const int k_exit = fv_lod_last_sample_in_box(L, Q, r.dir, c.bx << s, c.by << s, c.bz << s, 1 << s,
+                                                             shell_lo, delta);
                 out.skipped++;
                 if (k_exit > k) {
                     out.skipped += (uint)(k_exit - k);
@@ -239,9 +246,8 @@ FV_INLINE FvLodPixel fv_lod_march(FV_CONSTANT const FvRenderParams* P, FV_CONSTA
                 }
                 // probing on: the missing brick counts as empty, so that the pass requests the
                 // bricks behind it too (fewer passes); this pixel is rendered again anyway
-                const float4 blo = make_float4((float)(c.bx << s), (float)(c.by << s), (float)(c.bz << s), 0.0f);
-                const float t_exit = fv_lod_box_exit(L, Q, r.dir, blo, (float)(1 << s));
-                const int k_exit = (int)ceil((t_exit - shell_lo) / delta - 0.5f) - 1;
+                const int k_exit = fv_lod_last_sample_in_box(L, Q, r.dir, c.bx << s, c.by << s, c.bz << s, 1 << s,
+                                                             shell_lo, delta);
                 if (k_exit > k) k = k_exit;
                 continue;
             }
@@ -256,10 +262,8 @@ FV_INLINE FvLodPixel fv_lod_march(FV_CONSTANT const FvRenderParams* P, FV_CONSTA
                     const int cx = c.cell % cells_per_brick, cy = (c.cell / cells_per_brick) % cells_per_brick,
                               cz = c.cell / (cells_per_brick * cells_per_brick);
                     const int m = 1 << Q->cell_shift;
-                    const float4 clo = make_float4((float)((c.bx << s) + cx * m), (float)((c.by << s) + cy * m),
-                                                   (float)((c.bz << s) + cz * m), 0.0f);
-                    const float t_exit = fv_lod_box_exit(L, Q, r.dir, clo, (float)m);
-                    const int k_exit = (int)ceil((t_exit - shell_lo) / delta - 0.5f) - 1;
+                    const int k_exit = fv_lod_last_sample_in_box(L, Q, r.dir, (c.bx << s) + cx * m, (c.by << s) + cy * m,
+                                                                 (c.bz << s) + cz * m, m, shell_lo, delta);
                     out.skipped++;
                     if (k_exit > k) {
                         out.skipped += (uint)(k_exit - k);
