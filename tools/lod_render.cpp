@@ -5,6 +5,8 @@
 #include <fstream>
 #include <sstream>
 
+#include <nlohmann/json.hpp>
+
 #include "host/common/error.h"
 #include "host/common/progress_bar.h"
 #include "host/image/image_io.h"
@@ -12,6 +14,7 @@
 #include "host/lod/frame_files.h"
 #include "host/lod/lod_renderer.h"
 #include "host/scene/scene_json.h"
+#include "host/volume/volume_scene.h"
 #include "tools/cluster_options.h"
 #include "tools/scene_options.h"
 
@@ -40,9 +43,18 @@ int runLodRender(const RenderOptions& o) {
     if (o.mpi || o.nodes) throw InputError(std::string(o.mpi ? "--mpi" : "--nodes") +
                                            ": the multi-resolution renderer (render.lod) runs on one node for now");
     std::vector<std::string> sets = o.sets;
+    // --volume first, so that a --set of volume.* still applies on top of it
+    if (!o.volume.empty())
+        sets.insert(sets.begin(), {"volume.source=file", "volume.path=" + nlohmann::json(o.volume).dump()});
     sets.push_back("render.lod=true");  // last: the options that ask for levels win
-    const Scene scene = sceneFromOptions(o.scene_file, sets, o.width, o.height);
-    if (!o.volume.empty()) throw InputError("--volume: file volumes are not rendered in levels yet (render.lod)");
+    Scene scene = sceneFromOptions(o.scene_file, sets, o.width, o.height);
+    std::optional<lod::LodFileVolume> file;
+    if (scene.volume.source == VolumeSource::File) {
+        const volume::LoadedVolume loaded = volume::loadSceneVolume(scene);
+        scene = loaded.scene.scene;
+        file = lod::LodFileVolume{loaded.volume, loaded.scene.window};
+        if (!o.quiet) std::fprintf(stderr, "fracvol: %s\n", volume::describeLoaded(loaded).c_str());
+    }
 
     const int frames = o.frames ? lod::parseFrameCount(*o.frames, "--frames") : 1;
     if (o.zoom_to.has_value() != o.zoom.has_value())
@@ -83,12 +95,13 @@ int runLodRender(const RenderOptions& o) {
     auto device = makeLodDevice(o.backend, deviceSelector(o.backend, o.device));
     std::optional<lod::BrickStore> store;
     if (!o.store.empty()) {
-        store.emplace(o.store, lod::LodRenderer::storeKey(scene, device->supportsDouble()));
+        store.emplace(o.store, file ? lod::fileStoreKey(*file->volume, file->window, scene.lattice.brick_size)
+                                    : lod::fractalStoreKey(scene, device->supportsDouble()));
         options.store = &*store;
     }
     // every camera of the sequence is checked before the first frame (a zoom too deep for double)
     for (int i = first; i < frames; ++i) (void)cameraOf(i);
-    lod::LodRenderer renderer(*device, scene, options);
+    lod::LodRenderer renderer(*device, scene, options, file ? &*file : nullptr);
     const double setup_seconds = since(t0);
     if (frames > 1 && !o.resume) lod::writeSequenceManifest(pattern, fingerprint, frames);
     if (!o.quiet) {
@@ -99,6 +112,9 @@ int runLodRender(const RenderOptions& o) {
                      (long long)renderer.pyramid().dims0[1], (long long)renderer.pyramid().dims0[2],
                      renderer.pyramid().brickSize(), renderer.slots(), double(options.cache_bytes) / 1048576.0,
                      device->deviceName().c_str(), store ? (", store " + o.store).c_str() : "");
+        if (const lod::FileLevels* levels = renderer.fileLevels())
+            std::fprintf(stderr, "fracvol: the volume's %d coarser levels filtered in %.2f s (%.1f MiB, host)\n",
+                         renderer.pyramid().levels - 1, levels->filterSeconds(), double(levels->bytes()) / 1048576.0);
         if (first > 0) std::fprintf(stderr, "fracvol: --resume: frames 0..%d are there, from frame %d on\n", first - 1, first);
     }
     const bool show_progress = !o.quiet && stderrIsTerminal();

@@ -58,10 +58,13 @@ LodFrame makeLodFrame(const Scene& scene, const Pyramid& pyramid) {
                          "(camera.projection = perspective)");
     LodFrame f;
     f.params = makeRenderParams(scene);
-    const V3 eye = cam.eye;
-    const V3 forward = unit(sub(cam.target, cam.eye));
-    const V3 right = unit(cross(forward, cam.up));
-    const V3 up = cross(right, forward);
+    // in the lattice's own frame, as makeRenderParams (a file volume's orientation)
+    const V3 forward_scene = unit(sub(cam.target, cam.eye));
+    const V3 right_scene = unit(cross(forward_scene, cam.up));
+    const V3 eye = latticeFromScene(lat, cam.eye);
+    const V3 forward = latticeFromScene(lat, forward_scene);
+    const V3 right = latticeFromScene(lat, right_scene);
+    const V3 up = latticeFromScene(lat, cross(right_scene, forward_scene));
     const double half_h = std::tan(cam.fov_deg * std::numbers::pi / 360.0);
     const double aspect = double(scene.render.width) / scene.render.height;
     const V3 r_scaled = scale(right, half_h * aspect), u_scaled = scale(up, half_h);

@@ -19,11 +19,6 @@ namespace {
 using Clock = std::chrono::steady_clock;
 double since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
 
-// Float is kept while a level's spacing spans at least this many float steps (ulps) of the
-// largest slice coordinate of the brick; below it auto takes double (docs/lod.md).
-constexpr double kFloatUlpsPerVoxel = 256.0;
-// Bricks made per launch: their apron blocks are 5 bytes a voxel (about 200 KiB each at B = 32).
-constexpr std::size_t kBatchBricks = 64;
 // Bricks proved empty that are remembered (about 64 bytes each, within kScratchBytes' share).
 constexpr std::size_t kEmptyMemo = std::size_t(1) << 18;
 
@@ -36,21 +31,6 @@ std::string formatMiB(std::uint64_t bytes) {
 
 }  // namespace
 
-FractalParams64 fractalParams64(const FractalSettings& fractal) {
-    FractalParams64 p{};
-    const SliceFrame sf = sliceFrame(fractal.slice);
-    for (std::size_t i = 0; i < 4; ++i) {
-        p[i] = sf.origin[i];
-        p[4 + i] = sf.u[i];
-        p[8 + i] = sf.v[i];
-        p[12 + i] = sf.w[i];
-        p[16 + i] = fractal.c[i];
-    }
-    p[20] = fractal.bailout;
-    p[21] = fractal.period_tolerance;
-    return p;
-}
-
 std::uint64_t bytesPerSlot(int brick_size) {
     const std::uint64_t e = std::uint64_t(brick_size) + 1;
     return e * e * e * 9 + 8 + 1;  // values, packed gradients, periods; masks; touched flag
@@ -60,20 +40,7 @@ int slotsForBudget(std::uint64_t bytes, int brick_size) {
     return int(std::min<std::uint64_t>(bytes / bytesPerSlot(brick_size), std::uint64_t(1) << 30));
 }
 
-std::string LodRenderer::storeKey(const Scene& scene, bool device_has_double) {
-    // everything a brick's bytes depend on: the fractal, the lattice's box and level-0 size, the
-    // brick size and precision, and the payload's format
-    Scene key;
-    key.fractal = scene.fractal;
-    key.lattice = scene.lattice;
-    std::ostringstream s;
-    s << "fracvol multi-resolution bricks v1\n" << sceneJsonText(key) << "\n";
-    // auto makes float bricks where the device has no doubles
-    if (scene.fractal.precision == FractalPrecision::Auto) s << "double available: " << device_has_double << "\n";
-    return s.str();
-}
-
-LodRenderer::LodRenderer(LodDevice& device, const Scene& scene, const LodOptions& options)
+LodRenderer::LodRenderer(LodDevice& device, const Scene& scene, const LodOptions& options, const LodFileVolume* file)
     : device_(device), scene_(scene), options_(options),
       pyramid_(makePyramid({scene.lattice.dims[0], scene.lattice.dims[1], scene.lattice.dims[2]},
                            scene.lattice.brick_size)),
@@ -85,8 +52,8 @@ LodRenderer::LodRenderer(LodDevice& device, const Scene& scene, const LodOptions
     if (scene.render.mode != RenderMode::Composite || scene.render.order != CompositeOrder::FrontToBack)
         throw InputError("render.lod: the multi-resolution renderer composites front to back only "
                          "(render.mode = composite, render.order = front-to-back)");
-    if (scene.volume.source != VolumeSource::Fractal)
-        throw InputError("render.lod: only the fractal is rendered in levels for now (volume.source = fractal)");
+    if (scene.volume.source == VolumeSource::File && !(file && file->volume))
+        throw std::logic_error("LodRenderer: a file volume's scene without its volume");
     if (slotsForBudget(options.cache_bytes, B) < 1)
         throw InputError("--cache-mb: " + formatMiB(options.cache_bytes) + " holds no brick of " + std::to_string(B) +
                          "^3 cells (" + formatMiB(bytesPerSlot(B)) + " each)");
@@ -104,70 +71,31 @@ LodRenderer::LodRenderer(LodDevice& device, const Scene& scene, const LodOptions
     if (scene.fractal.precision == FractalPrecision::Double && !device.supportsDouble())
         throw InputError("fractal.precision = double: device " + device.deviceName() +
                          " has no cl_khr_fp64; choose another device or fractal.precision = float");
-    device_.createPool(pyramid_.shift, cache_.slots());
-    device_.prepare();
-    fractal_ = makeFractalParams(scene.fractal, scene.lattice);
-    fractal64_ = fractalParams64(scene.fractal);
     lut_ = bakeTransferFunction(scene.transfer);
     palette_ = periodPalette(scene.transfer);
     cell_empty_ = cellEmptinessTest(lut_, makeRenderParams(scene));
-    empty_test_.emplace(scene.fractal, fractal64_, lowestVisibleValue(cell_empty_));
-}
-
-LodBrickJob LodRenderer::jobFor(const BrickKey& key, int slot) const {
-    LodBrickJob job;
-    job.slot = slot;
-    const int B = pyramid_.brickSize(), E = B + 3;
-    const Dims64 n = pyramid_.dims(key.level);
-    const std::int64_t b[3] = {key.x, key.y, key.z};
-    const auto& lat = scene_.lattice;
-    double corner_lo[3], corner_hi[3];
-    double h_min = INFINITY;
-    for (int a = 0; a < 3; ++a) {
-        const std::int64_t o = b[a] * B;
-        job.bounds[std::size_t(a)] = o == 0 ? 1 : 0;
-        job.bounds[std::size_t(3 + a)] = int(std::min<std::int64_t>(E - 1, n[std::size_t(a)] - o));
-        const double h = (lat.box_max[std::size_t(a)] - lat.box_min[std::size_t(a)]) /
-                         double(pyramid_.dims0[std::size_t(a)] - 1) * std::ldexp(1.0, key.level);
-        job.reals[std::size_t(a)] = lat.box_min[std::size_t(a)] + double(o - 1) * h;
-        job.reals[std::size_t(3 + a)] = h;
-        corner_lo[a] = job.reals[std::size_t(a)];
-        corner_hi[a] = corner_lo[a] + double(E) * h;
-        h_min = std::min(h_min, h);
+    if (scene.volume.source == VolumeSource::File) {
+        // the volume as read and its filtered levels live on the host beside the pool
+        const std::uint64_t level_bytes = FileLevels::bytesFor(pyramid_) + file->volume->voxels.size();
+        if (pool_on_host + kScratchBytes + level_bytes > options_.host_bytes)
+            throw InputError("--host-cache-mb: " + formatMiB(options_.host_bytes) + " cannot hold the volume and its " +
+                             std::to_string(pyramid_.levels - 1) + " filtered levels (" + formatMiB(level_bytes) +
+                             ") beside the pool and the scratch: raise --host-cache-mb to at least " +
+                             std::to_string(((pool_on_host + kScratchBytes + level_bytes) >> 20) + 1));
+        file_levels_ = std::make_shared<const FileLevels>(file->volume, file->window, pyramid_, options_.threads);
+        source_ = std::make_unique<FileLodSource>(file_levels_, cell_empty_);
+    } else {
+        source_ = std::make_unique<FractalLodSource>(scene, pyramid_, device.supportsDouble(),
+                                                     lowestVisibleValue(cell_empty_));
     }
-    switch (scene_.fractal.precision) {
-        case FractalPrecision::Float: job.f64 = false; break;
-        case FractalPrecision::Double: job.f64 = true; break;
-        case FractalPrecision::Auto: {
-            // the largest 4D coordinate over the brick's corners: float resolves it to ulp(r)
-            double r = 0;
-            for (int c = 0; c < 8; ++c) {
-                const double p[3] = {(c & 1) ? corner_hi[0] : corner_lo[0], (c & 2) ? corner_hi[1] : corner_lo[1],
-                                     (c & 4) ? corner_hi[2] : corner_lo[2]};
-                for (int i = 0; i < 4; ++i)
-                    r = std::max(r, std::fabs(fractal64_[std::size_t(i)] + p[0] * fractal64_[std::size_t(4 + i)] +
-                                              p[1] * fractal64_[std::size_t(8 + i)] +
-                                              p[2] * fractal64_[std::size_t(12 + i)]));
-            }
-            // and at least 1: the orbit's own values are of that order until they escape
-            r = std::max(r, 1.0);
-            job.f64 = h_min < kFloatUlpsPerVoxel * double(FLT_EPSILON) * r && device_.supportsDouble();
-            break;
-        }
-    }
-    return job;
+    device_.createPool(pyramid_.shift, cache_.slots());
+    device_.prepare();
 }
 
 bool LodRenderer::provedEmpty(const BrickKey& key) {
-    if (!empty_test_ || !empty_test_->enabled()) return false;
+    if (!options_.prove_empty) return false;
     if (empty_memo_.count(key)) return true;
-    const LodBrickJob job = jobFor(key, 0);
-    std::array<double, 3> lo, hi;
-    for (int a = 0; a < 3; ++a) {
-        lo[std::size_t(a)] = job.reals[std::size_t(a)] + job.bounds[std::size_t(a)] * job.reals[std::size_t(3 + a)];
-        hi[std::size_t(a)] = job.reals[std::size_t(a)] + job.bounds[std::size_t(3 + a)] * job.reals[std::size_t(3 + a)];
-    }
-    if (!empty_test_->provesEmpty(lo, hi)) return false;
+    if (!source_->provedEmpty(key)) return false;
     if (empty_memo_.size() >= kEmptyMemo) empty_memo_.clear();
     empty_memo_.insert(key);
     return true;
@@ -175,8 +103,8 @@ bool LodRenderer::provedEmpty(const BrickKey& key) {
 
 void LodRenderer::obtain(const std::vector<BrickKey>& keys, const std::vector<int>& slots, LodFrameStats& st) {
     const std::size_t slot_bytes = device_.slotBytes(), payload = payloadBytes();
-    std::vector<LodBrickJob> jobs;
-    std::vector<std::size_t> made;  // indices into keys
+    std::vector<BrickKey> to_make;
+    std::vector<int> make_slots;
     std::vector<int> mask_slots;
     std::vector<std::uint32_t> masks;
     auto addMask = [&](int slot, const float* minmax) {
@@ -205,29 +133,30 @@ void LodRenderer::obtain(const std::vector<BrickKey>& keys, const std::vector<in
                 continue;
             }
         }
-        jobs.push_back(jobFor(keys[i], slots[i]));
-        made.push_back(i);
+        to_make.push_back(keys[i]);
+        make_slots.push_back(slots[i]);
     }
     // in batches, so that the apron blocks of a pass that misses thousands of bricks stay small
-    for (std::size_t first = 0; first < jobs.size(); first += kBatchBricks) {
-        const std::size_t count = std::min(kBatchBricks, jobs.size() - first);
-        const std::vector<LodBrickJob> batch(jobs.begin() + std::ptrdiff_t(first),
-                                             jobs.begin() + std::ptrdiff_t(first + count));
-        const LodProduced p = device_.produce(fractal_, fractal64_, batch);
+    for (std::size_t first = 0; first < to_make.size(); first += kLodBatchBricks) {
+        const std::size_t count = std::min(kLodBatchBricks, to_make.size() - first);
+        const std::vector<BrickKey> batch(to_make.begin() + std::ptrdiff_t(first),
+                                          to_make.begin() + std::ptrdiff_t(first + count));
+        const std::vector<int> batch_slots(make_slots.begin() + std::ptrdiff_t(first),
+                                           make_slots.begin() + std::ptrdiff_t(first + count));
+        const LodMade made = source_->make(device_, batch, batch_slots);
+        const LodProduced& p = made.produced;
         st.produce_seconds += p.seconds;
         st.iterations += p.iterations;
         st.produced += batch.size();
-        for (std::size_t j = 0; j < batch.size(); ++j) {
-            if (batch[j].f64) ++st.double_bricks;
-            addMask(batch[j].slot, p.cell_minmax.data() + 128 * j);
-        }
+        st.double_bricks += made.double_bricks;
+        for (std::size_t j = 0; j < batch.size(); ++j) addMask(batch_slots[j], p.cell_minmax.data() + 128 * j);
         if (options_.store) {
             const auto t0 = Clock::now();
             std::vector<std::uint8_t> bytes(payload);
             for (std::size_t j = 0; j < batch.size(); ++j) {
-                device_.readSlot(batch[j].slot, bytes.data());
+                device_.readSlot(batch_slots[j], bytes.data());
                 std::memcpy(bytes.data() + slot_bytes, p.cell_minmax.data() + 128 * j, 128 * sizeof(float));
-                options_.store->write(keys[made[first + j]], bytes.data(), bytes.size());
+                options_.store->write(batch[j], bytes.data(), bytes.size());
             }
             st.store_seconds += since(t0);
         }
@@ -297,9 +226,12 @@ void LodRenderer::renderTileFully(const LodFrame& frame, int x0, int y0, int w, 
         if (pass.misses.empty())  // unfinished pixels always list what they missed
             throw RuntimeError("multi-resolution render: pixels unfinished without a brick missing (a bug: please "
                                "report the scene)");
+        std::vector<char> empty(pass.misses.size());
         std::size_t need_slots = 0;
-        for (int entry : pass.misses)
-            if (!provedEmpty(frame.keyOf(std::size_t(entry)))) ++need_slots;
+        for (std::size_t m = 0; m < pass.misses.size(); ++m) {
+            empty[m] = provedEmpty(frame.keyOf(std::size_t(pass.misses[m])));
+            if (!empty[m]) ++need_slots;
+        }
         if (cache_.pinned() + int(need_slots) > cache_.slots()) {
             if (!exact) {
                 exact = true;
@@ -317,9 +249,10 @@ void LodRenderer::renderTileFully(const LodFrame& frame, int x0, int y0, int w, 
         }
         std::vector<BrickKey> keys;
         std::vector<int> slots;
-        for (int entry : pass.misses) {
+        for (std::size_t m = 0; m < pass.misses.size(); ++m) {
+            const int entry = pass.misses[m];
             const BrickKey key = frame.keyOf(std::size_t(entry));
-            if (provedEmpty(key)) {
+            if (empty[m]) {
                 ++st.proved_empty;
                 table_[std::size_t(entry)] = FV_LOD_EMPTY_BRICK;
                 dirty_.push_back(int(std::size_t(entry)));

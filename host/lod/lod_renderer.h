@@ -20,7 +20,8 @@
 #include "host/image/image.h"
 #include "host/lod/brick_cache.h"
 #include "host/lod/brick_store.h"
-#include "host/lod/empty_bricks.h"
+#include "host/lod/file_levels.h"
+#include "host/lod/fractal_lod_source.h"
 #include "host/lod/lod_frame.h"
 #include "host/lod/pyramid.h"
 #include "host/render/lod_device.h"
@@ -35,6 +36,14 @@ struct LodOptions {
     int tile = 32;                                         // tile edge, pixels
     int probe_misses = 4;                                  // misses a ray of a first pass records
     BrickStore* store = nullptr;                          // optional
+    int threads = 0;                                       // host threads filtering a file's levels; 0: one per core
+    bool prove_empty = true;  // pass over bricks the source proves empty instead of making them (tests: off)
+};
+
+// The volume of a scene whose volume.source is file, as read (host/volume/volume_scene.h).
+struct LodFileVolume {
+    std::shared_ptr<const volume::Volume> volume;
+    volume::ValueWindow window;
 };
 
 struct LodFrameStats {
@@ -53,9 +62,10 @@ struct LodFrameStats {
 
 class LodRenderer {
 public:
-    // `scene`'s fractal, lattice (dims: the level-0 size) and transfer function fix the bricks;
-    // the camera may change from frame to frame. InputError for settings it cannot render.
-    LodRenderer(LodDevice& device, const Scene& scene, const LodOptions& options);
+    // `scene`'s fractal or `file` (for volume.source file: the scene's lattice is then the
+    // file's), lattice (dims: the level-0 size) and transfer function fix the bricks; the camera
+    // may change from frame to frame. InputError for settings it cannot render.
+    LodRenderer(LodDevice& device, const Scene& scene, const LodOptions& options, const LodFileVolume* file = nullptr);
 
     // One frame with `camera` (the scene's other settings as at construction).
     Image render(const CameraSettings& camera, LodFrameStats* stats = nullptr,
@@ -64,11 +74,16 @@ public:
     const Pyramid& pyramid() const { return pyramid_; }
     int slots() const { return cache_.slots(); }
     std::size_t payloadBytes() const { return device_.slotBytes() + 128 * sizeof(float); }
-    // What the store's bricks depend on (source, parameters, brick size, payload format, and for
-    // fractal.precision auto whether the device has doubles).
-    static std::string storeKey(const Scene& scene, bool device_has_double);
-    // The job that makes `key` (tests compare bricks of both devices).
-    LodBrickJob jobFor(const BrickKey& key, int slot) const;
+    // What the store's bricks of the fractal depend on (fractalStoreKey).
+    static std::string storeKey(const Scene& scene, bool device_has_double) {
+        return fractalStoreKey(scene, device_has_double);
+    }
+    // The job that makes `key` of the fractal (tests compare bricks of both devices).
+    LodBrickJob jobFor(const BrickKey& key, int slot) const {
+        return fractalJob(scene_, pyramid_, fractalParams64(scene_.fractal), device_.supportsDouble(), key, slot);
+    }
+    // The file's levels, filtered when the renderer was made (null for the fractal).
+    const FileLevels* fileLevels() const { return file_levels_.get(); }
 
 private:
     bool provedEmpty(const BrickKey& key);
@@ -81,12 +96,11 @@ private:
     LodOptions options_;
     Pyramid pyramid_;
     BrickCache cache_;
-    FvFractalParams fractal_{};
-    FractalParams64 fractal64_{};
     std::vector<FvLutEntry> lut_;
     std::vector<float4> palette_;
     std::function<bool(float, float)> cell_empty_;
-    std::optional<EmptyBrickTest> empty_test_;
+    std::shared_ptr<const FileLevels> file_levels_;
+    std::unique_ptr<LodSource> source_;
     // bricks proved empty, kept so that later frames need not prove them again (at most kEmptyMemo)
     std::unordered_set<BrickKey, BrickKeyHash> empty_memo_;
     std::vector<int> table_;  // the frame's page table, host copy
@@ -97,11 +111,8 @@ private:
 
 // What the host budget adds to the pool when not given.
 constexpr std::uint64_t kDefaultHostExtra = std::uint64_t(256) << 20;
-// The production scratch of one batch (kBatchBricks apron blocks) and the frame's small buffers.
+// The production scratch of one batch (kLodBatchBricks apron blocks) and the frame's small buffers.
 constexpr std::uint64_t kScratchBytes = std::uint64_t(32) << 20;
-
-// The double parameters of kernels/shared/fractal_fp64.h for these settings.
-FractalParams64 fractalParams64(const FractalSettings& fractal);
 
 // The pool slots a budget buys for bricks of `brick_size` (each slot, its masks and flags).
 int slotsForBudget(std::uint64_t bytes, int brick_size);

@@ -3,6 +3,7 @@
 // lattice subsampled by 2^L (voxel j of level L is level-0 voxel j 2^L), each bricked with the
 // same brick edge; the last level is the first with one brick per axis. Pure functions of the
 // level-0 size and the brick size; 64-bit, so that a virtual lattice may be far beyond memory.
+#include <algorithm>
 #include <array>
 #include <cstdint>
 #include <functional>
@@ -43,6 +44,22 @@ inline Pyramid makePyramid(const Dims64& dims0, int brick_size) {
         ++p.levels;
     }
     return p;
+}
+
+// Per axis, the apron indices [lo, hi] of brick `key` that lie on its level's lattice
+// (kernels/shared/lod_bricks.h): apron index j is level voxel key * B - 1 + clamp(j, lo, hi).
+// In the order lo x y z, hi x y z.
+inline std::array<int, 6> apronBounds(const Pyramid& p, const BrickKey& key) {
+    const int B = p.brickSize(), E = B + 3;
+    const Dims64 n = p.dims(key.level);
+    const std::int64_t b[3] = {key.x, key.y, key.z};
+    std::array<int, 6> bounds{};
+    for (std::size_t a = 0; a < 3; ++a) {
+        const std::int64_t o = b[a] * B;
+        bounds[a] = o == 0 ? 1 : 0;
+        bounds[3 + a] = int(std::min<std::int64_t>(E - 1, n[a] - o));
+    }
+    return bounds;
 }
 
 struct BrickKeyHash {

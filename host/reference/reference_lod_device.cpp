@@ -37,7 +37,6 @@ public:
                         const std::vector<LodBrickJob>& jobs) override {
         const auto t0 = Clock::now();
         const int s = brick_shift_, E = shared::fv_apron_edge(s), n = shared::fv_apron_voxels(s);
-        const int e = shared::fv_slot_edge(s);
         LodProduced out;
         out.cell_minmax.resize(jobs.size() * 128);
         std::vector<float> apron(n);
@@ -65,18 +64,23 @@ public:
                     out.iterations += std::uint64_t(f.iterations);
                 }
             }
-            for (int lz = 0; lz < e; ++lz)
-                for (int ly = 0; ly < e; ++ly)
-                    shared::fv_lod_fill_row(apron.data(), apron_periods.data(), b.data(), s, job.slot, ly, lz,
-                                            values_.data(), gradients_.data(), periods_.data());
-            for (int c = 0; c < 64; ++c) {
-                float lo = FV_INFINITY, hi = -FV_INFINITY;
-                shared::fv_lod_cell_minmax(values_.data(), b.data(), s, job.slot, s - 2, c % 4, (c / 4) % 4, c / 16,
-                                           &lo, &hi);
-                out.cell_minmax[2 * (64 * k + c)] = lo;
-                out.cell_minmax[2 * (64 * k + c) + 1] = hi;
-            }
+            fillSlot(job, apron.data(), apron_periods.data(), out.cell_minmax.data() + 128 * k);
         }
+        out.seconds = since(t0);
+        return out;
+    }
+
+    LodProduced produceFromAprons(const std::vector<LodBrickJob>& jobs, const std::vector<float>& apron_values) override {
+        const auto t0 = Clock::now();
+        const std::size_t n = std::size_t(shared::fv_apron_voxels(brick_shift_));
+        if (apron_values.size() != n * jobs.size())
+            throw std::logic_error("produceFromAprons: " + std::to_string(apron_values.size()) + " apron values for " +
+                                   std::to_string(jobs.size()) + " bricks");
+        LodProduced out;
+        out.cell_minmax.resize(jobs.size() * 128);
+        const std::vector<std::uint8_t> periods(n, 0);
+        for (std::size_t k = 0; k < jobs.size(); ++k)
+            fillSlot(jobs[k], apron_values.data() + k * n, periods.data(), out.cell_minmax.data() + 128 * k);
         out.seconds = since(t0);
         return out;
     }
@@ -156,6 +160,23 @@ public:
     }
 
 private:
+    // The slot of `job` from its apron block, and its cells' min/max (kernels/lod.cl's
+    // fv_lod_bricks_from_apron and fv_lod_cells_minmax).
+    void fillSlot(const LodBrickJob& job, const float* apron, const std::uint8_t* apron_periods, float* minmax) {
+        const int s = brick_shift_, e = shared::fv_slot_edge(s);
+        const int* b = job.bounds.data();
+        for (int lz = 0; lz < e; ++lz)
+            for (int ly = 0; ly < e; ++ly)
+                shared::fv_lod_fill_row(apron, apron_periods, b, s, job.slot, ly, lz, values_.data(),
+                                        gradients_.data(), periods_.data());
+        for (int c = 0; c < 64; ++c) {
+            float lo = FV_INFINITY, hi = -FV_INFINITY;
+            shared::fv_lod_cell_minmax(values_.data(), b, s, job.slot, s - 2, c % 4, (c / 4) % 4, c / 16, &lo, &hi);
+            minmax[2 * c] = lo;
+            minmax[2 * c + 1] = hi;
+        }
+    }
+
     std::vector<float> values_;
     std::vector<std::uint32_t> gradients_;
     std::vector<std::uint8_t> periods_;

@@ -75,6 +75,14 @@ FvFractalParams makeFractalParams(const FractalSettings& fractal, const LatticeS
     return p;
 }
 
+Vec3 latticeFromScene(const LatticeSettings& lattice, const Vec3& v) {
+    const auto& ax = lattice.axes;
+    if (ax == LatticeSettings{}.axes) return v;
+    Vec3 out;
+    for (std::size_t a = 0; a < 3; ++a) out[a] = ax[a][0] * v[0] + ax[a][1] * v[1] + ax[a][2] * v[2];
+    return out;
+}
+
 FvRenderParams makeRenderParams(const Scene& scene) {
     const auto& cam = scene.camera;
     const auto& r = scene.render;
@@ -91,16 +99,8 @@ FvRenderParams makeRenderParams(const Scene& scene) {
     const double half_h = cam.projection == Projection::Perspective
                               ? std::tan(cam.fov_deg * std::numbers::pi / 360.0)
                               : cam.ortho_height / 2.0;
-    // the camera in the lattice's own frame (the transpose of its orthonormal axes), so that a
-    // volume's orientation costs the ray caster nothing
-    const auto& ax = lat.axes;
-    const bool unrotated = ax == LatticeSettings{}.axes;
-    const auto toLattice = [&](const Vec3& v) {
-        if (unrotated) return v;
-        Vec3 out;
-        for (int a = 0; a < 3; ++a) out[a] = ax[a][0] * v[0] + ax[a][1] * v[1] + ax[a][2] * v[2];
-        return out;
-    };
+    // the camera in the lattice's own frame
+    const auto toLattice = [&](const Vec3& v) { return latticeFromScene(lat, v); };
     p.eye = toFloat4(toLattice(cam.eye));
     p.forward = toFloat4(toLattice(forward));
     p.right = toFloat4(toLattice(scale(right, half_h * aspect)));

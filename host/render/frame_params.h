@@ -21,6 +21,10 @@ SliceFrame sliceFrame(const SliceSettings& slice);
 
 FvFractalParams makeFractalParams(const FractalSettings& fractal, const LatticeSettings& lattice);
 
+// A scene direction or position in the lattice's own frame (the transpose of its orthonormal
+// axes applied), where the ray casters work, so that a volume's orientation costs them nothing.
+Vec3 latticeFromScene(const LatticeSettings& lattice, const Vec3& v);
+
 // Camera, lights, shading and sampling for a lattice of `lattice` placement.
 FvRenderParams makeRenderParams(const Scene& scene);
 

@@ -67,6 +67,11 @@ public:
     virtual void createPool(int brick_shift, int slots) = 0;
     virtual LodProduced produce(const FvFractalParams& params, const FractalParams64& params64,
                                 const std::vector<LodBrickJob>& jobs) = 0;
+    // Bricks whose apron blocks the host filled (a file volume's levels): `apron_values` holds
+    // one block of fv_apron_voxels floats per job, in the jobs' order, and the periods are 0.
+    // Only the jobs' slots and bounds are read.
+    virtual LodProduced produceFromAprons(const std::vector<LodBrickJob>& jobs,
+                                          const std::vector<float>& apron_values) = 0;
     // A slot's occupancy masks (2 words, kernels/shared/lod.h), for the slots given.
     virtual void setCellMasks(const std::vector<int>& slots, const std::vector<std::uint32_t>& masks) = 0;
     // A slot as bytes (values, packed gradients, periods; slotBytes()) and back.

@@ -100,7 +100,7 @@ public:
             throw InputError("device " + info_.name +
                              " has no cl_khr_fp64, which the bricks of this zoom need (fractal.precision = double or "
                              "auto): choose a device with double precision or set fractal.precision = float");
-        const int s = brick_shift_, n = shared::fv_apron_voxels(s), e = shared::fv_slot_edge(s);
+        const int s = brick_shift_, n = shared::fv_apron_voxels(s);
         const int packets = (n + kLanes - 1) / kLanes;
         const std::size_t count = batch.size();
         std::vector<int> bounds, slots;
@@ -117,28 +117,18 @@ public:
                     reals32.push_back(float(r));
             }
         }
-        std::vector<float> minmax(count * 128);
         const std::size_t words = f64 ? count * std::size_t(n) : count * std::size_t(packets);
         std::vector<cl_uint> iterations(words);
         try {
-            cl::Program& prog = program();
-            if (!made_) {
-                apron32_ = cl::Kernel(prog, "fv_lod_apron_f32");
-                if (fp64_) apron64_ = cl::Kernel(prog, "fv_lod_apron_f64");
-                fill_ = cl::Kernel(prog, "fv_lod_bricks_from_apron");
-                minmax_ = cl::Kernel(prog, "fv_lod_cells_minmax");
-                made_ = true;
-            }
+            makeKernels();
             auto input = [&](const void* data, std::size_t bytes) {
                 return cl::Buffer(context_, CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR, bytes, const_cast<void*>(data));
             };
             cl::Buffer params = input(&p, sizeof(p));
             cl::Buffer bounds_buf = input(bounds.data(), bounds.size() * sizeof(int));
-            cl::Buffer slots_buf = input(slots.data(), slots.size() * sizeof(int));
             cl::Buffer apron(context_, CL_MEM_READ_WRITE, count * n * sizeof(float));
             cl::Buffer apron_periods(context_, CL_MEM_READ_WRITE, count * n);
             cl::Buffer iter_buf(context_, CL_MEM_READ_WRITE, words * sizeof(cl_uint));
-            cl::Buffer minmax_buf(context_, CL_MEM_WRITE_ONLY, minmax.size() * sizeof(float));
             if (f64) {
                 cl::Buffer p64buf = input(p64.data(), p64.size() * sizeof(double));
                 cl::Buffer reals = input(reals64.data(), reals64.size() * sizeof(double));
@@ -150,19 +140,75 @@ public:
                 cl_util::launch(queue_, apron32_, cl::NDRange(packets, count), cl::NDRange(1, 1), params, bounds_buf,
                                 reals, int(count), s, apron, apron_periods, iter_buf);
             }
-            cl_util::launch(queue_, fill_, cl::NDRange(std::size_t(e) * e, count), cl::NullRange, apron, apron_periods,
-                            bounds_buf, s, slots_buf, int(count), values_, gradients_, periods_);
-            cl_util::launch(queue_, minmax_, cl::NDRange(64, count), cl::NullRange, values_, bounds_buf, s, slots_buf,
-                            int(count), s - 2, minmax_buf);
             queue_.enqueueReadBuffer(iter_buf, CL_FALSE, 0, words * sizeof(cl_uint), iterations.data());
-            queue_.enqueueReadBuffer(minmax_buf, CL_TRUE, 0, minmax.size() * sizeof(float), minmax.data());
+            fillSlots(apron, apron_periods, bounds_buf, slots, batch, out);
         } catch (const cl::Error& err) {
             cl_util::rethrow(err, std::string("making bricks (kernels/lod.cl, ") + (f64 ? "double" : "float") + ")");
         }
         for (cl_uint i : iterations) out.iterations += i;
+    }
+
+    LodProduced produceFromAprons(const std::vector<LodBrickJob>& jobs, const std::vector<float>& apron_values) override {
+        const auto t0 = Clock::now();
+        const std::size_t n = std::size_t(shared::fv_apron_voxels(brick_shift_)), count = jobs.size();
+        if (apron_values.size() != n * count)
+            throw std::logic_error("produceFromAprons: " + std::to_string(apron_values.size()) + " apron values for " +
+                                   std::to_string(count) + " bricks");
+        LodProduced out;
+        out.cell_minmax.resize(count * 128);
+        if (count == 0) return out;
+        std::vector<int> bounds, slots;
+        std::vector<std::size_t> order;
+        for (std::size_t k = 0; k < count; ++k) {
+            bounds.insert(bounds.end(), jobs[k].bounds.begin(), jobs[k].bounds.end());
+            slots.push_back(jobs[k].slot);
+            order.push_back(k);
+        }
+        try {
+            makeKernels();
+            cl::Buffer apron(context_, CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR, apron_values.size() * sizeof(float),
+                             const_cast<float*>(apron_values.data()));
+            cl::Buffer apron_periods(context_, CL_MEM_READ_WRITE, count * n);
+            const cl_uchar zero = 0;
+            queue_.enqueueFillBuffer(apron_periods, zero, 0, count * n);
+            cl::Buffer bounds_buf(context_, CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR, bounds.size() * sizeof(int),
+                                  bounds.data());
+            fillSlots(apron, apron_periods, bounds_buf, slots, order, out);
+        } catch (const cl::Error& err) {
+            cl_util::rethrow(err, "making bricks from host aprons (kernels/lod.cl)");
+        }
+        out.seconds = since(t0);
+        return out;
+    }
+
+    // The slots of a batch from its apron blocks (on the device), and their cells' min/max into
+    // `out` at the batch's indices.
+    void fillSlots(const cl::Buffer& apron, const cl::Buffer& apron_periods, const cl::Buffer& bounds_buf,
+                   const std::vector<int>& slots, const std::vector<std::size_t>& batch, LodProduced& out) {
+        const int s = brick_shift_, e = shared::fv_slot_edge(s);
+        const std::size_t count = slots.size();
+        std::vector<float> minmax(count * 128);
+        cl::Buffer slots_buf(context_, CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR, slots.size() * sizeof(int),
+                             const_cast<int*>(slots.data()));
+        cl::Buffer minmax_buf(context_, CL_MEM_WRITE_ONLY, minmax.size() * sizeof(float));
+        cl_util::launch(queue_, fill_, cl::NDRange(std::size_t(e) * e, count), cl::NullRange, apron, apron_periods,
+                        bounds_buf, s, slots_buf, int(count), values_, gradients_, periods_);
+        cl_util::launch(queue_, minmax_, cl::NDRange(64, count), cl::NullRange, values_, bounds_buf, s, slots_buf,
+                        int(count), s - 2, minmax_buf);
+        queue_.enqueueReadBuffer(minmax_buf, CL_TRUE, 0, minmax.size() * sizeof(float), minmax.data());
         for (std::size_t b = 0; b < count; ++b)
             std::copy(minmax.begin() + std::ptrdiff_t(128 * b), minmax.begin() + std::ptrdiff_t(128 * (b + 1)),
                       out.cell_minmax.begin() + std::ptrdiff_t(128 * batch[b]));
+    }
+
+    void makeKernels() {
+        if (made_) return;
+        cl::Program& prog = program();
+        apron32_ = cl::Kernel(prog, "fv_lod_apron_f32");
+        if (fp64_) apron64_ = cl::Kernel(prog, "fv_lod_apron_f64");
+        fill_ = cl::Kernel(prog, "fv_lod_bricks_from_apron");
+        minmax_ = cl::Kernel(prog, "fv_lod_cells_minmax");
+        made_ = true;
     }
 
     void setCellMasks(const std::vector<int>& slots, const std::vector<std::uint32_t>& masks) override {
