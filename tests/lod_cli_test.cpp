@@ -97,6 +97,31 @@ TEST_F(LodCliTest, StoreServesALaterRun) {
     EXPECT_NE(warm.err.find("(0 made"), std::string::npos) << warm.err;
 }
 
+TEST_F(LodCliTest, AFileVolumeRendersInLevelsAndTheStoreServesALaterRun) {
+    const std::string volume = std::string(FRACVOL_SHARED_DATA) + "/ct_head_headsq_nrrd/quarter.nhdr";
+    ASSERT_TRUE(fs::exists(volume)) << volume;
+    const std::string common = "--volume '" + volume + "' --lod --set render.lod_bias=2 --width 64 --height 64 --store '" +
+                               (dir_ / "store").string() + "'";
+    const test::CommandResult cold = run(common + " -o '" + (dir_ / "a.png").string() + "'");
+    ASSERT_EQ(cold.code, 0) << cold.err;
+    EXPECT_NE(cold.err.find("coarser levels filtered"), std::string::npos) << cold.err;
+    EXPECT_NE(cold.err.find(", 0 from store"), std::string::npos) << cold.err;
+    const test::CommandResult warm = run(common + " -o '" + (dir_ / "b.png").string() + "'");
+    ASSERT_EQ(warm.code, 0) << warm.err;
+    EXPECT_NE(warm.err.find("(0 made"), std::string::npos) << warm.err;
+    EXPECT_EQ(test::readFile((dir_ / "a.png").string()), test::readFile((dir_ / "b.png").string()));
+    // a zoom into the head: each frame at the levels its footprint needs
+    const test::CommandResult zoom =
+        run(common + " --frames 3 --zoom-to 0,0,0 --zoom 4 -o '" + (dir_ / "z_%02d.png").string() + "'");
+    ASSERT_EQ(zoom.code, 0) << zoom.err;
+    for (const char* f : {"z_00.png", "z_01.png", "z_02.png"}) EXPECT_TRUE(fs::exists(dir_ / f)) << f;
+    // a file that is not there: exit 2, named
+    const test::CommandResult missing = run("--volume '" + (dir_ / "none.nrrd").string() + "' --lod -o '" +
+                                            (dir_ / "c.png").string() + "'");
+    EXPECT_EQ(missing.code, 2) << missing.err;
+    EXPECT_NE(missing.err.find("none.nrrd"), std::string::npos) << missing.err;
+}
+
 TEST_F(LodCliTest, BudgetsTooSmallAreRefused) {
     const test::CommandResult tiny =
         run("--lod --cache-mb 1 --width 64 --height 64 -o '" + (dir_ / "a.png").string() + "'");

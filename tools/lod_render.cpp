@@ -150,9 +150,10 @@ int runLodRender(const RenderOptions& o) {
     bar.finish();
     if (!o.quiet)
         std::fprintf(stderr,
-                     "fracvol: %d frame%s in %.2f s: set-up %.2f s (device, kernels' first build), frames %.2f s, "
+                     "fracvol: %d frame%s in %.2f s: set-up %.2f s (%sdevice, kernels' first build), frames %.2f s, "
                      "writing %.2f s; %llu bricks made, %llu read from the store\n",
-                     frames - first, frames - first == 1 ? "" : "s", since(t0), setup_seconds, render_seconds,
+                     frames - first, frames - first == 1 ? "" : "s", since(t0), setup_seconds,
+                     file ? "volume read, its levels filtered, " : "", render_seconds,
                      write_seconds, (unsigned long long)produced, (unsigned long long)from_store);
     return 0;
 }

@@ -174,7 +174,8 @@ std::function<int()> addRenderCommand(CLI::App& app) {
     // multi-resolution renders and zoom sequences (docs/lod.md)
     sub->add_flag("--lod", o->lod, "Render in levels (render.lod): bricks of every resolution made on demand as the "
                                    "view needs them, within --cache-mb; lattice.dims is then virtual (up to 2^30 "
-                                   "per axis)");
+                                   "per axis); with --volume, the file's levels are filtered from its voxels "
+                                   "(docs/lod.md)");
     sub->add_option("--frames", o->frames, "Frames of a sequence (with --camera-path or --zoom-to/--zoom); -o "
                                            "takes a printf pattern (frames/zoom_%04d.png), else _%04d goes before "
                                            "the extension");
