@@ -53,7 +53,7 @@ int main(int argc, char** argv) {
         }
         lod::LodRenderer renderer(*device, scene, options);
         std::printf("frame,seconds,made,from_store,bricks,reused_share,evictions,double,resident_seconds,make_s,store_s,"
-                    "cast_s,passes,resident_cast_s,resident_passes\n");
+                    "cast_s,passes,resident_cast_s,resident_passes,iterations\n");
         double total = 0, total_resident = 0, reuse_sum = 0;
         const int rendered = first_frames > 0 ? std::min(first_frames, frames) : frames;
         for (int f = 0; f < rendered; ++f) {
@@ -70,12 +70,12 @@ int main(int argc, char** argv) {
                                  (unsigned long long)(st2.produced + st2.from_store));
             }
             const double reuse = st.bricks_used ? double(st.bricks_reused) / double(st.bricks_used) : 1.0;
-            std::printf("%d,%.4f,%llu,%llu,%llu,%.4f,%llu,%llu,%.4f,%.4f,%.4f,%.4f,%llu,%.4f,%llu\n", f, st.seconds,
+            std::printf("%d,%.4f,%llu,%llu,%llu,%.4f,%llu,%llu,%.4f,%.4f,%.4f,%.4f,%llu,%.4f,%llu,%llu\n", f, st.seconds,
                         (unsigned long long)st.produced, (unsigned long long)st.from_store,
                         (unsigned long long)st.bricks_used, reuse, (unsigned long long)st.evictions,
                         (unsigned long long)st.double_bricks, again, st.produce_seconds, st.store_seconds,
                         st.render_seconds, (unsigned long long)st.passes, st2.render_seconds,
-                        (unsigned long long)st2.passes);
+                        (unsigned long long)st2.passes, (unsigned long long)st.iterations);
             std::fflush(stdout);
             total += st.seconds;
             total_resident += again;

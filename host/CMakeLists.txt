@@ -10,7 +10,8 @@ add_subdirectory(volume)
 add_subdirectory(scene)
 add_subdirectory(lod)
 
-add_library(fracvol_cl STATIC cl/cl_error.cpp cl/device.cpp cl/kernel_path.cpp cl/program.cpp cl/program_cache.cpp)
+add_library(fracvol_cl STATIC cl/cl_error.cpp cl/device.cpp cl/host_backed_buffer.cpp cl/kernel_path.cpp cl/program.cpp
+            cl/program_cache.cpp)
 target_include_directories(fracvol_cl PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(fracvol_cl PUBLIC OpenCL::OpenCL fracvol_kernels)
 target_compile_options(fracvol_cl PRIVATE ${FRACVOL_WARNINGS})

@@ -108,17 +108,18 @@ __kernel void fv_lod_apron_f64(__constant FvFractalParams* P, __global const dou
 }
 #endif
 
-// The slots of a batch from their apron blocks: one work-item per slot row (id 0), one per entry (id 1).
+// The slots of a batch from their apron blocks: one work-item per slot voxel (ids 0, 1: x, and y + e z; work-groups
+// of a row), one per entry (id 2).
 __kernel void fv_lod_bricks_from_apron(__global const float* apron_values, __global const uchar* apron_periods,
                                        __global const int* bounds, int shift, __global const int* slots, int count,
                                        __global float* pool_values, __global uint* pool_gradients,
                                        __global uchar* pool_periods) {
-    const int row = get_global_id(0), k = get_global_id(1);
+    const int lx = get_global_id(0), row = get_global_id(1), k = get_global_id(2);
     const int e = fv_slot_edge(shift);
-    if (row >= e * e || k >= count) return;
+    if (lx >= e || row >= e * e || k >= count) return;
     const size_t n = (size_t)fv_apron_voxels(shift);
-    fv_lod_fill_row(apron_values + k * n, apron_periods + k * n, bounds + FV_LOD_JOB_INTS * k, shift, slots[k],
-                    row % e, row / e, pool_values, pool_gradients, pool_periods);
+    fv_lod_fill_voxel(apron_values + k * n, apron_periods + k * n, bounds + FV_LOD_JOB_INTS * k, shift, slots[k], lx,
+                      row % e, row / e, pool_values, pool_gradients, pool_periods);
 }
 
 // The min/max of a batch's occupancy cells (4^3 per brick, id 0), one per entry (id 1): 2 floats

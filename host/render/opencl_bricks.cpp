@@ -1,7 +1,7 @@
 // Pools of brick slots on the device, bricks produced by id into them, copies between them.
 #include "host/render/opencl_state.h"
 
-#include <sys/mman.h>
+#include "host/cl/host_backed_buffer.h"
 
 namespace fracvol {
 
@@ -20,19 +20,9 @@ int OpenClBackend::createPool(const BrickLayout& layout, int slots) {
     pool.slots = slots;
     const std::size_t n = std::size_t(slots) * layout.slotVoxels();
     const bool in_host_memory = s_->info.type == "CPU";
-    // a buffer of `bytes`, in host memory of ours on a CPU device (page-aligned, as PoCL wants it
-    // to use the memory itself)
-    const auto buffer = [&](std::size_t bytes, std::shared_ptr<DevicePool::HostMemory>& host) {
-        if (!in_host_memory) return cl::Buffer(s_->context, CL_MEM_READ_WRITE, bytes);
-        // 2 MiB aligned and advised as huge pages: a pool is touched slot by slot as bricks arrive,
-        // and in a virtual machine each first touch of a 4 KiB page costs microseconds
-        constexpr std::size_t kPage = 2 << 20;
-        host = std::make_shared<DevicePool::HostMemory>();
-        const std::size_t rounded = (bytes + kPage - 1) / kPage * kPage;
-        host->p = std::aligned_alloc(kPage, rounded);
-        if (!host->p) throw RuntimeError("out of host memory for a brick pool (" + formatGiB(bytes) + ")");
-        madvise(host->p, rounded, MADV_HUGEPAGE);
-        return cl::Buffer(s_->context, CL_MEM_READ_WRITE | CL_MEM_USE_HOST_PTR, bytes, host->p);
+    // in host memory of ours on a CPU device, in huge pages (host/cl/host_backed_buffer.h)
+    const auto buffer = [&](std::size_t bytes, std::shared_ptr<cl_util::HostMemory>& host) {
+        return cl_util::hostBackedBuffer(s_->context, bytes, in_host_memory, host);
     };
     try {
         pool.values = buffer(n * sizeof(float), pool.host_values);

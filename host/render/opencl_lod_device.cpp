@@ -5,6 +5,7 @@
 
 #include "host/cl/cl_error.h"
 #include "host/cl/device.h"
+#include "host/cl/host_backed_buffer.h"
 #include "host/cl/launch.h"
 #include "host/cl/program_cache.h"
 #include "host/common/error.h"
@@ -64,9 +65,14 @@ public:
         slots_ = slots;
         const std::size_t n = std::size_t(slots) * shared::fv_slot_voxels(brick_shift);
         try {
-            values_ = cl::Buffer(context_, CL_MEM_READ_WRITE, n * sizeof(float));
-            gradients_ = cl::Buffer(context_, CL_MEM_READ_WRITE, n * sizeof(std::uint32_t));
-            periods_ = cl::Buffer(context_, CL_MEM_READ_WRITE, n + FV_BYTE_GATHER_PAD);
+            // nothing queued may still use the old pool's memory once it is freed below
+            queue_.finish();
+            values_ = gradients_ = periods_ = cl::Buffer();
+            // on a CPU device in huge pages of ours (host/cl/host_backed_buffer.h)
+            const bool cpu = buffersInHostMemory();
+            values_ = cl_util::hostBackedBuffer(context_, n * sizeof(float), cpu, host_values_);
+            gradients_ = cl_util::hostBackedBuffer(context_, n * sizeof(std::uint32_t), cpu, host_gradients_);
+            periods_ = cl_util::hostBackedBuffer(context_, n + FV_BYTE_GATHER_PAD, cpu, host_periods_);
             masks_ = cl::Buffer(context_, CL_MEM_READ_WRITE, 2 * std::size_t(slots) * sizeof(std::uint32_t));
             touched_ = cl::Buffer(context_, CL_MEM_READ_WRITE, std::size_t(slots));
             const cl_uint zero = 0;
@@ -126,9 +132,10 @@ public:
             };
             cl::Buffer params = input(&p, sizeof(p));
             cl::Buffer bounds_buf = input(bounds.data(), bounds.size() * sizeof(int));
-            cl::Buffer apron(context_, CL_MEM_READ_WRITE, count * n * sizeof(float));
-            cl::Buffer apron_periods(context_, CL_MEM_READ_WRITE, count * n);
-            cl::Buffer iter_buf(context_, CL_MEM_READ_WRITE, words * sizeof(cl_uint));
+            // the batch's scratch, kept between batches (fresh buffers cost page faults each time)
+            const cl::Buffer& apron = scratch(apron_, apron_bytes_, count * n * sizeof(float));
+            const cl::Buffer& apron_periods = scratch(apron_periods_, apron_periods_bytes_, count * n);
+            const cl::Buffer& iter_buf = scratch(iterations_, iterations_bytes_, words * sizeof(cl_uint));
             if (f64) {
                 cl::Buffer p64buf = input(p64.data(), p64.size() * sizeof(double));
                 cl::Buffer reals = input(reals64.data(), reals64.size() * sizeof(double));
@@ -166,9 +173,9 @@ public:
         }
         try {
             makeKernels();
-            cl::Buffer apron(context_, CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR, apron_values.size() * sizeof(float),
-                             const_cast<float*>(apron_values.data()));
-            cl::Buffer apron_periods(context_, CL_MEM_READ_WRITE, count * n);
+            const cl::Buffer& apron = scratch(apron_, apron_bytes_, apron_values.size() * sizeof(float));
+            queue_.enqueueWriteBuffer(apron, CL_FALSE, 0, apron_values.size() * sizeof(float), apron_values.data());
+            const cl::Buffer& apron_periods = scratch(apron_periods_, apron_periods_bytes_, count * n);
             const cl_uchar zero = 0;
             queue_.enqueueFillBuffer(apron_periods, zero, 0, count * n);
             cl::Buffer bounds_buf(context_, CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR, bounds.size() * sizeof(int),
@@ -191,7 +198,8 @@ public:
         cl::Buffer slots_buf(context_, CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR, slots.size() * sizeof(int),
                              const_cast<int*>(slots.data()));
         cl::Buffer minmax_buf(context_, CL_MEM_WRITE_ONLY, minmax.size() * sizeof(float));
-        cl_util::launch(queue_, fill_, cl::NDRange(std::size_t(e) * e, count), cl::NullRange, apron, apron_periods,
+        cl_util::launch(queue_, fill_, cl::NDRange(std::size_t(e), std::size_t(e) * e, count), cl::NDRange(std::size_t(e), 1, 1),
+                        apron, apron_periods,
                         bounds_buf, s, slots_buf, int(count), values_, gradients_, periods_);
         cl_util::launch(queue_, minmax_, cl::NDRange(64, count), cl::NullRange, values_, bounds_buf, s, slots_buf,
                         int(count), s - 2, minmax_buf);
@@ -199,6 +207,15 @@ public:
         for (std::size_t b = 0; b < count; ++b)
             std::copy(minmax.begin() + std::ptrdiff_t(128 * b), minmax.begin() + std::ptrdiff_t(128 * (b + 1)),
                       out.cell_minmax.begin() + std::ptrdiff_t(128 * batch[b]));
+    }
+
+    // `buffer`, at least `bytes` long (grown, never shrunk).
+    const cl::Buffer& scratch(cl::Buffer& buffer, std::size_t& size, std::size_t bytes) {
+        if (bytes > size || !buffer()) {
+            buffer = cl::Buffer(context_, CL_MEM_READ_WRITE, std::max<std::size_t>(bytes, 1));
+            size = bytes;
+        }
+        return buffer;
     }
 
     void makeKernels() {
@@ -370,6 +387,10 @@ private:
     bool fp64_ = false;
     bool made_ = false, render_made_ = false;
     cl::Kernel apron32_, apron64_, fill_, minmax_, render_, clear_, scatter_;
+    cl::Buffer apron_, apron_periods_, iterations_;  // production scratch (scratch())
+    std::size_t apron_bytes_ = 0, apron_periods_bytes_ = 0, iterations_bytes_ = 0;
+    // the memory under the pool on a CPU device: declared first, so that it outlives the buffers
+    std::shared_ptr<cl_util::HostMemory> host_values_, host_gradients_, host_periods_;
     cl::Buffer values_, gradients_, periods_, masks_, touched_;
     cl::Buffer params_, lut_, palette_, levels_, table_, requested_, misses_, miss_count_, status_;
     cl::Buffer out_rgba_, out_counts_;

@@ -10,6 +10,7 @@
 #include <optional>
 
 #include "host/cl/cl_error.h"
+#include "host/cl/host_backed_buffer.h"
 #include "host/cl/kernel_path.h"
 #include "host/cl/launch.h"
 #include "host/cl/program_cache.h"
@@ -57,11 +58,7 @@ struct DevicePool {
     // readBrickInto copies a slot straight out of it, without a command that would wait for the
     // device's worker threads to finish the tile they render; empty on other devices. Declared
     // before the buffers so that it is freed after them (releasePool also drains the queues).
-    struct HostMemory {
-        void* p = nullptr;
-        ~HostMemory() { std::free(p); }
-    };
-    std::shared_ptr<HostMemory> host_values, host_gradients, host_periods, host_flags;
+    std::shared_ptr<cl_util::HostMemory> host_values, host_gradients, host_periods, host_flags;
     cl::Buffer values, gradients, periods, slot_periodic;
 };
 

@@ -29,12 +29,14 @@ FV_INLINE int fv_apron_voxels(int shift) {
 FV_INLINE int fv_apron_voxel(int o, int j, int n) { return clamp(o - 1 + j, 0, n - 1); }
 
 // One axis of a slot voxel's central difference: apron indices of the voxel,
-// its low and high neighbour, and the divisor, as fv_axis_difference.
+// its low and high neighbour, and 1 / the divisor, as fv_axis_difference (the
+// divisor is 1 or 2, so multiplying by 1 or 0.5 gives the quotient's bits, and
+// costs far less than a division per axis and voxel).
 typedef struct {
     int at;
     int lo;
     int hi;
-    float h;
+    float inv_h;
 } FvApronAxis;
 
 FV_INLINE FvApronAxis fv_apron_axis(int o, int l, int n) {
@@ -43,7 +45,7 @@ FV_INLINE FvApronAxis fv_apron_axis(int o, int l, int n) {
     a.at = v - o + 1;
     a.lo = v > 0 ? a.at - 1 : a.at;
     a.hi = v < n - 1 ? a.at + 1 : a.at;
-    a.h = (float)((v < n - 1 ? 1 : 0) + (v > 0 ? 1 : 0));
+    a.inv_h = (v < n - 1 && v > 0) ? 0.5f : 1.0f;
     return a;
 }
 
@@ -68,9 +70,9 @@ FV_INLINE void fv_brick_fill_row_from_apron(FV_GLOBAL const float* apron_values,
     for (int lx = 0; lx < e; ++lx) {
         const FvApronAxis ax = fv_apron_axis(x0, lx, nx);
         float4 g;
-        g.x = (apron_values[row + ax.hi] - apron_values[row + ax.lo]) / ax.h;
-        g.y = (apron_values[row_yhi + ax.at] - apron_values[row_ylo + ax.at]) / ay.h;
-        g.z = (apron_values[row_zhi + ax.at] - apron_values[row_zlo + ax.at]) / az.h;
+        g.x = (apron_values[row + ax.hi] - apron_values[row + ax.lo]) * ax.inv_h;
+        g.y = (apron_values[row_yhi + ax.at] - apron_values[row_ylo + ax.at]) * ay.inv_h;
+        g.z = (apron_values[row_zhi + ax.at] - apron_values[row_zlo + ax.at]) * az.inv_h;
         g.w = 0.0f;
         const uchar period = apron_periods[row + ax.at];
         pool_values[dst + lx] = apron_values[row + ax.at];

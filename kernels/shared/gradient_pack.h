@@ -18,18 +18,21 @@ FV_NAMESPACE_BEGIN
 // component become 0; beyond 2^7 they saturate.
 #define FV_GRADIENT_ZERO (256u | (256u << 9) | (256u << 18))
 
-FV_INLINE uint fv_pack_gradient_axis(float g, int e) {
-    const int q = clamp((int)rint(ldexp(g, 8 - e)), -255, 255);
+// scale = 2^(8 - e): g * scale is ldexp(g, 8 - e) exactly (a power of two, |g| < 2^e)
+FV_INLINE uint fv_pack_gradient_axis(float g, float scale) {
+    const int q = clamp((int)rint(g * scale), -255, 255);
     return (uint)(q + 256);
 }
 
 FV_INLINE uint fv_pack_gradient(float4 g) {
     const float m = fmax(fmax(fabs(g.x), fabs(g.y)), fabs(g.z));
     if (isnan(g.x) || isnan(g.y) || isnan(g.z) || isinf(m) || !(m >= 5.9604645e-8f)) return FV_GRADIENT_ZERO;
-    // m (1 + 2^-9) < 2^e, so no mantissa rounds up to 256
-    const int e = min(ilogb(m * 1.001953125f) + 1, 7);
-    return fv_pack_gradient_axis(g.x, e) | (fv_pack_gradient_axis(g.y, e) << 9) |
-           (fv_pack_gradient_axis(g.z, e) << 18) | ((uint)(e + 24) << 27);
+    // m (1 + 2^-9) < 2^e, so no mantissa rounds up to 256; the exponent is read from the bits of
+    // the normal float m (1 + 2^-9) (ilogb's value, without the library call per voxel)
+    const int e = min(((fv_as_int(m * 1.001953125f) >> 23) & 255) - 127 + 1, 7);
+    const float scale = fv_as_float((127 + 8 - e) << 23);
+    return fv_pack_gradient_axis(g.x, scale) | (fv_pack_gradient_axis(g.y, scale) << 9) |
+           (fv_pack_gradient_axis(g.z, scale) << 18) | ((uint)(e + 24) << 27);
 }
 
 // Decoding, lane-wise (a single word in the twin), for the packet ray

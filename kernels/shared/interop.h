@@ -245,6 +245,7 @@ FV_INLINE int fv_hmax_lanes(int8 v) { return fv_hmax8(v); }
 #endif
 #define fv_lanes_rsqrt(x) native_rsqrt(x)
 #define fv_as_float(x) as_float(x)
+#define fv_as_int(x) as_int(x)
 #define FV_INT_MAX INT_MAX
 #define make_float4(x, y, z, w) ((float4)((x), (y), (z), (w)))
 // Per-sample transcendental functions of the ray caster: the native_ forms,
@@ -390,6 +391,7 @@ inline int fv_hmin_lanes(int v) { return v; }
 inline int fv_hmax_lanes(int v) { return v; }
 inline float fv_lanes_rsqrt(float x) { return 1.0f / std::sqrt(x); }
 inline float fv_as_float(int x) { return std::bit_cast<float>(x); }
+inline int fv_as_int(float x) { return std::bit_cast<int>(x); }
 #define FV_INT_MAX (std::numeric_limits<int>::max())
 // The same flags from the twin's host threads: relaxed atomics, so the
 // concurrent stores are defined behaviour.

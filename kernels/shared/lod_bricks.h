@@ -22,33 +22,44 @@ FV_INLINE FvApronAxis fv_lod_apron_axis(int l, int lo, int hi) {
     a.at = min(l + 1, hi);  // slot voxels past the lattice repeat its last one
     a.lo = a.at > lo ? a.at - 1 : a.at;
     a.hi = a.at < hi ? a.at + 1 : a.at;
-    a.h = (float)((a.at < hi ? 1 : 0) + (a.at > lo ? 1 : 0));
+    a.inv_h = (a.at < hi && a.at > lo) ? 0.5f : 1.0f;
     return a;
 }
 
-// Row (ly, lz) of `slot` from the brick's apron block, as fv_brick_fill_row_from_apron.
-FV_INLINE void fv_lod_fill_row(FV_GLOBAL const float* apron_values, FV_GLOBAL const uchar* apron_periods,
-                               FV_GLOBAL const int* bounds, int shift, int slot, int ly, int lz,
-                               FV_GLOBAL float* pool_values, FV_GLOBAL uint* pool_gradients,
-                               FV_GLOBAL uchar* pool_periods) {
+// Voxel (lx, ly, lz) of `slot` from the brick's apron block, as fv_brick_fill_row_from_apron: the
+// value, the packed central difference, the period. One voxel a work-item, x fastest, so that
+// neighbouring work-items read neighbouring apron voxels (PoCL vectorises across them).
+FV_INLINE void fv_lod_fill_voxel(FV_GLOBAL const float* apron_values, FV_GLOBAL const uchar* apron_periods,
+                                 FV_GLOBAL const int* bounds, int shift, int slot, int lx, int ly, int lz,
+                                 FV_GLOBAL float* pool_values, FV_GLOBAL uint* pool_gradients,
+                                 FV_GLOBAL uchar* pool_periods) {
     const int e = fv_slot_edge(shift), E = fv_apron_edge(shift);
+    const FvApronAxis ax = fv_lod_apron_axis(lx, bounds[0], bounds[3]);
     const FvApronAxis ay = fv_lod_apron_axis(ly, bounds[1], bounds[4]);
     const FvApronAxis az = fv_lod_apron_axis(lz, bounds[2], bounds[5]);
     const int row = E * (ay.at + E * az.at);
     const int row_ylo = E * (ay.lo + E * az.at), row_yhi = E * (ay.hi + E * az.at);
     const int row_zlo = E * (ay.at + E * az.lo), row_zhi = E * (ay.at + E * az.hi);
-    const int dst = slot * e * e * e + e * (ly + e * lz);
-    for (int lx = 0; lx < e; ++lx) {
-        const FvApronAxis ax = fv_lod_apron_axis(lx, bounds[0], bounds[3]);
-        float4 g;
-        g.x = (apron_values[row + ax.hi] - apron_values[row + ax.lo]) / ax.h;
-        g.y = (apron_values[row_yhi + ax.at] - apron_values[row_ylo + ax.at]) / ay.h;
-        g.z = (apron_values[row_zhi + ax.at] - apron_values[row_zlo + ax.at]) / az.h;
-        g.w = 0.0f;
-        pool_values[dst + lx] = apron_values[row + ax.at];
-        pool_gradients[dst + lx] = fv_pack_gradient(g);
-        pool_periods[dst + lx] = apron_periods[row + ax.at];
-    }
+    const int dst = slot * e * e * e + lx + e * (ly + e * lz);
+    float4 g;
+    g.x = (apron_values[row + ax.hi] - apron_values[row + ax.lo]) * ax.inv_h;
+    g.y = (apron_values[row_yhi + ax.at] - apron_values[row_ylo + ax.at]) * ay.inv_h;
+    g.z = (apron_values[row_zhi + ax.at] - apron_values[row_zlo + ax.at]) * az.inv_h;
+    g.w = 0.0f;
+    pool_values[dst] = apron_values[row + ax.at];
+    pool_gradients[dst] = fv_pack_gradient(g);
+    pool_periods[dst] = apron_periods[row + ax.at];
+}
+
+// Row (ly, lz) of `slot` (the twin's loop over fv_lod_fill_voxel).
+FV_INLINE void fv_lod_fill_row(FV_GLOBAL const float* apron_values, FV_GLOBAL const uchar* apron_periods,
+                               FV_GLOBAL const int* bounds, int shift, int slot, int ly, int lz,
+                               FV_GLOBAL float* pool_values, FV_GLOBAL uint* pool_gradients,
+                               FV_GLOBAL uchar* pool_periods) {
+    const int e = fv_slot_edge(shift);
+    for (int lx = 0; lx < e; ++lx)
+        fv_lod_fill_voxel(apron_values, apron_periods, bounds, shift, slot, lx, ly, lz, pool_values, pool_gradients,
+                          pool_periods);
 }
 
 // min and max of occupancy cell (cx, cy, cz) of 1 << cell_shift voxels of `slot`, over the voxels
