@@ -214,6 +214,35 @@ TEST(LodRenderTest, ImageIsTheSameForEveryBudgetTileAndOrder) {
         }
 }
 
+TEST(LodRenderTest, TheHostCacheServesEvictedBricksWithTheSameImage) {
+    auto device = openclDevice();
+    const Scene s = smallScene(64, 257);
+    LodFrameStats all;
+    const Image reference = renderWith(*device, s, 256 << 20, &all);
+    // a pool of a third of the frame's bricks: tiles evict bricks that later tiles and frames need
+    const std::uint64_t pool = all.bricks_used / 3 * slotBytes(s);
+    LodOptions o;
+    o.cache_bytes = pool;
+    o.tile = 8;
+    o.host_bytes = pool + kScratchBytes + (64 << 20);  // room for the page table and every brick on the host
+    LodRenderer cached(*device, s, o);
+    LodFrameStats first, second;
+    EXPECT_TRUE(sameBytes(cached.render(s.camera, &first), reference));
+    EXPECT_TRUE(sameBytes(cached.render(s.camera, &second), reference));
+    EXPECT_GT(first.evictions, 0u);
+    EXPECT_GT(second.from_host, second.bricks_used / 2) << "the second frame copies back what the first evicted";
+    EXPECT_LT(second.produced, first.produced / 4);
+    EXPECT_LE(cached.hostCache().bytes(), cached.hostCache().capacity());
+    // with room on the host for a few bricks only, the same frames make most of them again
+    o.host_bytes = pool + kScratchBytes + (1 << 20);
+    LodRenderer uncached(*device, s, o);
+    LodFrameStats again;
+    (void)uncached.render(s.camera);
+    EXPECT_TRUE(sameBytes(uncached.render(s.camera, &again), reference));
+    EXPECT_LT(again.from_host * 4, second.from_host);
+    EXPECT_GT(again.produced, second.produced);
+}
+
 TEST(LodRenderTest, SkippingEmptyCellsDoesNotChangeTheImage) {
     auto device = openclDevice();
     Scene s = smallScene(64, 257);

@@ -136,13 +136,14 @@ int runLodRender(const RenderOptions& o) {
             bar.finish();
             const double reuse = st.bricks_used ? 100.0 * double(st.bricks_reused) / double(st.bricks_used) : 100.0;
             std::fprintf(stderr,
-                         "fracvol: frame %d/%d %s: %llu bricks (%llu made%s, %llu from store, %llu resident: %.0f %% "
-                         "reused), %llu proved empty, %llu evicted, %llu passes, %.3f s (make %.3f, store %.3f, "
-                         "cast %.3f)\n",
+                         "fracvol: frame %d/%d %s: %llu bricks (%llu made%s, %llu from store, %llu from host cache, "
+                         "%llu resident: %.0f %% reused), %llu proved empty, %llu evicted, %llu passes, %.3f s (make "
+                         "%.3f, store and host cache %.3f, cast %.3f)\n",
                          i + 1, frames, pattern.pathOf(i).c_str(), (unsigned long long)st.bricks_used,
                          (unsigned long long)st.produced,
                          st.double_bricks ? (", " + std::to_string(st.double_bricks) + " in double").c_str() : "",
-                         (unsigned long long)st.from_store, (unsigned long long)st.bricks_reused, reuse,
+                         (unsigned long long)st.from_store, (unsigned long long)st.from_host,
+                         (unsigned long long)st.bricks_reused, reuse,
                          (unsigned long long)st.proved_empty, (unsigned long long)st.evictions, (unsigned long long)st.passes, st.seconds,
                          st.produce_seconds, st.store_seconds, st.render_seconds);
         }

@@ -12,7 +12,8 @@ target_link_libraries(fracvol_sequence PUBLIC fracvol_common fracvol_scene nlohm
 target_compile_options(fracvol_sequence PRIVATE ${FRACVOL_WARNINGS})
 
 # The multi-resolution renderer: levels, per-frame windows, the brick cache, the tile passes.
-add_library(fracvol_lod STATIC brick_cache.cpp empty_bricks.cpp file_levels.cpp fractal_lod_source.cpp lod_frame.cpp
+add_library(fracvol_lod STATIC brick_cache.cpp empty_bricks.cpp file_levels.cpp fractal_lod_source.cpp host_brick_cache.cpp
+            lod_frame.cpp
             lod_renderer.cpp)
 target_include_directories(fracvol_lod PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(fracvol_lod PUBLIC fracvol_render fracvol_volume fracvol_brick_store fracvol_sequence)

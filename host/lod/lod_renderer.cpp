@@ -90,6 +90,8 @@ LodRenderer::LodRenderer(LodDevice& device, const Scene& scene, const LodOptions
     }
     device_.createPool(pyramid_.shift, cache_.slots());
     device_.prepare();
+    slot_masks_.assign(std::size_t(cache_.slots()), {0u, 0u});
+    host_cache_ = HostBrickCache(payloadBytes());  // the pool's brick size is set now
 }
 
 bool LodRenderer::provedEmpty(const BrickKey& key) {
@@ -117,8 +119,26 @@ void LodRenderer::obtain(const std::vector<BrickKey>& keys, const std::vector<in
         mask_slots.push_back(slot);
         masks.push_back(w[0]);
         masks.push_back(w[1]);
+        slot_masks_[std::size_t(slot)] = {w[0], w[1]};
+    };
+    auto setMasks = [&](int slot, const std::uint8_t* words) {
+        std::uint32_t w[2];
+        std::memcpy(w, words, sizeof(w));
+        mask_slots.push_back(slot);
+        masks.push_back(w[0]);
+        masks.push_back(w[1]);
+        slot_masks_[std::size_t(slot)] = {w[0], w[1]};
     };
     for (std::size_t i = 0; i < keys.size(); ++i) {
+        // the host copy of a brick evicted earlier: its slot bytes, then its masks
+        if (std::optional<std::vector<std::uint8_t>> bytes = host_cache_.take(keys[i])) {
+            const auto t0 = Clock::now();
+            device_.writeSlot(slots[i], bytes->data());
+            setMasks(slots[i], bytes->data() + slot_bytes);
+            st.store_seconds += since(t0);
+            ++st.from_host;
+            continue;
+        }
         if (options_.store) {
             const auto t0 = Clock::now();
             std::optional<std::vector<std::uint8_t>> bytes = options_.store->read(keys[i], payload);
@@ -261,6 +281,15 @@ void LodRenderer::renderTileFully(const LodFrame& frame, int x0, int y0, int w, 
             const BrickCache::Placement p = cache_.insert(key);
             if (p.evicted) {
                 ++st.evictions;
+                if (host_cache_.enabled()) {
+                    // kept on the host before the slot is made over
+                    const auto t0 = Clock::now();
+                    std::vector<std::uint8_t> bytes(payloadBytes());
+                    device_.readSlot(p.slot, bytes.data());
+                    std::memcpy(bytes.data() + device_.slotBytes(), slot_masks_[std::size_t(p.slot)].data(), 8);
+                    host_cache_.put(*p.evicted, std::move(bytes));
+                    st.store_seconds += since(t0);
+                }
                 if (const auto e = frame.entryOf(*p.evicted)) {
                     table_[*e] = -1;
                     dirty_.push_back(int(*e));
@@ -292,6 +321,8 @@ Image LodRenderer::render(const CameraSettings& camera, LodFrameStats* stats,
                          formatMiB(options_.host_bytes) + ": raise --host-cache-mb to at least " +
                          std::to_string(((pool_on_host + kScratchBytes + table_bytes) >> 20) + 1) +
                          " or lower the image size");
+    // what the budget leaves is the host cache's
+    host_cache_.setCapacity(options_.host_bytes - (pool_on_host + kScratchBytes + table_bytes));
     LodFrameStats st;
     device_.beginFrame(frame.params, lut_, palette_, frame.levels, frame.table_entries);
     table_.assign(std::max<std::size_t>(1, frame.table_entries), -1);

@@ -22,6 +22,7 @@
 #include "host/lod/brick_store.h"
 #include "host/lod/file_levels.h"
 #include "host/lod/fractal_lod_source.h"
+#include "host/lod/host_brick_cache.h"
 #include "host/lod/lod_frame.h"
 #include "host/lod/pyramid.h"
 #include "host/render/lod_device.h"
@@ -51,6 +52,7 @@ struct LodFrameStats {
     std::uint64_t bricks_reused = 0;    // of those, resident when the frame began
     std::uint64_t produced = 0;         // made by the kernels
     std::uint64_t from_store = 0;       // read from the store
+    std::uint64_t from_host = 0;        // copied back from the host cache of evicted bricks
     std::uint64_t evictions = 0;
     std::uint64_t passes = 0;           // tile passes
     std::uint64_t samples = 0, skipped = 0;
@@ -84,6 +86,7 @@ public:
     }
     // The file's levels, filtered when the renderer was made (null for the fractal).
     const FileLevels* fileLevels() const { return file_levels_.get(); }
+    const HostBrickCache& hostCache() const { return host_cache_; }
 
 private:
     bool provedEmpty(const BrickKey& key);
@@ -103,6 +106,8 @@ private:
     std::unique_ptr<LodSource> source_;
     // bricks proved empty, kept so that later frames need not prove them again (at most kEmptyMemo)
     std::unordered_set<BrickKey, BrickKeyHash> empty_memo_;
+    HostBrickCache host_cache_;
+    std::vector<std::array<std::uint32_t, 2>> slot_masks_;  // each slot's occupancy masks, as set on the device
     std::vector<int> table_;  // the frame's page table, host copy
     std::vector<int> dirty_;  // entries changed since the last upload
     bool whole_table_dirty_ = true;
