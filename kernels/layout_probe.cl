@@ -32,4 +32,8 @@ __kernel void fv_layout_probe(__global uint* out) {
     out[i++] = FV_OFF(FvLodLevel, offset);
     out[i++] = FV_OFF(FvLodLevel, hi_z);
     out[i++] = FV_OFF(FvLodLevel, inv_scale);
+    out[i++] = (uint)sizeof(FvLodResume);
+    out[i++] = FV_OFF(FvLodResume, level);
+    out[i++] = FV_OFF(FvLodResume, k);
+    out[i++] = FV_OFF(FvLodResume, skipped);
 }

@@ -19,10 +19,10 @@ __kernel void fv_lod_render(__constant FvRenderParams* P, __constant FvLodParams
                             __global const uint* pool_gradients, __global const uchar* pool_periods,
                             __global const uint* cell_masks, __global uint* requested, __global int* misses,
                             __global uint* miss_count, __global uchar* touched, __global uint* status,
-                            __global const uint* pixels, int pixel_count, __global float4* out_rgba,
-                            __global uint* out_counts) {
+                            __global const uint* pixels, int pixel_count, __global FvLodResume* resume,
+                            int resume_in, __global float4* out_rgba, __global uint* out_counts) {
     // a rectangle (pixel_count 0: work-item (x, y) of the tile), or a list of pixels, x | y << 16
-    // (the unfinished pixels of a tile's later passes, id 0 the entry)
+    // (the unfinished pixels of a tile's later passes, id 0 the entry, each with its resume state)
     int px, py, i;
     if (pixel_count > 0) {
         i = get_global_id(0);
@@ -48,7 +48,19 @@ __kernel void fv_lod_render(__constant FvRenderParams* P, __constant FvLodParams
     V.miss_count = miss_count;
     V.touched = touched;
     V.status = status;
-    const FvLodPixel pix = fv_lod_march(P, Q, lut, palette, &V, px, py);
+    // resume_in: pixel i goes on from resume[i]; the state at its first miss is written back
+    FvLodResume state;
+    if (resume_in) {
+        state = resume[i];
+    } else {
+        state.rgba = (float4)(0.0f);
+        state.level = -1;
+        state.k = 0;
+        state.samples = 0u;
+        state.skipped = 0u;
+    }
+    const FvLodPixel pix = fv_lod_march(P, Q, lut, palette, &V, px, py, &state);
+    resume[i] = state;
     out_rgba[i] = pix.rgba;
     out_counts[3 * i + 0] = pix.samples;
     out_counts[3 * i + 1] = pix.skipped;

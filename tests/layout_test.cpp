@@ -38,6 +38,10 @@ TEST(LayoutTest, SharedStructsHaveTheSameLayoutOnHostAndDevice) {
         offsetof(shared::FvLodLevel, offset),
         offsetof(shared::FvLodLevel, hi_z),
         offsetof(shared::FvLodLevel, inv_scale),
+        sizeof(shared::FvLodResume),
+        offsetof(shared::FvLodResume, level),
+        offsetof(shared::FvLodResume, k),
+        offsetof(shared::FvLodResume, skipped),
     };
     for (std::size_t i = 0; i < host.size(); ++i) EXPECT_EQ(d[i], host[i]) << "probe entry " << i;
 }

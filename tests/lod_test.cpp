@@ -190,28 +190,49 @@ TEST(LodRenderTest, ImageIsTheSameForEveryBudgetTileAndOrder) {
         const Image img = renderWith(*device, s, slots * slotBytes(s), &st, nullptr, tile);
         EXPECT_TRUE(sameBytes(img, reference)) << slots << " slots, tiles of " << tile;
     }
-    std::uint64_t slots = all.bricks_used, smallest = slots;
-    while (slots >= 2) {
-        slots = slots * 3 / 4;
-        try {
-            LodFrameStats st;
-            const Image img = renderWith(*device, s, slots * slotBytes(s), &st, nullptr, 8);
-            EXPECT_TRUE(sameBytes(img, reference)) << slots << " slots";
-            EXPECT_GT(st.evictions, 0u) << slots << " slots";
-            smallest = slots;
-        } catch (const InputError& e) {
-            EXPECT_NE(std::string(e.what()).find("--cache-mb"), std::string::npos) << e.what();
-            EXPECT_NE(std::string(e.what()).find("needs at least"), std::string::npos) << e.what();
-            break;
+    // budgets shrunk until refused, for tiles of 8 and 5 and probing depths (so other orders of
+    // arrival): the same bytes at every budget that renders, down to about one tile's bricks (the
+    // least budget that renders depends on the order of arrival, so each combination finds its own)
+    for (const auto& [tile, probe] : {std::pair<int, int>{8, 4}, {8, 1}, {8, 64}, {5, 3}}) {
+        std::uint64_t slots = all.bricks_used, smallest = slots;
+        while (slots >= 2) {
+            slots = slots * 3 / 4;
+            try {
+                LodFrameStats st;
+                const Image img = renderWith(*device, s, slots * slotBytes(s), &st, nullptr, tile, probe);
+                EXPECT_TRUE(sameBytes(img, reference)) << slots << " slots, tile " << tile << " probe " << probe;
+                EXPECT_GT(st.evictions, 0u) << slots << " slots";
+                smallest = slots;
+            } catch (const InputError& e) {
+                EXPECT_NE(std::string(e.what()).find("--cache-mb"), std::string::npos) << e.what();
+                EXPECT_NE(std::string(e.what()).find("needs at least"), std::string::npos) << e.what();
+                break;
+            }
         }
+        EXPECT_LT(smallest, all.bricks_used / 4) << "tile " << tile << " probe " << probe
+                                                 << ": the minimum is one tile's bricks, not the frame's";
     }
-    EXPECT_LT(smallest, all.bricks_used / 4) << "the minimum is one tile's bricks, not the frame's";
-    // at the minimum: other tiles and probing depths, so other orders of arrival
-    for (int tile : {5, 8})
-        for (int probe : {1, 3, 64}) {
-            const Image img = renderWith(*device, s, smallest * slotBytes(s), nullptr, nullptr, tile, probe);
-            EXPECT_TRUE(sameBytes(img, reference)) << "tile " << tile << " probe " << probe;
-        }
+}
+
+TEST(LodRenderTest, ResumedRaysGiveTheBitsOfUninterruptedOnes) {
+    // made on demand, the rays stop at each miss and go on from there in a later pass; with every
+    // brick resident (the same frame again) each ray is cast once from the eye: the same bytes
+    auto device = openclDevice();
+    const Scene s = smallScene(64, 257);
+    for (const bool whole_frame : {true, false}) {
+        LodOptions o;
+        o.cache_bytes = 256 << 20;
+        o.whole_frame_first = whole_frame;
+        LodRenderer r(*device, s, o);
+        LodFrameStats made, resident;
+        const Image a = r.render(s.camera, &made);
+        const Image b = r.render(s.camera, &resident);
+        EXPECT_GT(made.passes, whole_frame ? 2u : 2u * 4u) << "rays stopped and went on";
+        EXPECT_EQ(resident.produced, 0u);
+        EXPECT_EQ(resident.passes, whole_frame ? 1u : 4u) << "one pass a tile (4 tiles of 32)";
+        EXPECT_EQ(made.samples, resident.samples);
+        EXPECT_TRUE(sameBytes(a, b)) << (whole_frame ? "whole frame" : "tiles");
+    }
 }
 
 TEST(LodRenderTest, TheHostCacheServesEvictedBricksWithTheSameImage) {

@@ -184,10 +184,12 @@ void LodRenderer::obtain(const std::vector<BrickKey>& keys, const std::vector<in
     device_.setCellMasks(mask_slots, masks);
 }
 
-void LodRenderer::renderTileFully(const LodFrame& frame, int x0, int y0, int w, int h, Image& image,
-                                  std::unordered_set<BrickKey, BrickKeyHash>& used, LodFrameStats& st) {
+bool LodRenderer::renderTileFully(const LodFrame& frame, int x0, int y0, int w, int h, Image& image,
+                                  std::unordered_set<BrickKey, BrickKeyHash>& used, LodFrameStats& st,
+                                  bool give_up_when_full) {
     // the first pass takes the tile, later ones only its unfinished pixels (x | y << 16)
     std::vector<std::uint32_t> unfinished;
+    std::vector<FvLodResume> states;  // each unfinished pixel's ray where it first missed
     bool exact = false;  // passes stop at a ray's first miss
     cache_.unpinAll();
     while (true) {
@@ -207,7 +209,7 @@ void LodRenderer::renderTileFully(const LodFrame& frame, int x0, int y0, int w, 
             dirty_.clear();
         }
         const bool first = unfinished.empty();
-        const LodTilePass pass = device_.renderTile(q, unfinished);
+        const LodTilePass pass = device_.renderTile(q, unfinished, states);
         ++st.passes;
         st.render_seconds += pass.seconds;
         if (pass.status & FV_STATUS_LOD_OUTSIDE_WINDOW)
@@ -215,6 +217,7 @@ void LodRenderer::renderTileFully(const LodFrame& frame, int x0, int y0, int w, 
                                "(a bug: please report the scene)");
         // final pixels into the image, the others into the next pass's list
         std::vector<std::uint32_t> still;
+        std::vector<FvLodResume> still_states;
         const std::size_t n = first ? std::size_t(w) * h : unfinished.size();
         for (std::size_t i = 0; i < n; ++i) {
             const std::uint32_t xy = first ? std::uint32_t(x0 + int(i % std::size_t(w))) |
@@ -222,6 +225,7 @@ void LodRenderer::renderTileFully(const LodFrame& frame, int x0, int y0, int w, 
                                            : unfinished[i];
             if (pass.counts[3 * i + 2] != 0) {
                 still.push_back(xy);
+                still_states.push_back(pass.resume[i]);
                 continue;
             }
             const std::size_t o = std::size_t(xy & 0xffffu) + std::size_t(image.width) * std::size_t(xy >> 16);
@@ -241,8 +245,9 @@ void LodRenderer::renderTileFully(const LodFrame& frame, int x0, int y0, int w, 
             cache_.pin(int(s));
             if (const auto key = cache_.keyIn(int(s))) used.insert(*key);
         }
-        if (still.empty()) return;  // every pixel final
+        if (still.empty()) return true;  // every pixel final
         unfinished = std::move(still);
+        states = std::move(still_states);
         if (pass.misses.empty())  // unfinished pixels always list what they missed
             throw RuntimeError("multi-resolution render: pixels unfinished without a brick missing (a bug: please "
                                "report the scene)");
@@ -258,6 +263,7 @@ void LodRenderer::renderTileFully(const LodFrame& frame, int x0, int y0, int w, 
                 cache_.unpinAll();
                 continue;
             }
+            if (give_up_when_full) return false;
             const std::uint64_t need = std::uint64_t(cache_.pinned()) + need_slots;
             throw InputError("--cache-mb: the tile at pixel (" + std::to_string(x0) + ", " + std::to_string(y0) +
                              ") needs at least " + std::to_string(need) + " bricks at once, " +
@@ -341,15 +347,22 @@ Image LodRenderer::render(const CameraSettings& camera, LodFrameStats* stats,
     image.height = scene.render.height;
     image.rgba.assign(4 * std::size_t(image.width) * image.height, 0.0f);
     image.depth.assign(std::size_t(image.width) * image.height, INFINITY);
-    const int T = std::max(1, options_.tile);
-    const int tiles_x = (image.width + T - 1) / T, tiles_y = (image.height + T - 1) / T;
-    for (int ty = 0; ty < tiles_y; ++ty)
-        for (int tx = 0; tx < tiles_x; ++tx) {
-            const int x0 = tx * T, y0 = ty * T;
-            renderTileFully(frame, x0, y0, std::min(T, image.width - x0), std::min(T, image.height - y0), image, used,
-                            st);
-            if (progress) progress(double(ty * tiles_x + tx + 1) / double(tiles_x * tiles_y));
-        }
+    // the whole frame as one tile first: a handful of passes instead of a few per tile, and the
+    // misses of all tiles made in one go; when its bricks do not fit the pool at once, tile by
+    // tile (the pixels already final are cast again to the same bytes)
+    if (!(options_.whole_frame_first && renderTileFully(frame, 0, 0, image.width, image.height, image, used, st, true))) {
+        const int T = std::max(1, options_.tile);
+        const int tiles_x = (image.width + T - 1) / T, tiles_y = (image.height + T - 1) / T;
+        for (int ty = 0; ty < tiles_y; ++ty)
+            for (int tx = 0; tx < tiles_x; ++tx) {
+                const int x0 = tx * T, y0 = ty * T;
+                renderTileFully(frame, x0, y0, std::min(T, image.width - x0), std::min(T, image.height - y0), image,
+                                used, st, false);
+                if (progress) progress(double(ty * tiles_x + tx + 1) / double(tiles_x * tiles_y));
+            }
+    } else if (progress) {
+        progress(1.0);
+    }
     cache_.unpinAll();
     st.bricks_used = used.size();
     for (const BrickKey& k : used)

@@ -3,13 +3,14 @@
 // level, made on demand when a tile's rays miss them, kept in a device pool of a fixed budget
 // (least recently used replaced) and, with a store, on disk for later frames and runs.
 //
-// Per tile: render; pixels whose rays met only resident bricks are final; the bricks the others
-// missed are read from the store or made, pinned with the bricks the tile's rays touched, and
-// the unfinished pixels are rendered again, until none is left. A first pass lets each ray go on
-// past a few missing bricks (treating them as empty) to request those behind it too; when the
-// requests would not fit the pool, passes stop at the first miss, so that only bricks the final
-// image samples are pinned. The image is therefore the same for every budget that holds one
-// tile's bricks, and for every order bricks arrive in; below that, an InputError names the budget.
+// The whole frame as one tile first, tile by tile when its bricks do not fit the pool. Per tile:
+// render; pixels whose rays met only resident bricks are final; the bricks the others missed are
+// copied back from the host cache, read from the store or made, pinned with the bricks the
+// tile's rays touched, and the unfinished pixels' rays go on from where they stopped, until none
+// is left. When the requests would not fit the pool, pins are reset each pass to what it sampled,
+// so that only bricks the final image samples are kept. The image is therefore the same for every
+// budget that holds one tile's bricks, and for every order bricks arrive in; below that, an
+// InputError names the budget.
 #include <cstdint>
 #include <functional>
 #include <memory>
@@ -35,10 +36,13 @@ struct LodOptions {
     // whose buffers are host memory (a CPU), the pool; 0: cache_bytes + kDefaultHostExtra
     std::uint64_t host_bytes = 0;
     int tile = 32;                                         // tile edge, pixels
-    int probe_misses = 4;                                  // misses a ray of a first pass records
+    int probe_misses = 1;  // misses a ray of a first pass goes past (1: it stops at its first; docs/lod.md)
     BrickStore* store = nullptr;                          // optional
     int threads = 0;                                       // host threads filtering a file's levels; 0: one per core
     bool prove_empty = true;  // pass over bricks the source proves empty instead of making them (tests: off)
+    // cast the whole frame as one tile while its bricks fit the pool, tiles of `tile` after that
+    // (tests: off, to exercise the tiles)
+    bool whole_frame_first = true;
 };
 
 // The volume of a scene whose volume.source is file, as read (host/volume/volume_scene.h).
@@ -91,8 +95,10 @@ public:
 private:
     bool provedEmpty(const BrickKey& key);
     void obtain(const std::vector<BrickKey>& keys, const std::vector<int>& slots, LodFrameStats& st);
-    void renderTileFully(const LodFrame& frame, int x0, int y0, int w, int h, Image& image,
-                         std::unordered_set<BrickKey, BrickKeyHash>& used, LodFrameStats& st);
+    // Renders the tile's pixels until all are final; true. `give_up_when_full`: false instead of
+    // the budget's InputError when its bricks cannot be held at once.
+    bool renderTileFully(const LodFrame& frame, int x0, int y0, int w, int h, Image& image,
+                         std::unordered_set<BrickKey, BrickKeyHash>& used, LodFrameStats& st, bool give_up_when_full);
 
     LodDevice& device_;
     Scene scene_;

@@ -125,12 +125,15 @@ public:
         for (int e : entries) table_[std::size_t(e)] = table[std::size_t(e)];
     }
 
-    LodTilePass renderTile(const FvLodParams& q, const std::vector<std::uint32_t>& list) override {
+    LodTilePass renderTile(const FvLodParams& q, const std::vector<std::uint32_t>& list,
+                           const std::vector<FvLodResume>& resume) override {
         const auto t0 = Clock::now();
         LodTilePass pass;
         const std::size_t pixels = list.empty() ? std::size_t(q.tile_w) * q.tile_h : list.size();
+        checkResume(pixels, resume);
         pass.rgba.resize(pixels);
         pass.counts.resize(3 * pixels);
+        pass.resume.resize(pixels);
         std::vector<int> misses(kLodMissCapacity);
         std::uint32_t miss_count = 0;
         std::fill(touched_.begin(), touched_.end(), 0);
@@ -140,8 +143,12 @@ public:
         for (std::size_t i = 0; i < pixels; ++i) {
                 const int x = list.empty() ? q.tile_x + int(i % std::size_t(q.tile_w)) : int(list[i] & 0xffffu);
                 const int y = list.empty() ? q.tile_y + int(i / std::size_t(q.tile_w)) : int(list[i] >> 16);
+                FvLodResume state{};
+                state.level = -1;
+                if (!resume.empty()) state = resume[i];
                 const shared::FvLodPixel px =
-                    shared::fv_lod_march(&params_, &q, lut_.data(), palette_.data(), &V, x, y);
+                    shared::fv_lod_march(&params_, &q, lut_.data(), palette_.data(), &V, x, y, &state);
+                pass.resume[i] = state;
                 pass.rgba[i] = px.rgba;
                 pass.counts[3 * i] = px.samples;
                 pass.counts[3 * i + 1] = px.skipped;

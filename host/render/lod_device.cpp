@@ -1,5 +1,8 @@
 #include "host/render/lod_device.h"
 
+#include <stdexcept>
+#include <string>
+
 #include "host/common/error.h"
 #include "host/reference/reference_lod_device.h"
 #include "kernels/shared/brick.h"
@@ -7,6 +10,12 @@
 namespace fracvol {
 
 std::unique_ptr<LodDevice> makeOpenClLodDevice(const std::string& selector, const std::string& extra);
+
+void LodDevice::checkResume(std::size_t pixels, const std::vector<FvLodResume>& resume) {
+    if (!resume.empty() && resume.size() != pixels)
+        throw std::logic_error("renderTile: " + std::to_string(resume.size()) + " resume states for " +
+                               std::to_string(pixels) + " pixels");
+}
 
 std::size_t LodDevice::slotBytes() const { return std::size_t(shared::fv_slot_voxels(brick_shift_)) * 9; }
 

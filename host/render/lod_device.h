@@ -18,6 +18,7 @@ namespace fracvol {
 
 using shared::FvLodLevel;
 using shared::FvLodParams;
+using shared::FvLodResume;
 
 // One brick to make into a slot: kernels/shared/lod_bricks.h's job.
 struct LodBrickJob {
@@ -41,6 +42,7 @@ struct LodTilePass {
     std::vector<int> misses;              // page-table entries first missed in this pass
     bool misses_truncated = false;        // more than the list holds: the pass is repeated
     std::vector<std::uint8_t> touched;    // per slot: sampled in this pass
+    std::vector<FvLodResume> resume;      // per pixel with misses: its ray's state at the first one
     std::uint32_t status = 0;
     double seconds = 0;
 };
@@ -88,10 +90,14 @@ public:
     // The entries listed, from `table` (a pass changes a few of a table of millions).
     virtual void updatePageEntries(const std::vector<int>& table, const std::vector<int>& entries) = 0;
     // One pass over the tile that q names, or (pixels not empty) over those pixels (x | y << 16;
-    // the pass's arrays then follow the list); the requests it recorded are cleared afterwards.
-    virtual LodTilePass renderTile(const FvLodParams& q, const std::vector<std::uint32_t>& pixels = {}) = 0;
+    // the pass's arrays then follow the list), each ray going on from `resume` (one per pixel of
+    // the list; empty: from the eye); the requests it recorded are cleared afterwards.
+    virtual LodTilePass renderTile(const FvLodParams& q, const std::vector<std::uint32_t>& pixels = {},
+                                   const std::vector<FvLodResume>& resume = {}) = 0;
 
 protected:
+    // std::logic_error unless `resume` is empty or has one state per pixel.
+    static void checkResume(std::size_t pixels, const std::vector<FvLodResume>& resume);
     int brick_shift_ = 5;
     int slots_ = 0;
 };

@@ -169,7 +169,7 @@ void OpenClBackend::prepareKernels(const FvRenderParams& p) {
 }
 
 std::vector<unsigned> OpenClBackend::probeLayout() {
-    std::vector<cl_uint> out(32, 0);
+    std::vector<cl_uint> out(64, 0);
     try {
         cl::Kernel k(s_->programs->get(kernels::klayout_probeSource, "layout_probe.cl"), "fv_layout_probe");
         cl::Buffer buf(s_->context, CL_MEM_WRITE_ONLY, out.size() * sizeof(cl_uint));

@@ -321,19 +321,26 @@ public:
         }
     }
 
-    LodTilePass renderTile(const FvLodParams& q, const std::vector<std::uint32_t>& list) override {
+    LodTilePass renderTile(const FvLodParams& q, const std::vector<std::uint32_t>& list,
+                           const std::vector<FvLodResume>& resume) override {
         const auto t0 = Clock::now();
         LodTilePass pass;
         const std::size_t pixels = list.empty() ? std::size_t(q.tile_w) * q.tile_h : list.size();
+        checkResume(pixels, resume);
         pass.rgba.resize(pixels);
         pass.counts.resize(3 * pixels);
         pass.touched.resize(std::size_t(slots_));
+        pass.resume.resize(pixels);
         try {
             if (pixels > out_pixels_) {
                 out_rgba_ = cl::Buffer(context_, CL_MEM_WRITE_ONLY, pixels * sizeof(float4));
                 out_counts_ = cl::Buffer(context_, CL_MEM_WRITE_ONLY, 3 * pixels * sizeof(cl_uint));
+                resume_ = cl::Buffer(context_, CL_MEM_READ_WRITE, pixels * sizeof(FvLodResume));
                 out_pixels_ = pixels;
             }
+            if (!resume.empty())
+                queue_.enqueueWriteBuffer(resume_, CL_FALSE, 0, pixels * sizeof(FvLodResume), resume.data());
+            const int resume_in = resume.empty() ? 0 : 1;
             cl::Buffer qbuf(context_, CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR, sizeof(q), const_cast<FvLodParams*>(&q));
             const cl_uint zero = 0;
             const cl_uchar z8 = 0;
@@ -344,19 +351,20 @@ public:
                 cl_util::launch(queue_, render_, cl::NDRange(roundUp(q.tile_w, 8), roundUp(q.tile_h, 8)),
                                 cl::NDRange(8, 8), params_, qbuf, lut_, palette_, levels_, table_, values_, gradients_,
                                 periods_, masks_, requested_, misses_, miss_count_, touched_, status_, out_counts_,
-                                0, out_rgba_, out_counts_);
+                                0, resume_, resume_in, out_rgba_, out_counts_);
             } else {
                 cl::Buffer list_buf(context_, CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR, list.size() * sizeof(cl_uint),
                                     const_cast<std::uint32_t*>(list.data()));
                 cl_util::launch(queue_, render_, cl::NDRange(roundUp(int(list.size()), 64)), cl::NDRange(64), params_,
                                 qbuf, lut_, palette_, levels_, table_, values_, gradients_, periods_, masks_,
                                 requested_, misses_, miss_count_, touched_, status_, list_buf, int(list.size()),
-                                out_rgba_, out_counts_);
+                                resume_, resume_in, out_rgba_, out_counts_);
             }
             cl_uint miss_count = 0;
             queue_.enqueueReadBuffer(out_rgba_, CL_FALSE, 0, pixels * sizeof(float4), pass.rgba.data());
             queue_.enqueueReadBuffer(out_counts_, CL_FALSE, 0, 3 * pixels * sizeof(cl_uint), pass.counts.data());
             queue_.enqueueReadBuffer(touched_, CL_FALSE, 0, std::size_t(slots_), pass.touched.data());
+            queue_.enqueueReadBuffer(resume_, CL_FALSE, 0, pixels * sizeof(FvLodResume), pass.resume.data());
             queue_.enqueueReadBuffer(status_, CL_FALSE, 0, sizeof(cl_uint), &pass.status);
             queue_.enqueueReadBuffer(miss_count_, CL_TRUE, 0, sizeof(cl_uint), &miss_count);
             const std::size_t listed = std::min<std::size_t>(miss_count, kLodMissCapacity);
@@ -388,6 +396,7 @@ private:
     bool made_ = false, render_made_ = false;
     cl::Kernel apron32_, apron64_, fill_, minmax_, render_, clear_, scatter_;
     cl::Buffer apron_, apron_periods_, iterations_;  // production scratch (scratch())
+    cl::Buffer resume_;                               // the pass's rays' states, out_pixels_ of them
     std::size_t apron_bytes_ = 0, apron_periods_bytes_ = 0, iterations_bytes_ = 0;
     // the memory under the pool on a CPU device: declared first, so that it outlives the buffers
     std::shared_ptr<cl_util::HostMemory> host_values_, host_gradients_, host_periods_;

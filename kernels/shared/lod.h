@@ -186,25 +186,29 @@ typedef struct {
     uint pad;
 } FvLodPixel;
 
-// One ray, front to back. Returns misses == 0 when every sample it took was resident.
+// One ray, front to back, from the eye (state->level -1) or from where an earlier pass left it
+// (*state). Returns misses == 0 when every sample it took was resident; otherwise *state is the
+// ray's state at its first miss.
 FV_INLINE FvLodPixel fv_lod_march(FV_CONSTANT const FvRenderParams* P, FV_CONSTANT const FvLodParams* Q,
                                   FV_GLOBAL const uint* lut, FV_GLOBAL const float4* palette, const FvLodView* V,
-                                  int px, int py) {
+                                  int px, int py, FvLodResume* state) {
+    const int resume_level = state->level;
     FvLodPixel out;
     out.rgba = make_float4(0.0f, 0.0f, 0.0f, 0.0f);
-    out.samples = 0;
-    out.skipped = 0;
+    out.samples = resume_level >= 0 ? state->samples : 0u;
+    out.skipped = resume_level >= 0 ? state->skipped : 0u;
     out.misses = 0;
     out.pad = 0;
     const FvLodRay r = fv_lod_ray(P, Q, px, py);
     if (!(r.t_in < r.t_out)) return out;
     const int s = Q->brick_shift;
     const int cells_per_brick = 1 << (s - Q->cell_shift);
-    float4 acc = make_float4(0.0f, 0.0f, 0.0f, 0.0f);
+    float4 acc = resume_level >= 0 ? state->rgba : make_float4(0.0f, 0.0f, 0.0f, 0.0f);
     int last_slot = -1;
     int done = 0;
     const float inv_h0 = 1.0f / Q->h0;
-    for (int level = fv_lod_level_at(Q, r.t_in); level < Q->levels && !done; ++level) {
+    for (int level = resume_level >= 0 ? resume_level : fv_lod_level_at(Q, r.t_in); level < Q->levels && !done;
+         ++level) {
         const float shell_lo = fv_lod_shell_start(Q, level), shell_hi = fv_lod_shell_start(Q, level + 1);
         const float a = fmax(r.t_in, shell_lo), b = fmin(r.t_out, shell_hi);
         if (!(a < b)) {
@@ -214,7 +218,7 @@ FV_INLINE FvLodPixel fv_lod_march(FV_CONSTANT const FvRenderParams* P, FV_CONSTA
         FV_GLOBAL const FvLodLevel* L = V->levels + level;
         const float delta = P->step * Q->h0 * L->scale;  // frame units per sample
         // one segment early: rounding must not leave [a, first segment) uncovered
-        for (int k = (int)floor((a - shell_lo) / delta) - 1;; ++k) {
+        for (int k = level == resume_level ? state->k : (int)floor((a - shell_lo) / delta) - 1;; ++k) {
             const float s0 = shell_lo + (float)k * delta, s1 = s0 + delta;
             if (s0 >= b) break;
             const float lo = fmax(s0, a), hi = fmin(s1, b);
@@ -239,6 +243,14 @@ FV_INLINE FvLodPixel fv_lod_march(FV_CONSTANT const FvRenderParams* P, FV_CONSTA
                 continue;
             }
             if (c.slot < 0) {
+                if (out.misses == 0) {
+                    // where the next pass goes on: this sample, with what was gathered before it
+                    state->rgba = acc;
+                    state->level = level;
+                    state->k = k;
+                    state->samples = out.samples;
+                    state->skipped = out.skipped;
+                }
                 fv_lod_request(V, Q, c.entry);
                 if (++out.misses >= (uint)Q->probe_misses) {
                     done = 1;

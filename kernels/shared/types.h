@@ -174,6 +174,18 @@ typedef struct {
 } FvLodLevel;
 FV_STATIC_ASSERT(sizeof(FvLodLevel) == 64, "FvLodLevel layout");
 
+// A ray's state where it met its first missing brick, so that the next pass goes on from that
+// sample instead of from the eye (kernels/shared/lod.h): the same operations on the same values,
+// so the pixel's bits are those of one uninterrupted cast.
+typedef struct {
+    float4 rgba;   // accumulated before the missing sample, premultiplied
+    int level;     // the sample's level; -1: cast from the eye
+    int k;         // the sample's segment in that level's shell
+    uint samples;  // the counts so far
+    uint skipped;
+} FvLodResume;
+FV_STATIC_ASSERT(sizeof(FvLodResume) == 32, "FvLodResume layout");
+
 FV_NAMESPACE_END
 
 #endif  // FV_SHARED_TYPES_H
