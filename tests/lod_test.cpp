@@ -465,6 +465,24 @@ TEST(LodEmptyBrickTest, ProvedEmptyBricksHoldOnlyInvisibleValues) {
     }
     EXPECT_GT(proved, 100);   // most of the box is far from the set
     EXPECT_GT(unproved, 20);  // the set's own bricks are not
+    // blocks: a block proved empty at once holds only bricks proved empty one by one (the interval
+    // over a block contains each brick's), and blocks around the set are not proved
+    const Pyramid p = makePyramid({1025, 1025, 1025}, 16);
+    const FractalLodSource source(s, p, true, visible);
+    int blocks_proved = 0, blocks_not = 0;
+    for (std::int64_t bz = 0; bz < 8; bz += 2)
+        for (std::int64_t by = 0; by < 8; by += 2)
+            for (std::int64_t bx = 0; bx < 8; bx += 2) {
+                const bool block = source.provedEmptyBlock(2, {bx, by, bz}, {bx + 1, by + 1, bz + 1});
+                (block ? blocks_proved : blocks_not)++;
+                if (!block) continue;
+                for (std::int64_t z = bz; z < bz + 2; ++z)
+                    for (std::int64_t y = by; y < by + 2; ++y)
+                        for (std::int64_t x = bx; x < bx + 2; ++x)
+                            ASSERT_TRUE(source.provedEmpty({2, x, y, z})) << x << " " << y << " " << z;
+            }
+    EXPECT_GT(blocks_proved, 0);
+    EXPECT_GT(blocks_not, 0);
 }
 
 // --- deep zoom: double where float cannot place the voxels ---

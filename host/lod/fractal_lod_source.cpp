@@ -100,6 +100,18 @@ bool FractalLodSource::provedEmpty(const BrickKey& key) const {
     return empty_test_.provesEmpty(lo, hi);
 }
 
+bool FractalLodSource::provedEmptyBlock(int level, const Dims64& first, const Dims64& last) const {
+    if (!empty_test_.enabled()) return false;
+    const LodBrickJob a = job(BrickKey{level, first[0], first[1], first[2]}, 0);
+    const LodBrickJob b = job(BrickKey{level, last[0], last[1], last[2]}, 0);
+    std::array<double, 3> lo, hi;
+    for (std::size_t i = 0; i < 3; ++i) {
+        lo[i] = a.reals[i] + a.bounds[i] * a.reals[3 + i];
+        hi[i] = b.reals[i] + b.bounds[3 + i] * b.reals[3 + i];
+    }
+    return empty_test_.provesEmpty(lo, hi);
+}
+
 LodMade FractalLodSource::make(LodDevice& device, const std::vector<BrickKey>& keys,
                                const std::vector<int>& slots) const {
     std::vector<LodBrickJob> jobs;

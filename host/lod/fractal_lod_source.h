@@ -29,6 +29,7 @@ public:
     // `highest_empty_value`: lowestVisibleValue of the render's transfer function.
     FractalLodSource(const Scene& scene, const Pyramid& pyramid, bool device_has_double, double highest_empty_value);
     bool provedEmpty(const BrickKey& key) const override;
+    bool provedEmptyBlock(int level, const Dims64& first, const Dims64& last) const override;
     LodMade make(LodDevice& device, const std::vector<BrickKey>& keys, const std::vector<int>& slots) const override;
     LodBrickJob job(const BrickKey& key, int slot) const {
         return fractalJob(scene_, pyramid_, params64_, device_has_double_, key, slot);

@@ -184,6 +184,55 @@ void LodRenderer::obtain(const std::vector<BrickKey>& keys, const std::vector<in
     device_.setCellMasks(mask_slots, masks);
 }
 
+std::uint64_t LodRenderer::markEmpty(const LodFrame& frame, int level, const Dims64& first, const Dims64& last) {
+    if (level < 0 || level >= int(frame.windows.size())) return 0;
+    const LevelWindow& w = frame.windows[std::size_t(level)];
+    Dims64 lo, hi;
+    for (std::size_t a = 0; a < 3; ++a) {
+        lo[a] = std::max(first[a], w.first[a]);
+        hi[a] = std::min(last[a], w.first[a] + std::int64_t(w.size[a]) - 1);
+        if (lo[a] > hi[a]) return 0;
+    }
+    std::uint64_t marked = 0;
+    for (std::int64_t z = lo[2]; z <= hi[2]; ++z)
+        for (std::int64_t y = lo[1]; y <= hi[1]; ++y)
+            for (std::int64_t x = lo[0]; x <= hi[0]; ++x) {
+                const std::size_t e = std::size_t(w.offset) +
+                                      std::size_t((x - w.first[0]) +
+                                                  std::int64_t(w.size[0]) * ((y - w.first[1]) +
+                                                                             std::int64_t(w.size[1]) * (z - w.first[2])));
+                if (table_[e] != -1) continue;  // resident or marked already
+                table_[e] = FV_LOD_EMPTY_BRICK;
+                dirty_.push_back(int(e));
+                ++marked;
+            }
+    return marked;
+}
+
+void LodRenderer::markEmptyBlock(const LodFrame& frame, const BrickKey& key, LodFrameStats& st) {
+    const Dims64 n = pyramid_.bricks(key.level);
+    const std::int64_t at[3] = {key.x, key.y, key.z};
+    for (std::size_t i = empty_blocks_.size(); i-- > 0;) {
+        const std::int64_t edge = std::int64_t(2) << i;  // 8, 4, 2 (larger blocks cost more to mark than they save)
+        Dims64 first, last;
+        for (std::size_t a = 0; a < 3; ++a) {
+            first[a] = at[a] / edge * edge;
+            last[a] = std::min(first[a] + edge - 1, n[a] - 1);
+        }
+        const BrickKey block{key.level, first[0], first[1], first[2]};
+        if (!empty_blocks_[i].count(block)) {
+            if (!source_->provedEmptyBlock(key.level, first, last)) continue;
+            std::size_t memo = empty_memo_.size();
+            for (const auto& b : empty_blocks_) memo += b.size();
+            if (memo >= kEmptyMemo)
+                for (auto& b : empty_blocks_) b.clear();
+            empty_blocks_[i].insert(block);
+        }
+        st.proved_empty += markEmpty(frame, key.level, first, last);
+        return;
+    }
+}
+
 bool LodRenderer::renderTileFully(const LodFrame& frame, int x0, int y0, int w, int h, Image& image,
                                   std::unordered_set<BrickKey, BrickKeyHash>& used, LodFrameStats& st,
                                   bool give_up_when_full) {
@@ -282,6 +331,7 @@ bool LodRenderer::renderTileFully(const LodFrame& frame, int x0, int y0, int w, 
                 ++st.proved_empty;
                 table_[std::size_t(entry)] = FV_LOD_EMPTY_BRICK;
                 dirty_.push_back(int(std::size_t(entry)));
+                markEmptyBlock(frame, key, st);
                 continue;
             }
             const BrickCache::Placement p = cache_.insert(key);
@@ -341,6 +391,16 @@ Image LodRenderer::render(const CameraSettings& camera, LodFrameStats* stats,
     }
     for (const BrickKey& key : empty_memo_)
         if (const auto e = frame.entryOf(key)) table_[*e] = FV_LOD_EMPTY_BRICK;
+    for (std::size_t i = 0; i < empty_blocks_.size(); ++i) {
+        const std::int64_t edge = std::int64_t(2) << i;
+        for (const BrickKey& b : empty_blocks_[i]) {
+            const Dims64 n = pyramid_.bricks(b.level);
+            markEmpty(frame, b.level, {b.x, b.y, b.z},
+                      {std::min(b.x + edge - 1, n[0] - 1), std::min(b.y + edge - 1, n[1] - 1),
+                       std::min(b.z + edge - 1, n[2] - 1)});
+        }
+    }
+    dirty_.clear();  // the whole table goes up below
     whole_table_dirty_ = true;
     Image image;
     image.width = scene.render.width;

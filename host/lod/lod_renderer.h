@@ -11,6 +11,7 @@
 // so that only bricks the final image samples are kept. The image is therefore the same for every
 // budget that holds one tile's bricks, and for every order bricks arrive in; below that, an
 // InputError names the budget.
+#include <array>
 #include <cstdint>
 #include <functional>
 #include <memory>
@@ -94,6 +95,13 @@ public:
 
 private:
     bool provedEmpty(const BrickKey& key);
+    // A proved-empty brick is mostly one of a row of empty space that rays would cross one miss a
+    // pass: the aligned block of 8^3 (else 4^3, 2^3) bricks around `key`, proved empty at once,
+    // spares its neighbours' passes. Marks the block's window entries that are not resident.
+    void markEmptyBlock(const LodFrame& frame, const BrickKey& key, LodFrameStats& st);
+    // The entries of bricks [first, last] of `level` in the frame's window that are not resident
+    // become FV_LOD_EMPTY_BRICK; returns how many.
+    std::uint64_t markEmpty(const LodFrame& frame, int level, const Dims64& first, const Dims64& last);
     void obtain(const std::vector<BrickKey>& keys, const std::vector<int>& slots, LodFrameStats& st);
     // Renders the tile's pixels until all are final; true. `give_up_when_full`: false instead of
     // the budget's InputError when its bricks cannot be held at once.
@@ -112,6 +120,8 @@ private:
     std::unique_ptr<LodSource> source_;
     // bricks proved empty, kept so that later frames need not prove them again (at most kEmptyMemo)
     std::unordered_set<BrickKey, BrickKeyHash> empty_memo_;
+    // blocks of bricks proved empty (markEmptyBlock), by edge 2, 4, 8: the key of their first brick
+    std::array<std::unordered_set<BrickKey, BrickKeyHash>, 3> empty_blocks_;
     HostBrickCache host_cache_;
     std::vector<std::array<std::uint32_t, 2>> slot_masks_;  // each slot's occupancy masks, as set on the device
     std::vector<int> table_;  // the frame's page table, host copy

@@ -23,6 +23,12 @@ public:
     // Whether brick `key` certainly shows nothing under the transfer function: then it is not made
     // and rays pass over it, which leaves the image as it would be with the brick resident.
     virtual bool provedEmpty(const BrickKey& key) const = 0;
+    // The same for the bricks [first, last] (per axis, inclusive) of `level` at once: empty space is
+    // often proved in blocks. Default: never.
+    virtual bool provedEmptyBlock(int level, const Dims64& first, const Dims64& last) const {
+        (void)level, (void)first, (void)last;
+        return false;
+    }
     // `keys` made into `slots` of the device's pool, in one batch (at most kLodBatchBricks).
     virtual LodMade make(LodDevice& device, const std::vector<BrickKey>& keys, const std::vector<int>& slots) const = 0;
 };
