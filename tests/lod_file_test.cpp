@@ -92,16 +92,9 @@ Image renderWith(LodDevice& device, const FileScene& fs, std::uint64_t budget, L
     return r.render(fs.scene.camera, st);
 }
 
-bool sameBytes(const Image& a, const Image& b) {
-    return a.width == b.width && a.height == b.height && a.rgba.size() == b.rgba.size() &&
-           std::memcmp(a.rgba.data(), b.rgba.data(), a.rgba.size() * sizeof(float)) == 0;
-}
+bool sameBytes(const Image& a, const Image& b) { return test::sameColourBytes(a, b); }
 
-double coverage(const Image& img) {
-    double alpha = 0;
-    for (std::size_t i = 3; i < img.rgba.size(); i += 4) alpha += img.rgba[i];
-    return alpha / double(img.width * img.height);
-}
+double coverage(const Image& img) { return test::meanAlpha(img); }
 
 // The camera of `s` moved back along its view by `factor` (a far view samples coarse levels).
 CameraSettings movedBack(const Scene& s, double factor) {

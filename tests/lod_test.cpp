@@ -49,16 +49,9 @@ Image renderWith(LodDevice& device, const Scene& scene, std::uint64_t budget, Lo
     return r.render(scene.camera, st);
 }
 
-bool sameBytes(const Image& a, const Image& b) {
-    return a.width == b.width && a.height == b.height && a.rgba.size() == b.rgba.size() &&
-           std::memcmp(a.rgba.data(), b.rgba.data(), a.rgba.size() * sizeof(float)) == 0;
-}
+bool sameBytes(const Image& a, const Image& b) { return test::sameColourBytes(a, b); }
 
-double coverage(const Image& img) {
-    double alpha = 0;
-    for (std::size_t i = 3; i < img.rgba.size(); i += 4) alpha += img.rgba[i];
-    return alpha / double(img.width * img.height);
-}
+double coverage(const Image& img) { return test::meanAlpha(img); }
 
 std::uint64_t slotBytes(const Scene& s) { return bytesPerSlot(s.lattice.brick_size); }
 

@@ -4,6 +4,7 @@
 
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <iterator>
@@ -173,6 +174,17 @@ ImageDiff compareImages(const Image& a, const Image& b, double tolerance) {
     d.mean_abs = sum / (4.0 * pixels);
     d.fraction_within = double(within) / pixels;
     return d;
+}
+
+bool sameColourBytes(const Image& a, const Image& b) {
+    return a.width == b.width && a.height == b.height && a.rgba.size() == b.rgba.size() &&
+           std::memcmp(a.rgba.data(), b.rgba.data(), a.rgba.size() * sizeof(float)) == 0;
+}
+
+double meanAlpha(const Image& img) {
+    double alpha = 0;
+    for (std::size_t i = 3; i < img.rgba.size(); i += 4) alpha += img.rgba[i];
+    return alpha / double(img.width * img.height);
 }
 
 std::string writeFailureImages(const std::string& name, const Image& a, const Image& b) {

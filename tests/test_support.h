@@ -61,6 +61,11 @@ struct ImageDiff {
 };
 ImageDiff compareImages(const Image& a, const Image& b, double tolerance);
 
+// Whether the two images have the same size and the same colour bytes (bit-identical floats).
+bool sameColourBytes(const Image& a, const Image& b);
+// The mean opacity (alpha) over the image's pixels: how much of it the volume covers.
+double meanAlpha(const Image& img);
+
 // Writes name_a.exr, name_b.exr and name_diff.exr to the test's working
 // directory and returns a line that says where.
 std::string writeFailureImages(const std::string& name, const Image& a, const Image& b);
