@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Runs the OpenCL-labelled tests once for each CPU target of the ISA matrix
+# Runs the OpenCL-labelled tests (less the command-line suites, below) once for each CPU target of the ISA matrix
 # that this host can execute, other than the one PoCL picks by itself (which
 # the plain ctest run covers), and prints which targets ran and which could
 # not. A target the CPU cannot execute is reported as not run, never as passed.
@@ -26,6 +26,11 @@ matrix=(
   "skylake-avx512|skylake-avx512|avx512|avx512|avx512f avx512dq avx512cd avx512bw avx512vl"
 )
 
+# The command-line suites run the same kernels as the unit tests through the binary and check the
+# command line, not the kernels: they run once, on the native target, not per target (they were
+# 42 % of each target's run).
+cli_suites='^(CliTest|LodCliTest|SimulateCliTest|SkippingCliTest|VolumeCliTest)\.'
+
 summary=()
 failed=0
 for entry in "${matrix[@]}"; do
@@ -49,8 +54,8 @@ for entry in "${matrix[@]}"; do
   start=$(date +%s)
   mkdir -p "$build/pocl-cache/$name"
   if (cd "$build" && POCL_LLVM_CPU_NAME=$cpu POCL_KERNELLIB_NAME=$lib POCL_CACHE_DIR="$build/pocl-cache/$name" \
-        FRACVOL_EXPECT_KERNEL_PATH=$path ctest -L opencl --no-tests=error --output-on-failure -j"$(nproc)" \
-        --timeout 600); then
+        FRACVOL_EXPECT_KERNEL_PATH=$path ctest -L opencl -E "$cli_suites" --no-tests=error --output-on-failure \
+        -j"$(nproc)" --timeout 600); then
     summary+=("$name ($path path): passed in $(( $(date +%s) - start )) s")
   else
     summary+=("$name ($path path): FAILED")
