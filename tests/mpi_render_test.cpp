@@ -227,7 +227,10 @@ FaultRun runWithFault(const MpiRenderTest& t, const std::string& dir, int signal
     const std::string cmd = kMpirun + " " + mpirun_flags + " -np 3 -x FRACVOL_TEST_TAG=" + tag + " '" +
                             std::string(FRACVOL_BINARY) +
                             "' render --mpi --set lattice.dims=[256,256,256] --width 384 --height 384 -q "
-                            "--mpi-timeout 3 -o '" + dir + "/fault.png' 2>'" + err + "'";
+                            // 8 s: a rank's set-up (its device, the kernels' build) under the sanitizers
+                            // beside another test has taken over 3 s, and a slow rank 0 was then
+                            // named instead of the stopped rank 1
+                            "--mpi-timeout 8 -o '" + dir + "/fault.png' 2>'" + err + "'";
     const auto t0 = std::chrono::steady_clock::now();
     const pid_t child = fork();
     if (child == 0) {
