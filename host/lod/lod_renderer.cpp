@@ -91,7 +91,7 @@ LodRenderer::LodRenderer(LodDevice& device, const Scene& scene, const LodOptions
     device_.createPool(pyramid_.shift, cache_.slots());
     device_.prepare();
     slot_masks_.assign(std::size_t(cache_.slots()), {0u, 0u});
-    host_cache_ = HostBrickCache(payloadBytes());  // the pool's brick size is set now
+    host_cache_ = HostBrickCache(device_.slotBytes() + 8);  // the slot and its masks; the brick size is set now
 }
 
 bool LodRenderer::provedEmpty(const BrickKey& key) {
@@ -109,6 +109,12 @@ void LodRenderer::obtain(const std::vector<BrickKey>& keys, const std::vector<in
     std::vector<int> make_slots;
     std::vector<int> mask_slots;
     std::vector<std::uint32_t> masks;
+    auto setMasks = [&](int slot, const std::uint32_t* w) {
+        mask_slots.push_back(slot);
+        masks.push_back(w[0]);
+        masks.push_back(w[1]);
+        slot_masks_[std::size_t(slot)] = {w[0], w[1]};
+    };
     auto addMask = [&](int slot, const float* minmax) {
         std::uint32_t w[2] = {0, 0};
         for (int c = 0; c < 64; ++c) {
@@ -116,25 +122,16 @@ void LodRenderer::obtain(const std::vector<BrickKey>& keys, const std::vector<in
             if (lo > hi) continue;  // past the level's last cell: never sampled
             if (!cell_empty_(lo, hi)) w[c >> 5] |= 1u << (c & 31);
         }
-        mask_slots.push_back(slot);
-        masks.push_back(w[0]);
-        masks.push_back(w[1]);
-        slot_masks_[std::size_t(slot)] = {w[0], w[1]};
-    };
-    auto setMasks = [&](int slot, const std::uint8_t* words) {
-        std::uint32_t w[2];
-        std::memcpy(w, words, sizeof(w));
-        mask_slots.push_back(slot);
-        masks.push_back(w[0]);
-        masks.push_back(w[1]);
-        slot_masks_[std::size_t(slot)] = {w[0], w[1]};
+        setMasks(slot, w);
     };
     for (std::size_t i = 0; i < keys.size(); ++i) {
         // the host copy of a brick evicted earlier: its slot bytes, then its masks
         if (std::optional<std::vector<std::uint8_t>> bytes = host_cache_.take(keys[i])) {
             const auto t0 = Clock::now();
             device_.writeSlot(slots[i], bytes->data());
-            setMasks(slots[i], bytes->data() + slot_bytes);
+            std::uint32_t w[2];
+            std::memcpy(w, bytes->data() + slot_bytes, sizeof(w));
+            setMasks(slots[i], w);
             st.store_seconds += since(t0);
             ++st.from_host;
             continue;
@@ -340,7 +337,7 @@ bool LodRenderer::renderTileFully(const LodFrame& frame, int x0, int y0, int w, 
                 if (host_cache_.enabled()) {
                     // kept on the host before the slot is made over
                     const auto t0 = Clock::now();
-                    std::vector<std::uint8_t> bytes(payloadBytes());
+                    std::vector<std::uint8_t> bytes(device_.slotBytes() + 8);
                     device_.readSlot(p.slot, bytes.data());
                     std::memcpy(bytes.data() + device_.slotBytes(), slot_masks_[std::size_t(p.slot)].data(), 8);
                     host_cache_.put(*p.evicted, std::move(bytes));

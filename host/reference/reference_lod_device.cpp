@@ -73,9 +73,7 @@ public:
     LodProduced produceFromAprons(const std::vector<LodBrickJob>& jobs, const std::vector<float>& apron_values) override {
         const auto t0 = Clock::now();
         const std::size_t n = std::size_t(shared::fv_apron_voxels(brick_shift_));
-        if (apron_values.size() != n * jobs.size())
-            throw std::logic_error("produceFromAprons: " + std::to_string(apron_values.size()) + " apron values for " +
-                                   std::to_string(jobs.size()) + " bricks");
+        checkAprons(jobs, apron_values);
         LodProduced out;
         out.cell_minmax.resize(jobs.size() * 128);
         const std::vector<std::uint8_t> periods(n, 0);

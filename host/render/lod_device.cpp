@@ -6,6 +6,7 @@
 #include "host/common/error.h"
 #include "host/reference/reference_lod_device.h"
 #include "kernels/shared/brick.h"
+#include "kernels/shared/brick_source.h"
 
 namespace fracvol {
 
@@ -15,6 +16,12 @@ void LodDevice::checkResume(std::size_t pixels, const std::vector<FvLodResume>& 
     if (!resume.empty() && resume.size() != pixels)
         throw std::logic_error("renderTile: " + std::to_string(resume.size()) + " resume states for " +
                                std::to_string(pixels) + " pixels");
+}
+
+void LodDevice::checkAprons(const std::vector<LodBrickJob>& jobs, const std::vector<float>& apron_values) const {
+    if (apron_values.size() != std::size_t(shared::fv_apron_voxels(brick_shift_)) * jobs.size())
+        throw std::logic_error("produceFromAprons: " + std::to_string(apron_values.size()) + " apron values for " +
+                               std::to_string(jobs.size()) + " bricks");
 }
 
 std::size_t LodDevice::slotBytes() const { return std::size_t(shared::fv_slot_voxels(brick_shift_)) * 9; }

@@ -98,6 +98,8 @@ public:
 protected:
     // std::logic_error unless `resume` is empty or has one state per pixel.
     static void checkResume(std::size_t pixels, const std::vector<FvLodResume>& resume);
+    // std::logic_error unless `apron_values` holds one apron block per job.
+    void checkAprons(const std::vector<LodBrickJob>& jobs, const std::vector<float>& apron_values) const;
     int brick_shift_ = 5;
     int slots_ = 0;
 };

@@ -158,9 +158,7 @@ public:
     LodProduced produceFromAprons(const std::vector<LodBrickJob>& jobs, const std::vector<float>& apron_values) override {
         const auto t0 = Clock::now();
         const std::size_t n = std::size_t(shared::fv_apron_voxels(brick_shift_)), count = jobs.size();
-        if (apron_values.size() != n * count)
-            throw std::logic_error("produceFromAprons: " + std::to_string(apron_values.size()) + " apron values for " +
-                                   std::to_string(count) + " bricks");
+        checkAprons(jobs, apron_values);
         LodProduced out;
         out.cell_minmax.resize(count * 128);
         if (count == 0) return out;
